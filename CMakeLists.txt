@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.25)
+project(osimskin VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(OSIMSKIN_WERROR "Treat warnings as errors (on in CI)" OFF)
+option(OSIMSKIN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(OSIMSKIN_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(OSIMSKIN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(pugixml REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(osimskin_warnings INTERFACE)
+target_compile_options(osimskin_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+if(OSIMSKIN_WERROR)
+  target_compile_options(osimskin_warnings INTERFACE -Werror)
+endif()
+
+# The library: every .cpp under src/osimskin except tests (*_test.cpp) and the app layer.
+file(GLOB_RECURSE OSIMSKIN_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/*.cpp)
+list(FILTER OSIMSKIN_LIB_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+list(FILTER OSIMSKIN_LIB_SOURCES EXCLUDE REGEX "/app/")
+add_library(osimskin STATIC ${OSIMSKIN_LIB_SOURCES})
+target_include_directories(osimskin PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(osimskin
+  PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
+  PUBLIC pugixml::pugixml
+  PRIVATE ZLIB::ZLIB osimskin_warnings)
+target_compile_definitions(osimskin PRIVATE
+  OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  OSIMSKIN_VERSION="${PROJECT_VERSION}")
+
+# The command line: one executable with subcommands.
+file(GLOB OSIMSKIN_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/app/*.cpp)
+list(FILTER OSIMSKIN_APP_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+add_executable(osimskin_cli ${OSIMSKIN_APP_SOURCES})
+set_target_properties(osimskin_cli PROPERTIES OUTPUT_NAME osimskin)
+target_link_libraries(osimskin_cli PRIVATE osimskin CLI11::CLI11 pugixml::pugixml osimskin_warnings)
+target_compile_definitions(osimskin_cli PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
+
+if(OSIMSKIN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB_RECURSE OSIMSKIN_TEST_SOURCES CONFIGURE_DEPENDS
+    ${PROJECT_SOURCE_DIR}/src/osimskin/*_test.cpp ${PROJECT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(osimskin_tests ${OSIMSKIN_TEST_SOURCES})
+  target_link_libraries(osimskin_tests PRIVATE osimskin pugixml::pugixml GTest::gtest GTest::gtest_main osimskin_warnings)
+  target_compile_definitions(osimskin_tests PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    OSIMSKIN_CLI="$<TARGET_FILE:osimskin_cli>")
+  add_dependencies(osimskin_tests osimskin_cli)
+  include(GoogleTest)
+  gtest_discover_tests(osimskin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
+
+if(OSIMSKIN_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB OSIMSKIN_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
+  if(OSIMSKIN_BENCH_SOURCES)
+    add_executable(osimskin_bench ${OSIMSKIN_BENCH_SOURCES})
+    target_link_libraries(osimskin_bench PRIVATE osimskin benchmark::benchmark benchmark::benchmark_main osimskin_warnings)
+    target_compile_definitions(osimskin_bench PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
+endif()
+
+if(OSIMSKIN_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

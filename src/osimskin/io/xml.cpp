@@ -1,0 +1,142 @@
+#include "osimskin/io/xml.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
+
+namespace osimskin::xml {
+
+namespace {
+std::size_t line_at_offset(const std::string& source, std::ptrdiff_t offset) {
+  if (offset < 0) return 0;
+  const auto end = source.begin() + std::min<std::ptrdiff_t>(offset, static_cast<std::ptrdiff_t>(source.size()));
+  return 1 + static_cast<std::size_t>(std::count(source.begin(), end, '\n'));
+}
+}  // namespace
+
+std::unique_ptr<Document> parse(std::string source, const std::filesystem::path& file) {
+  auto doc = std::make_unique<Document>();
+  doc->file = file;
+  doc->source = std::move(source);
+  const auto result = doc->doc.load_buffer(doc->source.data(), doc->source.size(),
+                                           pugi::parse_default, pugi::encoding_utf8);
+  if (!result) {
+    throw_at_line(file, line_at_offset(doc->source, result.offset),
+                  std::string("not well-formed XML: ") + result.description());
+  }
+  return doc;
+}
+
+std::unique_ptr<Document> load(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw_in_file(file, "cannot open the file (does it exist and is it readable?)");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return parse(std::move(buffer).str(), file);
+}
+
+std::string element_path(pugi::xml_node node) {
+  std::vector<std::string> parts;
+  for (auto n = node; n && n.type() == pugi::node_element; n = n.parent()) {
+    std::string part = n.name();
+    if (const auto name = n.attribute("name"); name) part += "[@name='" + std::string(name.value()) + "']";
+    parts.push_back(std::move(part));
+  }
+  std::string out;
+  for (auto it = parts.rbegin(); it != parts.rend(); ++it) out += "/" + *it;
+  return out;
+}
+
+std::size_t line_of(const Document& doc, pugi::xml_node node) {
+  return line_at_offset(doc.source, node.offset_debug());
+}
+
+std::string where(const Document& doc, pugi::xml_node node) {
+  const auto line = line_of(doc, node);
+  return (line ? "line " + std::to_string(line) + ", " : std::string()) + element_path(node);
+}
+
+void fail(const Document& doc, pugi::xml_node node, const std::string& message) {
+  const auto line = line_of(doc, node);
+  throw InputError(doc.file.string(), element_path(node),
+                   (line ? "(line " + std::to_string(line) + ") " : std::string()) + message);
+}
+
+std::optional<std::string> child_text(pugi::xml_node node, const char* child) {
+  const auto c = node.child(child);
+  if (!c) return std::nullopt;
+  return std::string(trim(c.text().get()));
+}
+
+std::vector<double> doubles_of(const Document& doc, pugi::xml_node node) {
+  const auto values = parse_doubles(node.text().get());
+  if (!values) fail(doc, node, "expected numbers separated by spaces, got \"" + std::string(trim(node.text().get())) + "\"");
+  return *values;
+}
+
+double child_double(const Document& doc, pugi::xml_node node, const char* child, double fallback) {
+  const auto c = node.child(child);
+  if (!c) return fallback;
+  const auto text = trim(c.text().get());
+  if (text.empty()) return fallback;
+  const auto v = parse_double(text);
+  if (!v) fail(doc, c, "expected a number, got \"" + std::string(text) + "\"");
+  return *v;
+}
+
+double child_double_required(const Document& doc, pugi::xml_node node, const char* child) {
+  const auto c = node.child(child);
+  if (!c) fail(doc, node, std::string("missing element <") + child + ">");
+  const auto v = parse_double(c.text().get());
+  if (!v) fail(doc, c, "expected a number, got \"" + std::string(trim(c.text().get())) + "\"");
+  return *v;
+}
+
+bool child_bool(const Document& doc, pugi::xml_node node, const char* child, bool fallback) {
+  const auto c = node.child(child);
+  if (!c) return fallback;
+  std::string text(trim(c.text().get()));
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  if (text.empty()) return fallback;
+  if (text == "true" || text == "1") return true;
+  if (text == "false" || text == "0") return false;
+  fail(doc, c, "expected true or false, got \"" + text + "\"");
+}
+
+int child_int(const Document& doc, pugi::xml_node node, const char* child, int fallback) {
+  const double v = child_double(doc, node, child, fallback);
+  if (v != static_cast<int>(v)) fail(doc, node.child(child), "expected an integer");
+  return static_cast<int>(v);
+}
+
+Eigen::Vector3d child_vec3(const Document& doc, pugi::xml_node node, const char* child,
+                           const Eigen::Vector3d& fallback) {
+  const auto c = node.child(child);
+  if (!c) return fallback;
+  const auto values = doubles_of(doc, c);
+  if (values.empty()) return fallback;
+  if (values.size() != 3) fail(doc, c, "expected three numbers (x y z), got " + std::to_string(values.size()));
+  return {values[0], values[1], values[2]};
+}
+
+std::vector<double> child_doubles(const Document& doc, pugi::xml_node node, const char* child) {
+  const auto c = node.child(child);
+  if (!c) return {};
+  return doubles_of(doc, c);
+}
+
+std::vector<std::string> child_words(pugi::xml_node node, const char* child) {
+  std::vector<std::string> words;
+  const auto c = node.child(child);
+  if (!c) return words;
+  std::istringstream in(c.text().get());
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+std::string name_of(pugi::xml_node node) { return node.attribute("name").value(); }
+
+}  // namespace osimskin::xml
