@@ -13,6 +13,9 @@ option(OSIMSKIN_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(OSIMSKIN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OSIMSKIN_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(OSIMSKIN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+# Developer aid: a regex; when set, only library and test sources whose path matches it (and
+# core/) are built, so one part can be worked on while another is half-written.
+set(OSIMSKIN_ONLY "" CACHE STRING "Build only sources matching this regex (plus core/)")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(pugixml REQUIRED)
@@ -32,6 +35,9 @@ endif()
 file(GLOB_RECURSE OSIMSKIN_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/*.cpp)
 list(FILTER OSIMSKIN_LIB_SOURCES EXCLUDE REGEX "_test\\.cpp$")
 list(FILTER OSIMSKIN_LIB_SOURCES EXCLUDE REGEX "/app/")
+if(OSIMSKIN_ONLY)
+  list(FILTER OSIMSKIN_LIB_SOURCES INCLUDE REGEX "(/core/|${OSIMSKIN_ONLY})")
+endif()
 add_library(osimskin STATIC ${OSIMSKIN_LIB_SOURCES})
 target_include_directories(osimskin PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(osimskin
@@ -55,6 +61,9 @@ if(OSIMSKIN_BUILD_TESTS)
   find_package(GTest REQUIRED)
   file(GLOB_RECURSE OSIMSKIN_TEST_SOURCES CONFIGURE_DEPENDS
     ${PROJECT_SOURCE_DIR}/src/osimskin/*_test.cpp ${PROJECT_SOURCE_DIR}/tests/*.cpp)
+  if(OSIMSKIN_ONLY)
+    list(FILTER OSIMSKIN_TEST_SOURCES INCLUDE REGEX "(/core/|${OSIMSKIN_ONLY})")
+  endif()
   add_executable(osimskin_tests ${OSIMSKIN_TEST_SOURCES})
   target_link_libraries(osimskin_tests PRIVATE osimskin pugixml::pugixml GTest::gtest GTest::gtest_main osimskin_warnings)
   target_compile_definitions(osimskin_tests PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
