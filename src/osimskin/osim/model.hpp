@@ -98,6 +98,8 @@ struct PathPoint {
   // Moving: location[i] = moving[i](q[moving_coordinates[i]]), or location[i] when moving[i] is null.
   std::array<FunctionPtr, 3> moving;
   std::array<int, 3> moving_coordinates{-1, -1, -1};
+  std::array<double, 3> moving_min{-1e300, -1e300, -1e300};  // the coordinate is clamped to its
+  std::array<double, 3> moving_max{1e300, 1e300, 1e300};     // range first, as OpenSim does
 };
 
 struct PathWrap {

@@ -510,7 +510,16 @@ class Reader {
         } else if (!rotational_.count(ci)) {
           m_.coordinates[ci].motion_type = MotionType::translational;
         }
-        if (function) out.function = std::move(function);  // none: value = q (OpenSim's default LinearFunction)
+        if (function) {
+          out.function = std::move(function);
+        } else {
+          // The property's default is Constant(0) (TransformAxis::constructProperties): the axis
+          // does not move, whatever its coordinate does.
+          out.coordinate = -1;
+          out.constant = 0.0;
+          m_.warnings.push_back("TransformAxis at " + xml::where(doc_, ta) + " names coordinate " + coord_names[0] +
+                                " but has no function; as in OpenSim it stays at 0");
+        }
       } else if (function) {
         // A constant axis: evaluate once.
         out.constant = function->value(0.0);
@@ -886,6 +895,9 @@ class Reader {
         if (coord.empty()) fail(p, "MovingPathPoint has " + loc + " but no coordinate for it");
         pt.moving[i] = std::move(fn);
         pt.moving_coordinates[i] = coordinate_from_socket(p, coord);
+        // MovingPathPoint::getLocation clamps the coordinate to its range before evaluating.
+        pt.moving_min[i] = m_.coordinates[pt.moving_coordinates[i]].range_min;
+        pt.moving_max[i] = m_.coordinates[pt.moving_coordinates[i]].range_max;
       }
     } else {
       fail(p, "unsupported path point type <" + type + "> (expected PathPoint, ConditionalPathPoint or MovingPathPoint)");
