@@ -26,7 +26,12 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(osimskin_warnings INTERFACE)
-target_compile_options(osimskin_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+target_compile_options(osimskin_warnings INTERFACE -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(osimskin_warnings INTERFACE -Wshadow=local)
+  # GCC 12 reports -Wrestrict on std::string concatenation inside libstdc++ (GCC bug 105329).
+  target_compile_options(osimskin_warnings INTERFACE -Wno-restrict)
+endif()
 if(OSIMSKIN_WERROR)
   target_compile_options(osimskin_warnings INTERFACE -Werror)
 endif()
@@ -51,7 +56,11 @@ target_compile_definitions(osimskin PRIVATE
 # The command line: one executable with subcommands.
 file(GLOB OSIMSKIN_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/app/*.cpp)
 list(FILTER OSIMSKIN_APP_SOURCES EXCLUDE REGEX "_test\\.cpp$")
-add_executable(osimskin_cli ${OSIMSKIN_APP_SOURCES})
+if(OSIMSKIN_ONLY)
+  add_executable(osimskin_cli EXCLUDE_FROM_ALL ${OSIMSKIN_APP_SOURCES})  # a partial library cannot link it
+else()
+  add_executable(osimskin_cli ${OSIMSKIN_APP_SOURCES})
+endif()
 set_target_properties(osimskin_cli PROPERTIES OUTPUT_NAME osimskin)
 target_link_libraries(osimskin_cli PRIVATE osimskin CLI11::CLI11 pugixml::pugixml osimskin_warnings)
 target_compile_definitions(osimskin_cli PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
@@ -68,7 +77,9 @@ if(OSIMSKIN_BUILD_TESTS)
   target_link_libraries(osimskin_tests PRIVATE osimskin pugixml::pugixml GTest::gtest GTest::gtest_main osimskin_warnings)
   target_compile_definitions(osimskin_tests PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     OSIMSKIN_CLI="$<TARGET_FILE:osimskin_cli>")
-  add_dependencies(osimskin_tests osimskin_cli)
+  if(NOT OSIMSKIN_ONLY)
+    add_dependencies(osimskin_tests osimskin_cli)  # the end-to-end tests run it
+  endif()
   include(GoogleTest)
   gtest_discover_tests(osimskin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# One command on a fresh machine: install what is missing, build, run the main job on the
+# embedded default (the gait2392 walk in ../shared/data). Output goes to ./osimskin-demo.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install-deps.sh
+scripts/build.sh
+exec build/osimskin demo -o osimskin-demo "$@"

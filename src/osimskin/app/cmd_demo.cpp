@@ -1,0 +1,89 @@
+// `osimskin demo [-o DIR]`: the main job on the embedded default, the gait2392 walk with its
+// Static Optimization activations from the shared data. Until the skin exists it prints the
+// model's summary and writes the walk's body kinematics, marker trajectories and muscle lengths.
+#include <fmt/format.h>
+
+#include "osimskin/app/app.hpp"
+#include "osimskin/app/common.hpp"
+#include "osimskin/core/data_dir.hpp"
+#include "osimskin/core/error.hpp"
+#include "osimskin/core/progress.hpp"
+#include "osimskin/io/storage.hpp"
+#include "osimskin/osim/kinematics.hpp"
+
+namespace osimskin::app {
+
+namespace {
+
+constexpr const char* kDemoModel = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
+constexpr const char* kDemoMotion = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
+
+void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
+  const auto data = resolve_data_dir(g.data_dir);
+  const auto model_file = data / kDemoModel;
+  const auto motion_file = data / kDemoMotion;
+  for (const auto& f : {model_file, motion_file}) {
+    if (!std::filesystem::exists(f)) throw InputError(f.string(), "", "demo input missing from the data folder");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError(out_dir.string(), "", "cannot create the output folder: " + ec.message());
+
+  const osim::Model model = load_model(model_file, {});
+  const osim::Motion motion = load_motion(model, motion_file, false, false, g);
+  say(g, fmt::format("model {}: {} bodies, {} joints, {} coordinates, {} markers, {} muscles, {:.2f} kg",
+                     model.name, model.bodies.size(), model.joints.size(), model.dof(), model.markers.size(),
+                     model.muscles.size(), model.total_mass()));
+
+  io::Table bodies, lengths;
+  bodies.name = "Positions";
+  bodies.header_in_degrees = true;
+  lengths.name = "Length";
+  for (const auto& b : model.bodies) {
+    for (const char* s : {"_X", "_Y", "_Z", "_Ox", "_Oy", "_Oz"}) bodies.labels.push_back(b.name + s);
+  }
+  for (const auto& m : model.muscles) lengths.labels.push_back(m.name);
+  const auto frames = static_cast<Eigen::Index>(motion.frames());
+  bodies.values.resize(frames, static_cast<Eigen::Index>(bodies.labels.size()));
+  lengths.values.resize(frames, static_cast<Eigen::Index>(lengths.labels.size()));
+  std::vector<RigidTransform> x(model.bodies.size());
+  Progress progress("demo", motion.frames(), !g.quiet && !g.json);
+  for (Eigen::Index f = 0; f < frames; ++f) {
+    const double* q = motion.frame(static_cast<std::size_t>(f));
+    osim::body_transforms(model, q, x);
+    for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+      const auto c = static_cast<Eigen::Index>(6 * b);
+      bodies.values.block<1, 3>(f, c) = x[b].apply(model.bodies[b].mass_center).transpose();
+      bodies.values.block<1, 3>(f, c + 3) = (body_fixed_xyz_angles(x[b].rotation) * (180.0 / 3.14159265358979323846)).transpose();
+    }
+    for (std::size_t m = 0; m < model.muscles.size(); ++m) {
+      lengths.values(f, static_cast<Eigen::Index>(m)) = osim::muscle_length(model, model.muscles[m], q, x);
+    }
+    progress.update(static_cast<std::size_t>(f + 1));
+  }
+  progress.finish();
+  bodies.time = motion.time;
+  lengths.time = motion.time;
+  const auto bodies_out = out_dir / "demo_BodyKinematics_pos.sto";
+  const auto lengths_out = out_dir / "demo_muscle_lengths.sto";
+  io::write_storage(bodies_out, bodies);
+  io::write_storage(lengths_out, lengths);
+  if (g.json) {
+    print_json({{"model", model_file.string()}, {"motion", motion_file.string()}, {"frames", motion.frames()},
+                {"outputs", {{"bodies", bodies_out.string()}, {"muscle_lengths", lengths_out.string()}}}});
+  } else {
+    say(g, "wrote " + bodies_out.string());
+    say(g, "wrote " + lengths_out.string());
+  }
+}
+
+}  // namespace
+
+void add_demo(CLI::App& app, GlobalOptions& g) {
+  auto* cmd = app.add_subcommand("demo", "The main job on the shared demo data (gait2392 walk)");
+  auto out = std::make_shared<std::filesystem::path>("osimskin-demo");
+  cmd->add_option("-o,--output", *out, "Output folder (created if missing)")->capture_default_str();
+  cmd->callback([out, &g] { run_demo(*out, g); });
+}
+
+}  // namespace osimskin::app
