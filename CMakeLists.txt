@@ -53,6 +53,20 @@ target_compile_definitions(osimskin PRIVATE
   OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   OSIMSKIN_VERSION="${PROJECT_VERSION}")
 
+# SuiteSparse CHOLMOD (sparse Cholesky) and UMFPACK (sparse LU) for deform/'s eq. 4 solve.
+# Debian's libsuitesparse-dev ships neither CMake nor pkg-config files: find them by hand.
+find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(CHOLMOD_LIBRARY cholmod)
+find_library(UMFPACK_LIBRARY umfpack)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig)
+if(NOT SUITESPARSE_INCLUDE_DIR OR NOT CHOLMOD_LIBRARY OR NOT UMFPACK_LIBRARY OR NOT SUITESPARSECONFIG_LIBRARY)
+  message(FATAL_ERROR "SuiteSparse CHOLMOD/UMFPACK not found (cholmod.h, umfpack.h, libcholmod, "
+    "libumfpack, libsuitesparseconfig). On Debian: apt-get install libsuitesparse-dev "
+    "(scripts/install-deps.sh installs it).")
+endif()
+target_include_directories(osimskin PRIVATE ${SUITESPARSE_INCLUDE_DIR})
+target_link_libraries(osimskin PRIVATE ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+
 # The command line: one executable with subcommands.
 file(GLOB OSIMSKIN_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/app/*.cpp)
 list(FILTER OSIMSKIN_APP_SOURCES EXCLUDE REGEX "_test\\.cpp$")

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libpugixml-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  zlib1g-dev
+  zlib1g-dev libsuitesparse-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
 )

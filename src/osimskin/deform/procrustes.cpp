@@ -1,0 +1,59 @@
+#include "osimskin/deform/procrustes.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "osimskin/deform/kabsch.hpp"
+
+namespace osimskin::deform {
+
+RigidTransform procrustes(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR> target,
+                          std::span<const double> weights) {
+  return kabsch(source, target, weights).transform();
+}
+
+void apply_transform(const RigidTransform& x, Eigen::Ref<MatrixX3dR> points) {
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d p = points.row(i).transpose();
+    points.row(i) = (x.rotation * p + x.translation).transpose();
+  }
+}
+
+bool is_foot_body(std::string_view name) {
+  std::string lower(name);
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* key : {"calcn", "talus", "toe", "foot"})
+    if (lower.find(key) != std::string::npos) return true;
+  return false;
+}
+
+std::vector<double> foot_emphasis_weights(const std::vector<std::string>& body_names, double foot_weight) {
+  std::vector<double> out(body_names.size(), 1.0);
+  for (std::size_t b = 0; b < body_names.size(); ++b)
+    if (is_foot_body(body_names[b])) out[b] = foot_weight;
+  return out;
+}
+
+void vertex_weights_from_bodies(Eigen::Ref<const MatrixX4iR> bodies, Eigen::Ref<const MatrixX4fR> weights,
+                                std::span<const double> body_weights, std::span<double> out) {
+  if (weights.rows() != bodies.rows() || out.size() != static_cast<std::size_t>(bodies.rows()))
+    throw std::invalid_argument(fmt::format("vertex_weights_from_bodies: {} body rows, {} weight rows, {} outputs",
+                                            bodies.rows(), weights.rows(), out.size()));
+  for (Eigen::Index v = 0; v < bodies.rows(); ++v) {
+    double w = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const int b = bodies(v, k);
+      if (b < 0) continue;
+      if (static_cast<std::size_t>(b) >= body_weights.size())
+        throw std::invalid_argument(
+            fmt::format("vertex_weights_from_bodies: body {} but {} body weights", b, body_weights.size()));
+      w += static_cast<double>(weights(v, k)) * body_weights[static_cast<std::size_t>(b)];
+    }
+    out[static_cast<std::size_t>(v)] = w;
+  }
+}
+
+}  // namespace osimskin::deform

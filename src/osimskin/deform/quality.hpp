@@ -1,0 +1,11 @@
+// The skin quality metrics in one include: volumes (mesh_volume.hpp), point-inside-skin
+// (inside_mesh.hpp), cross-sections and the candy-wrapper measure (cross_section.hpp),
+// self-intersections (self_intersection.hpp) and the foot-sole height error (sole_height.hpp).
+// Each header documents its definition and sources.
+#pragma once
+
+#include "osimskin/deform/cross_section.hpp"
+#include "osimskin/deform/inside_mesh.hpp"
+#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/deform/self_intersection.hpp"
+#include "osimskin/deform/sole_height.hpp"

@@ -1,0 +1,201 @@
+#include "osimskin/deform/self_intersection.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+namespace osimskin::deform {
+
+namespace {
+
+constexpr double kRelativeTolerance = 1e-12;
+
+// Möller's interval of one triangle on the planes' intersection line: vv are the corners'
+// projections onto the line, d their signed distances to the other triangle's plane (not all 0).
+void line_interval(const double vv[3], const double d[3], double& t0, double& t1) {
+  auto isect = [&](int i0, int i1, int i2) {  // corner i0 alone on its side
+    t0 = vv[i0] + (vv[i1] - vv[i0]) * d[i0] / (d[i0] - d[i1]);
+    t1 = vv[i0] + (vv[i2] - vv[i0]) * d[i0] / (d[i0] - d[i2]);
+  };
+  if (d[0] * d[1] > 0.0) isect(2, 0, 1);
+  else if (d[0] * d[2] > 0.0) isect(1, 0, 2);
+  else if (d[1] * d[2] > 0.0 || d[0] != 0.0) isect(0, 1, 2);
+  else if (d[1] != 0.0) isect(1, 0, 2);
+  else isect(2, 0, 1);
+  if (t0 > t1) std::swap(t0, t1);
+}
+
+double orient2(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+}
+
+bool on_segment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+  return std::min(a.x(), b.x()) <= p.x() && p.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= p.y() &&
+         p.y() <= std::max(a.y(), b.y());
+}
+
+bool segments_intersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                        const Eigen::Vector2d& d) {
+  const double o1 = orient2(a, b, c), o2 = orient2(a, b, d), o3 = orient2(c, d, a), o4 = orient2(c, d, b);
+  if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) return true;
+  return (o1 == 0 && on_segment(a, b, c)) || (o2 == 0 && on_segment(a, b, d)) || (o3 == 0 && on_segment(c, d, a)) ||
+         (o4 == 0 && on_segment(c, d, b));
+}
+
+bool point_in_triangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       const Eigen::Vector2d& c) {
+  const double d1 = orient2(a, b, p), d2 = orient2(b, c, p), d3 = orient2(c, a, p);
+  const bool neg = d1 < 0 || d2 < 0 || d3 < 0, pos = d1 > 0 || d2 > 0 || d3 > 0;
+  return !(neg && pos);
+}
+
+bool coplanar_intersect(const Eigen::Vector3d& n, const std::array<Eigen::Vector3d, 3>& p,
+                        const std::array<Eigen::Vector3d, 3>& q) {
+  int drop = 0;
+  n.cwiseAbs().maxCoeff(&drop);
+  const int i0 = (drop + 1) % 3, i1 = (drop + 2) % 3;
+  std::array<Eigen::Vector2d, 3> a, b;
+  for (int k = 0; k < 3; ++k) {
+    a[static_cast<std::size_t>(k)] = {p[static_cast<std::size_t>(k)][i0], p[static_cast<std::size_t>(k)][i1]};
+    b[static_cast<std::size_t>(k)] = {q[static_cast<std::size_t>(k)][i0], q[static_cast<std::size_t>(k)][i1]};
+  }
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      if (segments_intersect(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3])) return true;
+  return point_in_triangle(a[0], b[0], b[1], b[2]) || point_in_triangle(b[0], a[0], a[1], a[2]);
+}
+
+}  // namespace
+
+bool triangles_intersect(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
+                         const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3d& q2) {
+  const Eigen::Vector3d n1 = (p1 - p0).cross(p2 - p0), n2 = (q1 - q0).cross(q2 - q0);
+  const double len1 = n1.norm(), len2 = n2.norm();
+  if (len1 == 0.0 || len2 == 0.0) return false;  // degenerate triangles are not counted
+  Eigen::AlignedBox3d box(p0);
+  for (const auto* v : {&p1, &p2, &q0, &q1, &q2}) box.extend(*v);
+  const double size = box.diagonal().norm();
+
+  double dp[3] = {n2.dot(p0 - q0), n2.dot(p1 - q0), n2.dot(p2 - q0)};
+  for (double& d : dp)
+    if (std::abs(d) <= kRelativeTolerance * len2 * size) d = 0.0;
+  if ((dp[0] > 0 && dp[1] > 0 && dp[2] > 0) || (dp[0] < 0 && dp[1] < 0 && dp[2] < 0)) return false;
+
+  double dq[3] = {n1.dot(q0 - p0), n1.dot(q1 - p0), n1.dot(q2 - p0)};
+  for (double& d : dq)
+    if (std::abs(d) <= kRelativeTolerance * len1 * size) d = 0.0;
+  if ((dq[0] > 0 && dq[1] > 0 && dq[2] > 0) || (dq[0] < 0 && dq[1] < 0 && dq[2] < 0)) return false;
+
+  if ((dp[0] == 0.0 && dp[1] == 0.0 && dp[2] == 0.0) || (dq[0] == 0.0 && dq[1] == 0.0 && dq[2] == 0.0))
+    return coplanar_intersect(n1, {p0, p1, p2}, {q0, q1, q2});
+
+  const Eigen::Vector3d line = n1.cross(n2);
+  int axis = 0;
+  line.cwiseAbs().maxCoeff(&axis);
+  const double vp[3] = {p0[axis], p1[axis], p2[axis]}, vq[3] = {q0[axis], q1[axis], q2[axis]};
+  double a0, a1, b0, b1;
+  line_interval(vp, dp, a0, a1);
+  line_interval(vq, dq, b0, b1);
+  return !(a1 < b0 || b1 < a0);
+}
+
+std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
+                                     std::vector<std::pair<int, int>>* pairs) {
+  const Eigen::Index nv = vertices.rows(), nf = triangles.rows();
+  for (Eigen::Index f = 0; f < nf; ++f)
+    for (int c = 0; c < 3; ++c)
+      if (triangles(f, c) < 0 || triangles(f, c) >= nv)
+        throw std::invalid_argument(fmt::format("count_self_intersections: triangle {} names vertex {}, but there are "
+                                                "{} vertices", f, triangles(f, c), nv));
+  if (pairs) pairs->clear();
+  if (nf < 2) return 0;
+
+  auto corner = [&](Eigen::Index f, int c) -> Eigen::Vector3d { return vertices.row(triangles(f, c)).transpose(); };
+  std::vector<Eigen::AlignedBox3d> boxes(static_cast<std::size_t>(nf));
+  std::vector<Eigen::Vector3d> centres(static_cast<std::size_t>(nf));
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    Eigen::AlignedBox3d b(corner(f, 0));
+    b.extend(corner(f, 1));
+    b.extend(corner(f, 2));
+    boxes[static_cast<std::size_t>(f)] = b;
+    centres[static_cast<std::size_t>(f)] = b.center();
+  }
+
+  // Median-split BVH over triangle indices; leaves hold up to 4 triangles.
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1;  // children, -1 for a leaf
+    int begin = 0, end = 0;     // leaf range in `order`
+  };
+  std::vector<int> order(static_cast<std::size_t>(nf));
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<Node> nodes;
+  nodes.reserve(static_cast<std::size_t>(nf / 2 + 1) * 2);
+  struct Task { int node, begin, end; };
+  std::vector<Task> tasks;
+  nodes.push_back({});
+  tasks.push_back({0, 0, static_cast<int>(nf)});
+  while (!tasks.empty()) {
+    const Task t = tasks.back();
+    tasks.pop_back();
+    Eigen::AlignedBox3d box;
+    for (int i = t.begin; i < t.end; ++i) box.extend(boxes[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
+    nodes[static_cast<std::size_t>(t.node)].box = box;
+    if (t.end - t.begin <= 4) {
+      nodes[static_cast<std::size_t>(t.node)].begin = t.begin;
+      nodes[static_cast<std::size_t>(t.node)].end = t.end;
+      continue;
+    }
+    int axis = 0;
+    box.diagonal().maxCoeff(&axis);
+    const int mid = (t.begin + t.end) / 2;
+    std::nth_element(order.begin() + t.begin, order.begin() + mid, order.begin() + t.end, [&](int a, int b) {
+      return centres[static_cast<std::size_t>(a)][axis] < centres[static_cast<std::size_t>(b)][axis];
+    });
+    const int l = static_cast<int>(nodes.size());
+    nodes.push_back({});
+    nodes.push_back({});
+    nodes[static_cast<std::size_t>(t.node)].left = l;
+    nodes[static_cast<std::size_t>(t.node)].right = l + 1;
+    tasks.push_back({l, t.begin, mid});
+    tasks.push_back({l + 1, mid, t.end});
+  }
+
+  std::size_t count = 0;
+  std::vector<int> stack;
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    const Eigen::AlignedBox3d& bf = boxes[static_cast<std::size_t>(f)];
+    const int fa = triangles(f, 0), fb = triangles(f, 1), fc = triangles(f, 2);
+    stack.assign(1, 0);
+    while (!stack.empty()) {
+      const Node& node = nodes[static_cast<std::size_t>(stack.back())];
+      stack.pop_back();
+      if (!node.box.intersects(bf)) continue;
+      if (node.left >= 0) {
+        stack.push_back(node.left);
+        stack.push_back(node.right);
+        continue;
+      }
+      for (int i = node.begin; i < node.end; ++i) {
+        const int g = order[static_cast<std::size_t>(i)];
+        if (g <= f || !boxes[static_cast<std::size_t>(g)].intersects(bf)) continue;
+        const int ga = triangles(g, 0), gb = triangles(g, 1), gc = triangles(g, 2);
+        if (ga == fa || ga == fb || ga == fc || gb == fa || gb == fb || gb == fc || gc == fa || gc == fb || gc == fc)
+          continue;
+        if (!triangles_intersect(corner(f, 0), corner(f, 1), corner(f, 2), corner(g, 0), corner(g, 1), corner(g, 2)))
+          continue;
+        ++count;
+        if (pairs) pairs->emplace_back(static_cast<int>(f), g);
+      }
+    }
+  }
+  if (pairs) std::sort(pairs->begin(), pairs->end());
+  return count;
+}
+
+}  // namespace osimskin::deform
