@@ -29,5 +29,7 @@ void add_info(CLI::App& app, GlobalOptions& g);
 void add_kinematics(CLI::App& app, GlobalOptions& g);
 void add_muscles(CLI::App& app, GlobalOptions& g);
 void add_demo(CLI::App& app, GlobalOptions& g);
+void add_ik(CLI::App& app, GlobalOptions& g);
+void add_fit(CLI::App& app, GlobalOptions& g);
 
 }  // namespace osimskin::app

@@ -41,6 +41,8 @@ int main(int argc, char** argv) {
   app::add_kinematics(app, g);
   app::add_muscles(app, g);
   app::add_demo(app, g);
+  app::add_ik(app, g);
+  app::add_fit(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,707 @@
+#include "osimskin/fit/fit.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "osimskin/body/bash_template.hpp"
+#include "osimskin/body/makehuman.hpp"
+#include "osimskin/core/atomic_file.hpp"
+#include "osimskin/core/error.hpp"
+#include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/io/geometry_lookup.hpp"
+#include "osimskin/io/mesh.hpp"
+#include "osimskin/osim/jacobian.hpp"
+#include "osimskin/osim/kinematics.hpp"
+
+namespace osimskin::fit {
+
+namespace {
+
+using nlohmann::json;
+
+std::filesystem::path makehuman_dir(const FitOptions& o) { return o.data_dir / "makehuman" / "makehuman" / "data"; }
+std::filesystem::path bash_dir(const FitOptions& o) { return o.data_dir / "bash-model" / "data" / "baselineModel"; }
+
+// ---- Pose matching: weighted least squares of point targets ----------------------------------
+
+struct PointTarget {
+  std::string name;
+  int body = 0;
+  Eigen::Vector3d in_body = Eigen::Vector3d::Zero();
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();  // ground
+  double weight = 1.0;
+};
+
+// Damped Gauss-Newton (Levenberg-Marquardt) over the free coordinates: locked coordinates held,
+// coupled ones following their couplers (folded into the Jacobian), clamped ones kept in range.
+// The fit's pose matching; the same objective as OpenSim's IK with markers at fixed targets.
+Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarget>& targets, Eigen::VectorXd q) {
+  const std::size_t dof = model.dof();
+  std::vector<int> column_of(dof, -1);
+  std::vector<int> free;
+  for (std::size_t c = 0; c < dof; ++c) {
+    const auto& coord = model.coordinates[c];
+    if (coord.locked || coord.coupler >= 0) continue;
+    column_of[c] = static_cast<int>(free.size());
+    free.push_back(static_cast<int>(c));
+  }
+  const auto n = static_cast<Eigen::Index>(free.size());
+  const auto m = static_cast<Eigen::Index>(3 * targets.size());
+  osim::JacobianWorkspace ws(model);
+  Eigen::MatrixXd jac(m, n), jb(3, n);
+  Eigen::VectorXd r(m);
+  auto clamp = [&](Eigen::VectorXd& v) {
+    for (int c : free) {
+      const auto& coord = model.coordinates[c];
+      if (coord.clamped) v[c] = std::clamp(v[c], coord.range_min, coord.range_max);
+    }
+    osim::apply_couplers(model, v);
+  };
+  auto residuals = [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+    const auto x = osim::body_transforms(model, v);
+    for (std::size_t t = 0; t < targets.size(); ++t) {
+      const auto& pt = targets[t];
+      out.segment<3>(static_cast<Eigen::Index>(3 * t)) = std::sqrt(pt.weight) * (x[pt.body].apply(pt.in_body) - pt.target);
+    }
+    return out.squaredNorm();
+  };
+  clamp(q);
+  double cost = residuals(q, r);
+  double lambda = 1e-3;
+  for (int iter = 0; iter < 200; ++iter) {
+    ws.update(q.data());
+    const auto x = ws.body_transforms();
+    for (std::size_t t = 0; t < targets.size(); ++t) {
+      const auto& pt = targets[t];
+      osim::point_jacobian(ws, pt.body, x[pt.body].apply(pt.in_body), column_of, jb);
+      jac.middleRows<3>(static_cast<Eigen::Index>(3 * t)) = std::sqrt(pt.weight) * jb;
+    }
+    const Eigen::MatrixXd jtj = jac.transpose() * jac;
+    const Eigen::VectorXd g = jac.transpose() * r;
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      Eigen::MatrixXd a = jtj;
+      a.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
+      const Eigen::VectorXd step = a.ldlt().solve(-g);
+      Eigen::VectorXd trial = q;
+      for (Eigen::Index k = 0; k < n; ++k) trial[free[k]] += step[k];
+      clamp(trial);
+      Eigen::VectorXd rt(m);
+      const double ct = residuals(trial, rt);
+      if (ct < cost) {
+        const double gain = cost - ct;
+        q = trial;
+        r = rt;
+        cost = ct;
+        lambda = std::max(lambda * 0.3, 1e-9);
+        improved = true;
+        if (gain < 1e-14 * std::max(1.0, cost)) return q;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!improved) break;
+  }
+  return q;
+}
+
+// ---- Shape fit -------------------------------------------------------------------------------
+
+// Segment-length pairs between correspondences (the same pairs as the scaling uses).
+std::vector<std::pair<int, int>> segment_pairs(const osim::Model& model, const std::vector<JointCorrespondence>& cs) {
+  std::vector<int> entry(model.bodies.size(), -1);
+  for (std::size_t i = 0; i < cs.size(); ++i) entry[cs[i].body] = static_cast<int>(i);
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<int> roots;
+  for (std::size_t i = 0; i < cs.size(); ++i) {
+    int a = -1;
+    for (int b = model.joints[model.bodies[cs[i].body].joint].parent_body; b > 0 && a < 0;
+         b = model.joints[model.bodies[b].joint].parent_body) {
+      a = entry[b];
+    }
+    if (a >= 0) {
+      pairs.emplace_back(a, static_cast<int>(i));
+    } else {
+      roots.push_back(static_cast<int>(i));
+    }
+  }
+  for (std::size_t i = 0; i < roots.size(); ++i) {
+    for (std::size_t k = i + 1; k < roots.size(); ++k) pairs.emplace_back(roots[i], roots[k]);
+  }
+  return pairs;
+}
+
+struct ShapeFitOutcome {
+  body::ShapeParameters shape;
+  double rms_before = 0.0, rms_after = 0.0;  // segment-length residual before the mass step, m
+  double mass_template = 0.0;
+  std::vector<std::string> fitted;
+};
+
+// Least squares of segment lengths over height, proportions, gender and the segment-length
+// measure targets (Gauss-Newton on the exact linearisation of the shape space, re-linearised),
+// then the weight slider so that the body's mass (volume x 1000 kg/m^3, the density of the
+// human body to within 5%) matches the model's.
+ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model& model,
+                          std::vector<JointCorrespondence>& cs) {
+  ShapeFitOutcome out;
+  const auto names = body::shape_parameter_names(assets);
+  const std::vector<std::string> chosen = {"height", "proportions", "gender", "upperleg-height", "lowerleg-height",
+                                           "upperarm-length", "lowerarm-length", "neck-height", "napetowaist-dist",
+                                           "waisttohip-dist", "shoulder-dist", "hips-circ"};
+  std::vector<int> param;
+  for (const auto& c : chosen) {
+    const auto it = std::find(names.begin(), names.end(), c);
+    if (it != names.end()) param.push_back(static_cast<int>(it - names.begin()));
+  }
+  for (int p : param) out.fitted.push_back(names[p]);
+  const Eigen::VectorXd lo = body::shape_parameter_lower_bounds(assets), hi = body::shape_parameter_upper_bounds(assets);
+  // Model segment lengths at the default pose.
+  const auto x = osim::body_transforms(model, osim::default_coordinates(model));
+  const auto pairs = segment_pairs(model, cs);
+  if (pairs.empty()) return out;
+  std::vector<double> model_len;
+  for (const auto& [a, b] : pairs) {
+    model_len.push_back((x[cs[a].body].apply(cs[a].body_point) - x[cs[b].body].apply(cs[b].body_point)).norm());
+  }
+  std::vector<std::vector<int>> joint_ids(cs.size());
+  body::ShapeParameters shape;
+  const body::BodyTemplate t0 = body::instantiate(assets, shape);
+  for (std::size_t i = 0; i < cs.size(); ++i) {
+    for (int bone : cs[i].template_bones) {
+      const int j = assets.joint_index(t0.bones[bone].name + "____head");
+      if (j >= 0) joint_ids[i].push_back(j);
+    }
+  }
+  Eigen::VectorXd p = body::shape_parameter_vector(assets, shape);
+  const Eigen::VectorXd p_default = p;
+  auto point = [&](const io::MatrixX3dR& joints, std::size_t i) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    for (int j : joint_ids[i]) s += joints.row(j).transpose();
+    return Eigen::Vector3d(s / static_cast<double>(std::max<std::size_t>(1, joint_ids[i].size())));
+  };
+  auto rms = [&](const io::MatrixX3dR& joints) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const double d = (point(joints, pairs[k].first) - point(joints, pairs[k].second)).norm() - model_len[k];
+      sum += d * d;
+    }
+    return std::sqrt(sum / static_cast<double>(pairs.size()));
+  };
+  auto true_rms = [&](const Eigen::VectorXd& params) {
+    const body::BodyTemplate t = body::instantiate(assets, body::shape_parameters_from_vector(assets, params));
+    io::MatrixX3dR joints(static_cast<Eigen::Index>(t.joints.size()), 3);
+    for (std::size_t j = 0; j < t.joints.size(); ++j) joints.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
+    return rms(joints);
+  };
+  const double regularisation = 0.02;  // m of segment length per unit of slider away from the default
+  for (int outer = 0; outer < 4; ++outer) {
+    const auto lin = body::linearize_shape(assets, body::shape_parameters_from_vector(assets, p));
+    if (outer == 0) out.rms_before = rms(lin.joints);
+    const auto np = static_cast<Eigen::Index>(param.size());
+    Eigen::MatrixXd jac(static_cast<Eigen::Index>(pairs.size()) + np, np);
+    Eigen::VectorXd res(static_cast<Eigen::Index>(pairs.size()) + np);
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const Eigen::Vector3d pa = point(lin.joints, pairs[k].first), pb = point(lin.joints, pairs[k].second);
+      const Eigen::Vector3d d = pa - pb;
+      const double len = d.norm();
+      res[static_cast<Eigen::Index>(k)] = len - model_len[k];
+      const Eigen::Vector3d u = len > 1e-12 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::Zero();
+      for (Eigen::Index c = 0; c < np; ++c) {
+        Eigen::Vector3d dd = Eigen::Vector3d::Zero();
+        for (int j : joint_ids[pairs[k].first]) dd += lin.d_joints.block<3, 1>(3 * j, param[c]);
+        dd /= static_cast<double>(std::max<std::size_t>(1, joint_ids[pairs[k].first].size()));
+        Eigen::Vector3d de = Eigen::Vector3d::Zero();
+        for (int j : joint_ids[pairs[k].second]) de += lin.d_joints.block<3, 1>(3 * j, param[c]);
+        de /= static_cast<double>(std::max<std::size_t>(1, joint_ids[pairs[k].second].size()));
+        jac(static_cast<Eigen::Index>(k), c) = u.dot(dd - de);
+      }
+    }
+    for (Eigen::Index c = 0; c < np; ++c) {
+      jac.row(static_cast<Eigen::Index>(pairs.size()) + c).setZero();
+      jac(static_cast<Eigen::Index>(pairs.size()) + c, c) = regularisation;
+      res[static_cast<Eigen::Index>(pairs.size()) + c] = regularisation * (p[param[c]] - p_default[param[c]]);
+    }
+    const Eigen::VectorXd step = jac.colPivHouseholderQr().solve(-res);
+    // Backtracking on the true residual: the shape space is only piecewise linear (kinks at
+    // the sliders' mid points), so a full step can cross a kink and overshoot.
+    const double current = true_rms(p);
+    bool improved = false;
+    for (double alpha = 1.0; alpha > 0.05 && !improved; alpha *= 0.5) {
+      Eigen::VectorXd trial = p;
+      for (Eigen::Index c = 0; c < np; ++c) trial[param[c]] = std::clamp(p[param[c]] + alpha * step[c], lo[param[c]], hi[param[c]]);
+      if (true_rms(trial) < current) {
+        p = trial;
+        improved = true;
+      }
+    }
+    if (!improved) break;
+  }
+  out.rms_after = true_rms(p);
+  shape = body::shape_parameters_from_vector(assets, p);
+  // Mass: the weight slider, by secant on volume.
+  const double mass = model.total_mass();
+  constexpr double density = 1000.0;
+  auto mass_at = [&](double w) {
+    body::ShapeParameters s = shape;
+    s.weight = w;
+    return body::mesh_volume(body::instantiate(assets, s)) * density;
+  };
+  if (mass > 20.0 && mass < 250.0) {
+    double w0 = 0.3, w1 = 0.7;
+    double m0 = mass_at(w0) - mass, m1 = mass_at(w1) - mass;
+    for (int k = 0; k < 6 && std::abs(m1) > 0.2 && std::abs(m1 - m0) > 1e-9; ++k) {
+      const double w2 = std::clamp(w1 - m1 * (w1 - w0) / (m1 - m0), 0.0, 1.0);
+      w0 = w1;
+      m0 = m1;
+      w1 = w2;
+      m1 = mass_at(w1) - mass;
+      if (w1 <= 0.0 || w1 >= 1.0) break;
+    }
+    shape.weight = w1;
+    out.fitted.push_back("weight");
+  }
+  out.shape = shape;
+  return out;
+}
+
+json shape_json(const body::ShapeParameters& s) {
+  json j{{"gender", s.gender}, {"age", s.age}, {"muscle", s.muscle}, {"weight", s.weight}, {"height", s.height},
+         {"proportions", s.proportions}, {"african", s.african}, {"asian", s.asian}, {"caucasian", s.caucasian}};
+  json m = json::object();
+  for (const auto& [k, v] : s.measures) m[k] = v;
+  j["measures"] = m;
+  return j;
+}
+
+// The height of the model's skeleton: the vertical extent of its bone meshes at q.
+std::optional<double> skeleton_height(const osim::Model& model, const Eigen::VectorXd& q, const std::filesystem::path& data_dir) {
+  const auto x = osim::body_transforms(model, q);
+  double lo = 1e300, hi = -1e300;
+  bool any = false;
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    for (const auto& g : model.bodies[b].geometry) {
+      const auto file = io::find_geometry_file(g.mesh_file, model.file.parent_path(), {}, data_dir);
+      if (!file) continue;
+      try {
+        const auto mesh = io::read_mesh(*file);
+        for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
+          const Eigen::Vector3d local = mesh.vertices.row(v).transpose().cwiseProduct(g.scale_factors);
+          const double y = x[b].apply(g.offset.apply(local)).y();
+          lo = std::min(lo, y);
+          hi = std::max(hi, y);
+          any = true;
+        }
+      } catch (const InputError&) {
+        // A broken bone mesh does not stop the fit; it is missing from this measure.
+      }
+    }
+  }
+  if (!any) return std::nullopt;
+  return hi - lo;
+}
+
+// Rigid alignment of the template onto the model's default pose (Kabsch over the joint
+// correspondences), so that pose matching starts close and works for models with a fixed root.
+RigidTransform align_template(const osim::Model& model, const std::vector<JointCorrespondence>& cs) {
+  const auto x = osim::body_transforms(model, osim::default_coordinates(model));
+  const std::size_t n = cs.size();
+  if (n < 3) return {};
+  Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> a(n), b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = cs[i].template_point;
+    b[i] = x[cs[i].body].apply(cs[i].body_point);
+    ca += a[i];
+    cb += b[i];
+  }
+  ca /= static_cast<double>(n);
+  cb /= static_cast<double>(n);
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) h += (a[i] - ca) * (b[i] - cb).transpose();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  RigidTransform t;
+  t.rotation = svd.matrixV() * d * svd.matrixU().transpose();
+  // Keep the template upright: only the rotation about the vertical survives (arms and legs
+  // of the A-pose would otherwise tilt it). The line through the hips, where both exist, fixes
+  // that rotation better than all the joints together.
+  const Eigen::Vector3d fwd = t.rotation.col(0);
+  double yaw = std::atan2(-fwd.z(), fwd.x());
+  int hip_r = -1, hip_l = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (cs[i].name == "hip_r") hip_r = static_cast<int>(i);
+    if (cs[i].name == "hip_l") hip_l = static_cast<int>(i);
+  }
+  if (hip_r >= 0 && hip_l >= 0) {
+    const Eigen::Vector3d lt = a[hip_r] - a[hip_l], lm = b[hip_r] - b[hip_l];
+    yaw = std::atan2(lt.x(), lt.z()) - std::atan2(lm.x(), lm.z());
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    t.rotation = r;
+    t.translation = 0.5 * (b[hip_r] + b[hip_l]) - r * (0.5 * (a[hip_r] + a[hip_l]));
+    return t;
+  }
+  t.rotation = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  t.translation = cb - t.rotation * ca;
+  return t;
+}
+
+void transform_template(body::BodyTemplate& t, const RigidTransform& x) {
+  for (Eigen::Index v = 0; v < t.vertices.rows(); ++v) t.vertices.row(v) = x.apply(t.vertices.row(v).transpose()).transpose();
+  for (auto& b : t.bones) {
+    b.head = x.apply(b.head);
+    b.tail = x.apply(b.tail);
+    if (b.roll_reference.allFinite()) b.roll_reference = x.apply(b.roll_reference);
+  }
+  for (auto& [n, p] : t.joints) p = x.apply(p);
+  for (auto& [n, p] : t.markers) p = x.apply(p);
+}
+
+// Re-poses the limb segments of the template that pose matching could not reach (a planar
+// model's legs cannot spread as the template's do; arms that a model lacks the freedom for):
+// each segment whose distal joint misses the model's by more than 1 cm is turned about its
+// proximal joint onto the model's segment direction, carrying everything below it. Returns
+// whether anything moved.
+bool repose_unreachable_segments(body::BodyTemplate& tmpl, const BodyMap& map, std::vector<JointCorrespondence>& cs,
+                                 const osim::Model& model, const Eigen::VectorXd& q, const MatrixX4iR& wb,
+                                 const MatrixX4fR& wv) {
+  const std::size_t nb = model.bodies.size();
+  const auto x = osim::body_transforms(model, q);
+  const auto pairs = segment_pairs(model, cs);
+  std::vector<int> depth(nb, 0), children(nb, 0);
+  for (const auto& j : model.joints) depth[j.child_body] = depth[j.parent_body] + 1;
+  auto in_subtree = [&](int b, int root) {
+    for (; b > 0; b = model.joints[model.bodies[b].joint].parent_body) {
+      if (b == root) return true;
+    }
+    return false;
+  };
+  // Segments down a limb (not the root's pairs), and only single chains: one segment leaving
+  // the body, so that turning it moves nothing else.
+  std::vector<std::pair<int, int>> limb;
+  for (const auto& [a, c] : pairs) {
+    if (cs[c].body != cs[a].body && in_subtree(cs[c].body, cs[a].body)) {
+      limb.emplace_back(a, c);
+      ++children[cs[a].body];
+    }
+  }
+  std::erase_if(limb, [&](const auto& l) { return children[cs[l.first].body] != 1; });
+  std::sort(limb.begin(), limb.end(), [&](const auto& l, const auto& r) { return depth[cs[l.first].body] < depth[cs[r.first].body]; });
+  std::vector<RigidTransform> t(nb);
+  bool moved = false;
+  for (const auto& [a, c] : limb) {
+    const int ba = cs[a].body;
+    const Eigen::Vector3d pa = t[ba].apply(cs[a].template_point), pc = t[ba].apply(cs[c].template_point);
+    const Eigen::Vector3d ma = x[ba].apply(cs[a].body_point), mc = x[cs[c].body].apply(cs[c].body_point);
+    if ((pc - mc).norm() < 0.01 || (pc - pa).norm() < 1e-6 || (mc - ma).norm() < 1e-6) continue;
+    RigidTransform turn;
+    turn.rotation = Eigen::Quaterniond::FromTwoVectors(pc - pa, mc - ma).toRotationMatrix();
+    turn.translation = pa - turn.rotation * pa;
+    for (std::size_t b = 1; b < nb; ++b) {
+      if (in_subtree(static_cast<int>(b), ba)) t[b] = turn * t[b];
+    }
+    moved = true;
+  }
+  if (!moved) return false;
+  apply_body_maps(tmpl, map, [&t](int b, const Eigen::Vector3d& p) { return t[b].apply(p); }, wb, wv);
+  update_template_points(cs, tmpl);
+  return true;
+}
+
+// Steps 4-5 for a template of a given shape: alignment, per-segment scaling, pose matching and
+// the report. `result` comes with the body map and correspondences set.
+void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTemplate tmpl, const json& shape_report,
+              FitResult& result, std::chrono::steady_clock::time_point t_start) {
+  json report;
+  update_template_points(result.correspondences, tmpl);
+  // Put the template where the model stands, upright.
+  transform_template(tmpl, align_template(model, result.correspondences));
+  update_template_points(result.correspondences, tmpl);
+
+  // 4. Per-segment scaling, eq. 1.
+  MatrixX4iR wb;
+  MatrixX4fR wv;
+  merge_weights_per_body(tmpl, result.map, wb, wv);
+  const Eigen::VectorXd q_default = osim::default_coordinates(model);
+  result.scaling = compute_segment_scaling(model, result.correspondences, q_default);
+  apply_segment_scaling(tmpl, result.map, result.scaling, wb, wv);
+  update_template_points(result.correspondences, tmpl);
+
+  // 5. Pose matching: joint centres first, then with the markers carried onto the skin.
+  std::vector<PointTarget> targets;
+  for (const auto& c : result.correspondences) {
+    // Lumbar, neck and toe joints are placed differently in every model and template: they
+    // steer the pose only lightly.
+    const bool soft = c.name.rfind("lumbar", 0) == 0 || c.name.rfind("neck", 0) == 0 || c.name.rfind("mtp", 0) == 0;
+    targets.push_back({c.name, c.body, c.body_point, c.template_point, options.joint_weight * (soft ? 0.1 : 1.0)});
+  }
+  Eigen::VectorXd q1 = solve_pose(model, targets, q_default);
+  bool reposed = false;
+  for (int round = 0; round < 3; ++round) {
+    if (!repose_unreachable_segments(tmpl, result.map, result.correspondences, model, q1, wb, wv)) break;
+    reposed = true;
+    for (std::size_t i = 0; i < targets.size(); ++i) targets[i].target = result.correspondences[i].template_point;
+    q1 = solve_pose(model, targets, q1);
+  }
+  // The markers are carried onto the skin at their closest points, and the pose is solved
+  // again; repeated, this is an iterative-closest-point fit of the markers to the skin, which
+  // also orients what the joints leave free (a trunk with only a lumbar joint).
+  const std::size_t joint_targets = targets.size();
+  for (const auto& mk : model.markers) {
+    targets.push_back({mk.name, mk.body, mk.location, Eigen::Vector3d::Zero(), options.marker_weight});
+    result.virtual_markers.emplace_back(mk.name, Eigen::Vector3d::Zero());
+  }
+  Eigen::VectorXd q0 = q1;
+  for (int round = 0; round < (model.markers.empty() ? 0 : 6); ++round) {
+    const auto x = osim::body_transforms(model, q0);
+    double moved = 0.0;
+    for (std::size_t i = 0; i < model.markers.size(); ++i) {
+      const auto& mk = model.markers[i];
+      const Eigen::Vector3d p = closest_surface_point(tmpl.vertices, tmpl.triangles, x[mk.body].apply(mk.location)).point;
+      moved = std::max(moved, (p - result.virtual_markers[i].second).norm());
+      result.virtual_markers[i].second = p;
+      targets[joint_targets + i].target = p;
+    }
+    q0 = solve_pose(model, targets, q0);
+    if (moved < 1e-4) break;
+  }
+  const auto x0 = osim::body_transforms(model, q0);
+
+  // The fitted body.
+  FittedBody& fb = result.body;
+  fb.template_name = tmpl.name;
+  fb.model_name = model.name;
+  for (const auto& b : model.bodies) fb.body_names.push_back(b.name);
+  fb.rest_vertices = tmpl.vertices;
+  fb.triangles = tmpl.triangles;
+  fb.weight_bodies = wb;
+  fb.weight_values = wv;
+  fb.q0 = q0;
+  fb.bind = x0;
+
+  // Report.
+  json markers = json::array();
+  double sum2 = 0.0, max_err = 0.0, dmin = 1e300, dmax = -1e300;
+  for (std::size_t i = 0; i < model.markers.size(); ++i) {
+    const auto& mk = model.markers[i];
+    const Eigen::Vector3d p = x0[mk.body].apply(mk.location);
+    const double err = (p - result.virtual_markers[i].second).norm();
+    const double sd = signed_distance(tmpl.vertices, tmpl.triangles, p);
+    sum2 += err * err;
+    max_err = std::max(max_err, err);
+    dmin = std::min(dmin, sd);
+    dmax = std::max(dmax, sd);
+    markers.push_back({{"name", mk.name}, {"error_m", err}, {"skin_distance_m", sd}});
+  }
+  const std::size_t nm = model.markers.size();
+  json joints = json::array();
+  for (const auto& c : result.correspondences) {
+    const Eigen::Vector3d mp = x0[c.body].apply(c.body_point);
+    joints.push_back({{"name", c.name}, {"joint", model.joints[c.joint].name}, {"distance_m", (mp - c.template_point).norm()},
+                      {"model_m", json::array({mp.x(), mp.y(), mp.z()})},
+                      {"template_m", json::array({c.template_point.x(), c.template_point.y(), c.template_point.z()})}});
+  }
+  json scales = json::object();
+  for (std::size_t b = 1; b < model.bodies.size(); ++b) scales[model.bodies[b].name] = result.scaling.scale[b];
+  json scales_xyz = json::object();
+  for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+    const Eigen::Vector3d& s3 = result.scaling.scale3[b];
+    if (s3.x() != s3.z()) scales_xyz[model.bodies[b].name] = json::array({s3.x(), s3.y(), s3.z()});
+  }
+  json body_map = json::object();
+  for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+    json bones = json::array();
+    for (int i : result.map.bones_of_body[b]) bones.push_back(tmpl.bones[i].name);
+    body_map[model.bodies[b].name] = {{"role", role_name(result.map.roles[b].role)}, {"found_by", result.map.roles[b].reason},
+                                      {"bones", bones}};
+  }
+  const auto box = body::bounds(tmpl);
+  const auto skel = skeleton_height(model, q0, options.data_dir);
+  report["template"] = tmpl.name;
+  report["reposed_segments"] = reposed;
+  report["model"] = model.name;
+  report["markers"] = {{"count", nm},
+                       {"rmse_m", nm ? std::sqrt(sum2 / static_cast<double>(nm)) : 0.0},
+                       {"max_m", max_err},
+                       {"skin_distance_min_m", nm ? dmin : 0.0},
+                       {"skin_distance_max_m", nm ? dmax : 0.0},
+                       {"per_marker", markers}};
+  report["joint_centers"] = joints;
+  report["height_m"] = box.sizes().y();
+  report["skeleton_height_m"] = skel ? json(*skel) : json(nullptr);
+  report["shape"] = shape_report;
+  report["scales"] = scales;
+  report["scales_xyz"] = scales_xyz;  // bodies scaled apart in width (the root)
+  report["body_map"] = body_map;
+  report["body_map_notes"] = result.map.notes;
+  report["template_mass_kg"] = body::mesh_volume(tmpl) * 1000.0;
+  report["model_mass_kg"] = model.total_mass();
+  json q0j = json::object();
+  for (std::size_t c = 0; c < model.dof(); ++c) q0j[model.coordinates[c].name] = q0[static_cast<Eigen::Index>(c)];
+  report["q0"] = q0j;
+  report["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  result.report = report;
+  result.fitted_template = std::move(tmpl);
+}
+
+}  // namespace
+
+body::BodyTemplate load_template(const FitOptions& options) {
+  if (options.template_name == "makehuman") {
+    const auto cache = options.cache_dir.empty() ? body::default_cache_dir() : options.cache_dir;
+    return body::instantiate(body::load_makehuman_cached(makehuman_dir(options), cache), body::ShapeParameters{});
+  }
+  if (options.template_name == "bash") return body::load_bash_template(bash_dir(options));
+  throw InputError("", "", "unknown template \"" + options.template_name + "\" (expected makehuman or bash)");
+}
+
+FitResult fit_body(const osim::Model& model, const FitOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
+  FitResult result;
+  std::optional<body::MakeHumanAssets> assets;
+  body::BodyTemplate tmpl;
+  if (options.template_name == "makehuman") {
+    const auto cache = options.cache_dir.empty() ? body::default_cache_dir() : options.cache_dir;
+    assets = body::load_makehuman_cached(makehuman_dir(options), cache);
+    tmpl = body::instantiate(*assets, body::ShapeParameters{});
+  } else {
+    tmpl = load_template(options);
+  }
+  // 1-2. Mapping and correspondences.
+  result.map = map_bodies(model, tmpl);
+  if (options.body_map_file) apply_body_map_overrides(result.map, model, tmpl, *options.body_map_file);
+  result.correspondences = find_joint_correspondences(model, result.map, tmpl);
+  if (result.correspondences.size() < 3) {
+    throw InputError(model.file.string(), "", fmt::format("only {} joint correspondences between the model and the {} template "
+                                                          "(hip, knee, ankle, lumbar, shoulder...): cannot fit",
+                                                          result.correspondences.size(), tmpl.name));
+  }
+  // 3. Shape.
+  json shape_report = json::object();
+  if (assets && options.fit_shape) {
+    const ShapeFitOutcome s = fit_shape(*assets, model, result.correspondences);
+    tmpl = body::instantiate(*assets, s.shape);
+    shape_report = {{"parameters", shape_json(s.shape)}, {"fitted", s.fitted},
+                    {"segment_length_rms_before_m", s.rms_before}, {"segment_length_rms_after_m", s.rms_after}};
+  } else if (assets) {
+    shape_report = {{"parameters", shape_json(body::ShapeParameters{})}, {"fitted", json::array()}};
+  }
+  pose_fit(model, options, tmpl, shape_report, result, t_start);
+  result.report["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return result;
+}
+
+// ---- Fit files ---------------------------------------------------------------------------------
+
+namespace {
+constexpr char kFitMagic[8] = {'O', 'S', 'K', 'F', 'I', 'T', '0', '1'};
+
+template <typename Matrix>
+void write_matrix(std::ostream& out, const Matrix& m) {
+  out.write(reinterpret_cast<const char*>(m.data()), static_cast<std::streamsize>(sizeof(typename Matrix::Scalar) * m.size()));
+}
+
+template <typename Matrix>
+void read_matrix(std::istream& in, Matrix& m, Eigen::Index rows, const std::filesystem::path& file) {
+  m.resize(rows, Matrix::ColsAtCompileTime);
+  in.read(reinterpret_cast<char*>(m.data()), static_cast<std::streamsize>(sizeof(typename Matrix::Scalar) * m.size()));
+  if (!in) throw InputError(file.string(), "", "fit file is truncated (expected its arrays after the header)");
+}
+}  // namespace
+
+void write_fit(const std::filesystem::path& file, const FittedBody& body, const nlohmann::json& report) {
+  json header;
+  header["template"] = body.template_name;
+  header["model"] = body.model_name;
+  header["bodies"] = body.body_names;
+  header["vertices"] = body.vertex_count();
+  header["triangles"] = body.triangle_count();
+  header["q0"] = std::vector<double>(body.q0.data(), body.q0.data() + body.q0.size());
+  json bind = json::array();
+  for (const auto& x : body.bind) {
+    bind.push_back(std::vector<double>{x.rotation(0, 0), x.rotation(0, 1), x.rotation(0, 2), x.rotation(1, 0), x.rotation(1, 1),
+                                       x.rotation(1, 2), x.rotation(2, 0), x.rotation(2, 1), x.rotation(2, 2),
+                                       x.translation.x(), x.translation.y(), x.translation.z()});
+  }
+  header["bind"] = bind;
+  header["report"] = report;
+  const std::string text = header.dump();
+  write_file_atomically(file, [&](std::ostream& out) {
+    out.write(kFitMagic, sizeof kFitMagic);
+    const std::uint64_t n = text.size();
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(text.data(), static_cast<std::streamsize>(n));
+    write_matrix(out, body.rest_vertices);
+    write_matrix(out, body.triangles);
+    write_matrix(out, body.weight_bodies);
+    write_matrix(out, body.weight_values);
+  });
+}
+
+FittedBody read_fit(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "", "cannot open the fit file");
+  char magic[8];
+  in.read(magic, sizeof magic);
+  if (!in || std::memcmp(magic, kFitMagic, sizeof magic) != 0) {
+    throw InputError(file.string(), "", "not an osimskin fit file (written by `osimskin fit -o FILE`)");
+  }
+  std::uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!in || n > (1u << 28)) throw InputError(file.string(), "", "fit file header is corrupt");
+  std::string text(n, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(n));
+  if (!in) throw InputError(file.string(), "", "fit file is truncated (in its header)");
+  FittedBody body;
+  try {
+    const json h = json::parse(text);
+    body.template_name = h.at("template");
+    body.model_name = h.at("model");
+    body.body_names = h.at("bodies").get<std::vector<std::string>>();
+    const auto q0 = h.at("q0").get<std::vector<double>>();
+    body.q0 = Eigen::Map<const Eigen::VectorXd>(q0.data(), static_cast<Eigen::Index>(q0.size()));
+    for (const auto& b : h.at("bind")) {
+      const auto v = b.get<std::vector<double>>();
+      if (v.size() != 12) throw InputError(file.string(), "", "fit file: a bind transform needs 12 numbers");
+      RigidTransform x;
+      x.rotation << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
+      x.translation = Eigen::Vector3d(v[9], v[10], v[11]);
+      body.bind.push_back(x);
+    }
+    const auto nv = h.at("vertices").get<Eigen::Index>(), nt = h.at("triangles").get<Eigen::Index>();
+    if (nv < 0 || nt < 0 || nv > 10'000'000 || nt > 20'000'000) throw InputError(file.string(), "", "fit file: implausible sizes");
+    read_matrix(in, body.rest_vertices, nv, file);
+    read_matrix(in, body.triangles, nt, file);
+    read_matrix(in, body.weight_bodies, nv, file);
+    read_matrix(in, body.weight_values, nv, file);
+  } catch (const json::exception& e) {
+    throw InputError(file.string(), "", std::string("fit file header is not what osimskin writes: ") + e.what());
+  }
+  if (body.triangles.size() > 0 && (body.triangles.minCoeff() < 0 || body.triangles.maxCoeff() >= body.rest_vertices.rows())) {
+    throw InputError(file.string(), "", "fit file: triangle indices out of range");
+  }
+  if (body.weight_bodies.size() > 0 && body.weight_bodies.maxCoeff() >= static_cast<int>(body.body_names.size())) {
+    throw InputError(file.string(), "", "fit file: weight body indices out of range");
+  }
+  if (body.bind.size() != body.body_names.size()) throw InputError(file.string(), "", "fit file: one bind transform per body expected");
+  return body;
+}
+
+void check_fit_matches_model(const FittedBody& body, const osim::Model& model, const std::filesystem::path& file) {
+  bool same = body.body_names.size() == model.bodies.size() && static_cast<std::size_t>(body.q0.size()) == model.dof();
+  for (std::size_t b = 0; same && b < model.bodies.size(); ++b) same = body.body_names[b] == model.bodies[b].name;
+  if (!same) {
+    throw InputError(file.string(), "", "this fit was made for model \"" + body.model_name + "\", whose bodies differ from \"" +
+                                            model.name + "\"'s: run `osimskin fit` on this model");
+  }
+}
+
+}  // namespace osimskin::fit

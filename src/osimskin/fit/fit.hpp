@@ -1,0 +1,61 @@
+// Fitting a body template to an OpenSim model with no hand work (steps 1-3 of PIPELINE.md):
+//  1. map the model's bodies to the template's bones (body_map.hpp);
+//  2. find joint-centre correspondences (correspondences.hpp);
+//  3. fit the template's shape targets so that its segment lengths match the model's, and its
+//     mass the model's total mass (MakeHuman only; --no-shape turns it off);
+//  4. scale each segment uniformly, not inherited down the hierarchy (eq. 1, segment_scaling.hpp);
+//  5. align the model to the template by inverse kinematics on the joint centres, carry the
+//     model's markers onto the skin (closest surface point), and solve the IK again with joint
+//     centres and markers: q0, the coordinates in which the model takes the template's rest
+//     pose, and X_GB(q0), the bind transforms.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "osimskin/body/template.hpp"
+#include "osimskin/fit/body_map.hpp"
+#include "osimskin/fit/correspondences.hpp"
+#include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/fit/segment_scaling.hpp"
+#include "osimskin/osim/model.hpp"
+
+namespace osimskin::fit {
+
+struct FitOptions {
+  std::string template_name = "makehuman";  // or "bash"
+  bool fit_shape = true;
+  std::optional<std::filesystem::path> body_map_file;
+  std::filesystem::path data_dir;   // the shared data folder (templates live there)
+  std::filesystem::path cache_dir;  // compiled template cache (empty: the default)
+  double joint_weight = 10.0;       // IK weight of a joint-centre correspondence
+  double marker_weight = 1.0;       // IK weight of a marker
+};
+
+struct FitResult {
+  FittedBody body;
+  body::BodyTemplate fitted_template;  // the shaped and scaled template in the rest pose
+  BodyMap map;
+  std::vector<JointCorrespondence> correspondences;
+  SegmentScaling scaling;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> virtual_markers;  // on the skin
+  nlohmann::json report;
+};
+
+// Loads the template named by options.template_name from options.data_dir (InputError naming
+// what is missing) at the default shape.
+body::BodyTemplate load_template(const FitOptions& options);
+
+FitResult fit_body(const osim::Model& model, const FitOptions& options);
+
+// Fit files: the FittedBody in a compact binary form (magic, version, a JSON header with the
+// names, then raw arrays), written atomically. read_fit checks the file against the model it is
+// used with (same bodies) and refuses a stale or corrupt file with InputError.
+void write_fit(const std::filesystem::path& file, const FittedBody& body, const nlohmann::json& report);
+FittedBody read_fit(const std::filesystem::path& file);
+void check_fit_matches_model(const FittedBody& body, const osim::Model& model, const std::filesystem::path& file);
+
+}  // namespace osimskin::fit
