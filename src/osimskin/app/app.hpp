@@ -31,5 +31,6 @@ void add_muscles(CLI::App& app, GlobalOptions& g);
 void add_demo(CLI::App& app, GlobalOptions& g);
 void add_ik(CLI::App& app, GlobalOptions& g);
 void add_fit(CLI::App& app, GlobalOptions& g);
+void add_export(CLI::App& app, GlobalOptions& g);
 
 }  // namespace osimskin::app

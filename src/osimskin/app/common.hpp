@@ -17,3 +17,17 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
                          const GlobalOptions& g);
 
 }  // namespace osimskin::app
+
+#include "osimskin/fit/fitted_body.hpp"
+
+namespace osimskin::app {
+
+// The fitted body for `model`: read from `fit_file` when given (checked against the model),
+// else fitted now with the named template and cached (in the template cache folder, keyed by
+// the model file's contents, the scale set and the template) for the next command on the same
+// model.
+fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::path& model_file,
+                            const std::filesystem::path& scale_set, const std::filesystem::path& fit_file,
+                            const std::string& template_name, const GlobalOptions& g);
+
+}  // namespace osimskin::app

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   app::add_demo(app, g);
   app::add_ik(app, g);
   app::add_fit(app, g);
+  app::add_export(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
