@@ -82,3 +82,29 @@ TEST(CliFit, BadInputIsRefusedWithExitTwo) {
 
 }  // namespace
 }  // namespace osimskin
+
+namespace osimskin {
+namespace {
+
+TEST(CliQuality, ReportsEveryMeasureForEveryMethod) {
+  const auto dir = test::scratch_dir("cli-quality");
+  ASSERT_EQ(test::run_cli("-q fit '" + test::data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code, 0);
+  const auto r = test::run_cli("--json quality '" + test::data(kModel).string() + "' '" + test::data(kMotion).string() + "' --fit '" +
+                               (dir / "body.fit").string() + "' --every 300 -o '" + (dir / "q.json").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"volume_change_max", "bone_containment_min", "self_intersections_max", "foot_sole_error_max_m"}) {
+    EXPECT_TRUE(j[key].is_number()) << key;
+  }
+  EXPECT_EQ(j["per_frame"].size(), 5u);  // frames 0, 300, ..., 1200
+  for (const char* method : {"lbs", "dqs", "scape"}) {
+    const auto& s = j["summary"][method];
+    EXPECT_LT(s["volume_change_max"].get<double>(), 0.05) << method;
+    EXPECT_GT(s["bone_containment_min"].get<double>(), 0.5) << method;  // the femurs and pelvis at least
+  }
+  // LBS is its own reference for the sole height.
+  EXPECT_EQ(j["summary"]["lbs"]["foot_sole_error_max_m"].get<double>(), 0.0);
+}
+
+}  // namespace
+}  // namespace osimskin

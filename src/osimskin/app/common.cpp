@@ -59,7 +59,8 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
     return body;
   }
   // The cache key: what the fit depends on (the fit's own version is in the file's magic).
-  std::string key = file_contents(model_file) + '\0' + template_name + '\0';
+  // The fit's code changes what a fit is: the build's version and date are part of the key.
+  std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " __DATE__ " " __TIME__ + '\0';
   if (!scale_set.empty()) key += file_contents(scale_set);
   const auto cache = body::default_cache_dir() / "fits" /
                      fmt::format("{}-{:016x}.fit", model_file.stem().string(), std::hash<std::string>{}(key));
