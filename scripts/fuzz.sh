@@ -21,11 +21,11 @@ for t in $targets; do
   rm -rf "$seeds"; mkdir -p "$seeds"
   [ -d "fuzz/corpus/$name" ] && cp fuzz/corpus/"$name"/* "$seeds"/ 2>/dev/null || true
   case $name in
-    osim) find "$data" -name '*.osim' -size -200k | head -n 4 | while read -r f; do cp "$f" "$seeds/"; done ;;
-    storage) find "$data" \( -name '*.mot' -o -name '*.sto' \) -size -60k | head -n 6 | while read -r f; do cp "$f" "$seeds/"; done ;;
-    trc) find "$data" -name '*.trc' -size -200k | head -n 3 | while read -r f; do cp "$f" "$seeds/"; done ;;
-    vtp) find "$data" -name '*.vtp' -size -30k | head -n 6 | while read -r f; do cp "$f" "$seeds/"; done ;;
-    obj) find "$data" -name 'markers.obj' | head -n 1 | while read -r f; do cp "$f" "$seeds/"; done ;;
+    osim) find "$data" -name '*.osim' -size -200k | head -n 4 | while read -r f; do cp "$f" "$seeds/"; done || true ;;
+    storage) find "$data" \( -name '*.mot' -o -name '*.sto' \) -size -60k | head -n 6 | while read -r f; do cp "$f" "$seeds/"; done || true ;;
+    trc) find "$data" -name '*.trc' -size -200k | head -n 3 | while read -r f; do cp "$f" "$seeds/"; done || true ;;
+    vtp) find "$data" -name '*.vtp' -size -30k | head -n 6 | while read -r f; do cp "$f" "$seeds/"; done || true ;;
+    obj) find "$data" -name 'markers.obj' | head -n 1 | while read -r f; do cp "$f" "$seeds/"; done || true ;;
   esac
   echo "fuzz: $t for ${seconds}s"
   if ! (cd build-fuzz/crashes && ../fuzz/"$t" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
