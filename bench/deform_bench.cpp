@@ -17,6 +17,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "../tests/test_data.hpp"
+
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
@@ -35,10 +37,7 @@ namespace fs = std::filesystem;
 using namespace osimskin;
 using namespace osimskin::deform;
 
-fs::path data(const std::string& relative) {
-  if (const char* env = std::getenv("OSIMSKIN_DATA"); env && *env) return fs::path(env) / relative;
-  return fs::path(OSIMSKIN_SOURCE_DIR).parent_path() / "shared" / "data" / relative;
-}
+using osimskin::test::data;  // $OSIMSKIN_DATA or ../shared/data
 
 constexpr int kFrames = 64;
 

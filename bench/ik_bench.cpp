@@ -8,6 +8,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "../tests/test_data.hpp"
+
 #include "osimskin/io/trc.hpp"
 #include "osimskin/osim/ik.hpp"
 #include "osimskin/osim/jacobian.hpp"
@@ -18,10 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace osimskin;
 
-fs::path data(const std::string& relative) {
-  if (const char* env = std::getenv("OSIMSKIN_DATA"); env && *env) return fs::path(env) / relative;
-  return fs::path(OSIMSKIN_SOURCE_DIR).parent_path() / "shared" / "data" / relative;
-}
+using osimskin::test::data;  // $OSIMSKIN_DATA or ../shared/data
 
 struct IKCase {
   osim::IKSetup setup;

@@ -5,6 +5,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "../tests/test_data.hpp"
+
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
@@ -14,10 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace osimskin;
 
-fs::path data(const std::string& relative) {
-  if (const char* env = std::getenv("OSIMSKIN_DATA"); env && *env) return fs::path(env) / relative;
-  return fs::path(OSIMSKIN_SOURCE_DIR).parent_path() / "shared" / "data" / relative;
-}
+using osimskin::test::data;  // $OSIMSKIN_DATA or ../shared/data
 
 struct Case {
   osim::Model model;

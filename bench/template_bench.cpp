@@ -8,6 +8,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "../tests/test_data.hpp"
+
 #include "osimskin/body/bash_template.hpp"
 #include "osimskin/body/makehuman.hpp"
 
@@ -16,10 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace osimskin;
 
-fs::path data(const std::string& relative) {
-  if (const char* env = std::getenv("OSIMSKIN_DATA"); env && *env) return fs::path(env) / relative;
-  return fs::path(OSIMSKIN_SOURCE_DIR).parent_path() / "shared" / "data" / relative;
-}
+using osimskin::test::data;  // $OSIMSKIN_DATA or ../shared/data
 
 fs::path makehuman_dir() { return data("makehuman/makehuman/data"); }
 

@@ -13,7 +13,6 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-namespace {
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -24,7 +23,31 @@ bool iequals(std::string_view a, std::string_view b) {
   }
   return true;
 }
-}  // namespace
+
+LineCursor::LineCursor(std::string_view text) : text_(text) {
+  if (text_.substr(0, 3) == "\xEF\xBB\xBF") text_.remove_prefix(3);  // UTF-8 byte-order mark
+}
+
+bool LineCursor::next(std::string_view& line) {
+  if (offset_ >= text_.size()) return false;
+  const std::size_t end = text_.find_first_of("\r\n", offset_);
+  if (end == std::string_view::npos) {
+    line = text_.substr(offset_);
+    offset_ = text_.size();
+  } else {
+    line = text_.substr(offset_, end - offset_);
+    offset_ = end + ((text_[end] == '\r' && end + 1 < text_.size() && text_[end + 1] == '\n') ? 2 : 1);
+  }
+  ++number_;
+  return true;
+}
+
+bool LineCursor::next_nonblank(std::string_view& line) {
+  while (next(line)) {
+    if (!trim(line).empty()) return true;
+  }
+  return false;
+}
 
 std::optional<double> parse_double(std::string_view token) {
   token = trim(token);

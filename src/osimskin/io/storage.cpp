@@ -25,46 +25,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Hands out the lines of a text one at a time, without their terminators. A line ends at
-// LF, CRLF or a lone CR (files saved by old Mac tools), so the numbering matches an editor's.
-class LineCursor {
- public:
-  explicit LineCursor(std::string_view text) : text_(text) {
-    if (text_.substr(0, 3) == "\xEF\xBB\xBF") text_.remove_prefix(3);  // UTF-8 byte-order mark
-  }
 
-  bool next(std::string_view& line) {
-    if (offset_ >= text_.size()) return false;
-    const std::size_t end = text_.find_first_of("\r\n", offset_);
-    if (end == std::string_view::npos) {
-      line = text_.substr(offset_);
-      offset_ = text_.size();
-    } else {
-      line = text_.substr(offset_, end - offset_);
-      offset_ = end + ((text_[end] == '\r' && end + 1 < text_.size() && text_[end + 1] == '\n') ? 2 : 1);
-    }
-    ++number_;
-    return true;
-  }
-
-  // 1-based number of the line last returned (0 before the first).
-  std::size_t number() const { return number_; }
-  std::string_view rest() const { return text_.substr(offset_); }
-
- private:
-  std::string_view text_;
-  std::size_t offset_ = 0;
-  std::size_t number_ = 0;
-};
-
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const auto lower = [](char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; };
-    if (lower(a[i]) != lower(b[i])) return false;
-  }
-  return true;
-}
 
 bool is_blank(char c) { return c == ' ' || c == '\t'; }
 

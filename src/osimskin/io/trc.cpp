@@ -22,54 +22,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Lines without their terminators; a line ends at LF, CRLF or a lone CR. Copyable, so a
-// caller can look ahead and step back.
-class LineCursor {
- public:
-  explicit LineCursor(std::string_view text) : text_(text) {
-    if (text_.substr(0, 3) == "\xEF\xBB\xBF") text_.remove_prefix(3);  // UTF-8 byte-order mark
-  }
-
-  bool next(std::string_view& line) {
-    if (offset_ >= text_.size()) return false;
-    const std::size_t end = text_.find_first_of("\r\n", offset_);
-    if (end == std::string_view::npos) {
-      line = text_.substr(offset_);
-      offset_ = text_.size();
-    } else {
-      line = text_.substr(offset_, end - offset_);
-      offset_ = end + ((text_[end] == '\r' && end + 1 < text_.size() && text_[end + 1] == '\n') ? 2 : 1);
-    }
-    ++number_;
-    return true;
-  }
-
-  // The next line that is not blank; false at the end of the text.
-  bool next_nonblank(std::string_view& line) {
-    while (next(line)) {
-      if (!trim(line).empty()) return true;
-    }
-    return false;
-  }
-
-  std::size_t number() const { return number_; }  // 1-based, of the line last returned
-  std::string_view rest() const { return text_.substr(offset_); }
-
- private:
-  std::string_view text_;
-  std::size_t offset_ = 0;
-  std::size_t number_ = 0;
-};
 
 char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
 
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (lower(a[i]) != lower(b[i])) return false;
-  }
-  return true;
-}
 
 bool istarts_with(std::string_view s, std::string_view prefix) {
   return s.size() >= prefix.size() && iequals(s.substr(0, prefix.size()), prefix);
