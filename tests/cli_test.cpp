@@ -106,6 +106,11 @@ TEST(Cli, DemoWritesItsOutputs) {
   EXPECT_EQ(j["frames"], 1500);
   EXPECT_EQ(io::read_storage(dir / "demo_BodyKinematics_pos.sto").rows(), 1500u);
   EXPECT_EQ(io::read_storage(dir / "demo_muscle_lengths.sto").labels.size(), 92u);
+  for (const char* skin : {"demo_skin_stance.obj", "demo_skin_swing.obj"}) {
+    ASSERT_TRUE(std::filesystem::exists(dir / skin)) << skin;
+    EXPECT_GT(std::filesystem::file_size(dir / skin), 500000u) << skin;  // 13 380 vertices, 26 756 triangles
+  }
+  EXPECT_TRUE(j["outputs"]["fit"].is_string());
 }
 
 TEST(Cli, BadInputExitsTwoWithTheFileAndLine) {

@@ -1,6 +1,7 @@
 // `osimskin demo [-o DIR]`: the main job on the embedded default, the gait2392 walk with its
-// Static Optimization activations from the shared data. Until the skin exists it prints the
-// model's summary and writes the walk's body kinematics, marker trajectories and muscle lengths.
+// Static Optimization activations from the shared data. Until the renderer exists it prints the
+// model's summary, writes the walk's body kinematics and muscle lengths, fits the skin and
+// writes a stance and a swing frame of it as OBJ.
 #include <fmt/format.h>
 
 #include "osimskin/app/app.hpp"
@@ -8,6 +9,7 @@
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
+#include "osimskin/fit/fit.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
@@ -68,12 +70,31 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   const auto lengths_out = out_dir / "demo_muscle_lengths.sto";
   io::write_storage(bodies_out, bodies);
   io::write_storage(lengths_out, lengths);
+  // The skin: the MakeHuman template fitted to the model, and a stance and a swing frame of the
+  // walk deformed by dual quaternion skinning (the renderer, glTF and page come later).
+  const fit::FittedBody body = load_or_fit(model, model_file, {}, {}, "makehuman", g);
+  const auto fit_out = out_dir / "demo_body.fit";
+  fit::write_fit(fit_out, body, nlohmann::json::object());
+  nlohmann::json skins = nlohmann::json::object();
+  for (const auto& [name, time] : {std::pair<const char*, double>{"stance", 0.80}, {"swing", 1.30}}) {
+    std::size_t f = 0;
+    while (f + 1 < motion.frames() && motion.time[f] < time) ++f;
+    fit::MatrixX3dR skin;
+    const std::string method = deform_frame(model, body, motion.frame(f), "dqs", skin);
+    const auto file = out_dir / (std::string("demo_skin_") + name + ".obj");
+    write_skin_obj(file, skin, body.triangles,
+                   fmt::format("osimskin demo: {} at t = {:.3f} s ({}), {} skinning", model.name, motion.time[f], name, method));
+    skins[name] = file.string();
+  }
   if (g.json) {
     print_json({{"model", model_file.string()}, {"motion", motion_file.string()}, {"frames", motion.frames()},
-                {"outputs", {{"bodies", bodies_out.string()}, {"muscle_lengths", lengths_out.string()}}}});
+                {"outputs", {{"bodies", bodies_out.string()}, {"muscle_lengths", lengths_out.string()}, {"fit", fit_out.string()},
+                             {"skins", skins}}}});
   } else {
     say(g, "wrote " + bodies_out.string());
     say(g, "wrote " + lengths_out.string());
+    say(g, "wrote " + fit_out.string());
+    for (const auto& [name, file] : skins.items()) say(g, "wrote " + file.get<std::string>() + " (" + name + ")");
   }
 }
 

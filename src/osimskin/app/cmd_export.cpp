@@ -7,10 +7,6 @@
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
-#include "osimskin/deform/bone_transforms.hpp"
-#include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
 #include "osimskin/osim/kinematics.hpp"
@@ -40,31 +36,11 @@ void run_export(const ExportArgs& a, const GlobalOptions& g) {
   }
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g);
   const double* q = motion.frame(static_cast<std::size_t>(a.frame));
-  std::vector<RigidTransform> bones(model.bodies.size());
-  deform::bone_transforms(model, q, deform::inverse_bind(body.bind), bones);
-  fit::MatrixX3dR skin(body.rest_vertices.rows(), 3);
-  std::string method = a.deform;
-  if (a.deform == "lbs") {
-    deform::linear_blend_skinning(body, bones, skin);
-  } else if (a.deform == "dqs") {
-    std::vector<deform::DualQuaternion> dq(bones.size());
-    deform::bone_dual_quaternions(bones, dq);
-    deform::dual_quaternion_skinning(body, dq, skin);
-  } else {
-    fit::MatrixX3dR lbs(body.rest_vertices.rows(), 3);
-    deform::linear_blend_skinning(body, bones, lbs);
-    deform::ScapeDeformer scape(body);
-    scape.deform(lbs, bones, skin);
-    method = std::string("scape (") + scape.source_name() + ")";
-  }
-  write_file_atomically(a.out, [&](std::ostream& out) {
-    out << fmt::format("# osimskin: {} at t = {:.4f} s (frame {}), {} skinning, metres, OpenSim axes\no skin\n", model.name,
-                       motion.time[static_cast<std::size_t>(a.frame)], a.frame, method);
-    for (Eigen::Index v = 0; v < skin.rows(); ++v) out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", skin(v, 0), skin(v, 1), skin(v, 2));
-    for (Eigen::Index f = 0; f < body.triangles.rows(); ++f) {
-      out << "f " << body.triangles(f, 0) + 1 << ' ' << body.triangles(f, 1) + 1 << ' ' << body.triangles(f, 2) + 1 << '\n';
-    }
-  });
+  fit::MatrixX3dR skin;
+  const std::string method = deform_frame(model, body, q, a.deform, skin);
+  write_skin_obj(a.out, skin, body.triangles,
+                 fmt::format("osimskin: {} at t = {:.4f} s (frame {}), {} skinning, metres, OpenSim axes", model.name,
+                             motion.time[static_cast<std::size_t>(a.frame)], a.frame, method));
   say(g, fmt::format("wrote {} ({} vertices, {} skinning)", a.out.string(), skin.rows(), method));
   std::size_t meshes = 0;
   if (!a.bones.empty()) {

@@ -91,3 +91,44 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
 }
 
 }  // namespace osimskin::app
+
+#include "osimskin/core/atomic_file.hpp"
+#include "osimskin/deform/bone_transforms.hpp"
+#include "osimskin/deform/dual_quaternion_skinning.hpp"
+#include "osimskin/deform/linear_blend_skinning.hpp"
+#include "osimskin/deform/scape_deformer.hpp"
+
+namespace osimskin::app {
+
+void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v, const fit::MatrixX3iR& f,
+                    const std::string& comment) {
+  write_file_atomically(file, [&](std::ostream& out) {
+    out << "# " << comment << "\no skin\n";
+    for (Eigen::Index i = 0; i < v.rows(); ++i) out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", v(i, 0), v(i, 1), v(i, 2));
+    for (Eigen::Index i = 0; i < f.rows(); ++i) out << "f " << f(i, 0) + 1 << ' ' << f(i, 1) + 1 << ' ' << f(i, 2) + 1 << '\n';
+  });
+}
+
+std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
+                         fit::MatrixX3dR& out) {
+  std::vector<RigidTransform> bones(model.bodies.size());
+  deform::bone_transforms(model, q, deform::inverse_bind(body.bind), bones);
+  out.resize(body.rest_vertices.rows(), 3);
+  if (method == "lbs") {
+    deform::linear_blend_skinning(body, bones, out);
+    return method;
+  }
+  if (method == "dqs") {
+    std::vector<deform::DualQuaternion> dq(bones.size());
+    deform::bone_dual_quaternions(bones, dq);
+    deform::dual_quaternion_skinning(body, dq, out);
+    return method;
+  }
+  fit::MatrixX3dR lbs(body.rest_vertices.rows(), 3);
+  deform::linear_blend_skinning(body, bones, lbs);
+  deform::ScapeDeformer scape(body);
+  scape.deform(lbs, bones, out);
+  return std::string("scape (") + scape.source_name() + ")";
+}
+
+}  // namespace osimskin::app

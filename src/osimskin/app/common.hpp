@@ -31,3 +31,16 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
                             const std::string& template_name, const GlobalOptions& g);
 
 }  // namespace osimskin::app
+
+namespace osimskin::app {
+
+// Writes a skin (vertices V x 3, triangles F x 3) as an OBJ with one object "skin" (atomically).
+void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& vertices, const fit::MatrixX3iR& triangles,
+                    const std::string& comment);
+
+// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape"; returns the method as
+// run (for scape, with the source of its deformation gradients).
+std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
+                         fit::MatrixX3dR& out);
+
+}  // namespace osimskin::app
