@@ -108,3 +108,25 @@ TEST(CliQuality, ReportsEveryMeasureForEveryMethod) {
 
 }  // namespace
 }  // namespace osimskin
+
+namespace osimskin {
+namespace {
+
+TEST(CliMuscles, ActivationsAreMatchedAndLinedUpWithTheMotion) {
+  const std::string so = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+                         "subject01_StaticOptimization_activation.sto";
+  auto r = test::run_cli("--json muscles '" + test::data(kModel).string() + "' '" + test::data(kMotion).string() +
+                         "' --activations '" + test::data(so).string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["matched_muscles"].size(), 92u);
+  EXPECT_EQ(j["motion_frames"], 1500);
+  EXPECT_TRUE(j["frames_outside"].is_number());
+  r = test::run_cli("muscles '" + test::data("opensim-models/Models/Arm26/arm26.osim").string() + "' --activations '" +
+                    test::data(so).string() + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("another model"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace osimskin

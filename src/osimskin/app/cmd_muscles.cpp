@@ -9,6 +9,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/io/storage.hpp"
+#include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::app {
@@ -16,14 +17,54 @@ namespace osimskin::app {
 namespace {
 
 struct MusclesArgs {
-  std::filesystem::path model, motion, scale_set, lengths_out;
+  std::filesystem::path model, motion, scale_set, lengths_out, activations;
   bool degrees = false, radians = false;
 };
+
+// --activations: which of the model's muscles the file has, in which naming style, and (with a
+// motion) how it lines up with the motion's frames.
+void report_activations(const MusclesArgs& a, const osim::Model& model, const GlobalOptions& g) {
+  const muscle::Activations act = muscle::read_activations(model, a.activations);
+  nlohmann::json j{{"file", a.activations.string()}, {"source", act.source}, {"excitations", act.excitations},
+                   {"matched_muscles", act.matched_muscles}, {"missing_muscles", act.missing_muscles},
+                   {"unmatched_columns", act.unmatched_columns}, {"warnings", act.warnings},
+                   {"time_start", act.time.empty() ? 0.0 : act.time.front()}, {"time_end", act.time.empty() ? 0.0 : act.time.back()}};
+  if (!a.motion.empty()) {
+    const osim::Motion motion = load_motion(model, a.motion, false, false, g);
+    const muscle::ResampledActivations r = muscle::resample_activations(act, motion.time);
+    j["motion_frames"] = motion.frames();
+    j["frames_outside"] = r.frames_outside;
+    j["nan_values"] = r.nan_values;
+    j["clamped_values"] = r.clamped_values;
+    for (const auto& w : r.warnings) j["warnings"].push_back(w);
+  }
+  if (g.json) {
+    print_json(j);
+    return;
+  }
+  say(g, fmt::format("{}: {} of {} muscles ({}){}", a.activations.string(), act.matched_muscles.size(), model.muscles.size(),
+                     act.source, act.excitations ? ", excitations" : ""));
+  if (!act.missing_muscles.empty()) {
+    std::string list;
+    for (const auto& m : act.missing_muscles) list += (list.empty() ? "" : ", ") + m;
+    say(g, "  muscles with no column: " + list);
+  }
+  if (!act.unmatched_columns.empty()) {
+    std::string list;
+    for (const auto& c : act.unmatched_columns) list += (list.empty() ? "" : ", ") + c;
+    say(g, "  columns that match no muscle: " + list);
+  }
+  for (const auto& w : j["warnings"]) warn(g, w.get<std::string>());
+}
 
 void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
   const auto t0 = std::chrono::steady_clock::now();
   const osim::Model model = load_model(a.model, a.scale_set);
   if (model.muscles.empty()) throw InputError(a.model.string(), "", "the model has no muscles (no force with a GeometryPath)");
+  if (!a.activations.empty()) {
+    report_activations(a, model, g);
+    return;
+  }
   if (a.motion.empty()) throw InputError("", "", "muscles: give a MOTION to compute lengths over");
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
   io::Table lengths;
@@ -73,6 +114,9 @@ void add_muscles(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)");
   cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
   cmd->add_option("--lengths", a->lengths_out, "Write one column per muscle: path length (m)");
+  cmd->add_option("--activations", a->activations,
+                  "Report which muscles an activation file (.sto: Static Optimization, CMC/forward states, Moco, controls) "
+                  "matches and, with MOTION, how its times line up");
   cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
   cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
   cmd->callback([a, &g] { run_muscles(*a, g); });

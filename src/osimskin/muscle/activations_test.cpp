@@ -1,0 +1,116 @@
+// Activations from every file in the shared data, matched to their models' muscles, and their
+// resampling onto a motion's frames.
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "../../../tests/test_data.hpp"
+#include "osimskin/core/error.hpp"
+#include "osimskin/muscle/activations.hpp"
+
+namespace osimskin::muscle {
+namespace {
+
+struct ActivationCase {
+  const char* name;
+  const char* model;
+  const char* file;
+  std::size_t muscles_matched;
+  bool excitations;
+};
+
+class EveryActivationFile : public ::testing::TestWithParam<ActivationCase> {};
+
+TEST_P(EveryActivationFile, IsReadWithItsMusclesMatched) {
+  const ActivationCase& c = GetParam();
+  const osim::Model model = osim::read_model(test::data(c.model));
+  const Activations a = read_activations(model, test::data(c.file));
+  std::cout << c.name << ": " << a.source << ", " << a.matched_muscles.size() << " matched, " << a.missing_muscles.size()
+            << " missing, " << a.unmatched_columns.size() << " unmatched columns" << (a.excitations ? " (excitations)" : "") << "\n";
+  EXPECT_EQ(a.matched_muscles.size(), c.muscles_matched);
+  EXPECT_EQ(a.excitations, c.excitations);
+  EXPECT_EQ(a.matched_muscles.size() + a.missing_muscles.size(), model.muscles.size());
+  ASSERT_EQ(a.values.rows(), static_cast<Eigen::Index>(a.time.size()));
+  for (std::size_t m = 0; m < model.muscles.size(); ++m) {
+    if (a.column_of[m] < 0) continue;
+    const auto col = a.values.col(static_cast<Eigen::Index>(m));
+    EXPECT_TRUE(col.allFinite()) << model.muscles[m].name;
+    EXPECT_GE(col.minCoeff(), -0.01) << model.muscles[m].name;
+    EXPECT_LE(col.maxCoeff(), 1.01) << model.muscles[m].name;
+  }
+}
+
+const char* const kSO = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto";
+const char* const kGait2392 = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
+
+INSTANTIATE_TEST_SUITE_P(
+    SharedData, EveryActivationFile,
+    ::testing::Values(
+        ActivationCase{"gait2392_static_optimization", kGait2392, kSO, 92, false},
+        ActivationCase{"gait2354_forward_states", "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody_adjusted.osim",
+                       "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/ResultsForward/subject01_walk1_states.sto", 54, false},
+        ActivationCase{"gait10dof18musc_cmc_states", "opensim-models/Tutorials/Working_with_Static_Optimization/subject01.osim",
+                       "opensim-models/Tutorials/Design_to_Reduce_Metabolic_Cost/CMC/ResultsCMC/walk_subject_states.sto", 18, false},
+        ActivationCase{"gait10dof18musc_4x_states", "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_subject01.osim",
+                       "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_std_walk_subject_states_unix.sto", 18, false},
+        ActivationCase{"arm26_static_optimization", "opensim-models/Models/Arm26/arm26.osim",
+                       "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_activation.sto", 6, false},
+        ActivationCase{"arm26_cmc_states", "opensim-models/Models/Arm26/arm26.osim",
+                       "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_states.sto", 6, false},
+        ActivationCase{"arm26_controls", "opensim-models/Models/Arm26/arm26.osim",
+                       "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_controls.sto", 6, true},
+        ActivationCase{"moco_solution", "opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim",
+                       "opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto", 18, false}),
+    [](const ::testing::TestParamInfo<ActivationCase>& p) { return std::string(p.param.name); });
+
+TEST(Activations, StaticOptimizationListsTheReserveActuatorsAsUnmatched) {
+  const osim::Model model = osim::read_model(test::data(kGait2392));
+  const Activations a = read_activations(model, test::data(kSO));
+  EXPECT_TRUE(a.missing_muscles.empty());
+  ASSERT_FALSE(a.unmatched_columns.empty());
+  for (const auto& c : a.unmatched_columns) EXPECT_EQ(c.find("soleus"), std::string::npos) << c;
+}
+
+TEST(Activations, AFileForAnotherModelIsRefused) {
+  const osim::Model arm = osim::read_model(test::data("opensim-models/Models/Arm26/arm26.osim"));
+  try {
+    read_activations(arm, test::data(kSO));
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("another model"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Activations, ResampledByTimeZeroOutsideClampedAndNaNZeroed) {
+  const osim::Model model = osim::read_model(test::data(kGait2392));
+  io::Table t = io::read_storage(test::data(kSO));
+  const int soleus = model.muscle_index("soleus_r");
+  const int col = t.column("soleus_r");
+  ASSERT_GE(col, 0);
+  t.values(0, col) = 1.7;                                        // out of range: clamped
+  t.values(1, col) = std::numeric_limits<double>::quiet_NaN();  // NaN: zeroed
+  const Activations a = activations_from_table(model, t);
+  const double t0 = a.time.front(), t1 = a.time.back();
+  const std::vector<double> times{t0 - 0.1, t0, 0.5 * (a.time[5] + a.time[6]), t1, t1 + 0.1};
+  const ResampledActivations r = resample_activations(a, times);
+  EXPECT_EQ(r.frames_outside, 2u);
+  EXPECT_EQ(r.a(0, soleus), 0.0);  // before the file: zero, not the nearest value
+  EXPECT_EQ(r.a(4, soleus), 0.0);
+  EXPECT_EQ(r.a(1, soleus), 1.0);  // clamped
+  EXPECT_NEAR(r.a(2, soleus), 0.5 * (t.values(5, col) + t.values(6, col)), 1e-12);
+  EXPECT_NEAR(r.a(3, soleus), t.values(static_cast<Eigen::Index>(t.rows()) - 1, col), 1e-12);
+  EXPECT_GE(r.clamped_values, 1u);
+  const std::vector<double> between{0.5 * (a.time[0] + a.time[1])};
+  EXPECT_GE(resample_activations(a, between).nan_values, 1u);
+  EXPECT_EQ(resample_activations(a, between).a(0, soleus), 0.0);
+  EXPECT_FALSE(r.warnings.empty());
+  // Times that do not overlap at all are reported.
+  const ResampledActivations none = resample_activations(a, {t1 + 1.0, t1 + 2.0});
+  EXPECT_EQ(none.frames_outside, 2u);
+  EXPECT_NE(none.warnings.front().find("do not overlap"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace osimskin::muscle
