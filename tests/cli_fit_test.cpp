@@ -130,3 +130,25 @@ TEST(CliMuscles, ActivationsAreMatchedAndLinedUpWithTheMotion) {
 
 }  // namespace
 }  // namespace osimskin
+
+namespace osimskin {
+namespace {
+
+TEST(CliMuscles, AreasAreWrittenForEveryMuscle) {
+  const auto dir = test::scratch_dir("cli-areas");
+  ASSERT_EQ(test::run_cli("-q fit '" + test::data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code, 0);
+  const auto r = test::run_cli("muscles '" + test::data(kModel).string() + "' --fit '" + (dir / "body.fit").string() + "' --areas '" +
+                               (dir / "areas.json").string() + "' --falloff");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir / "areas.json");
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["muscles"].size(), 92u);
+  const auto& first = j["muscles"][0];
+  EXPECT_TRUE(first["name"].is_string());
+  EXPECT_TRUE(first["vertices"].is_array());
+  EXPECT_TRUE(first["bodies"].is_array());
+  EXPECT_EQ(first["weights"].size(), first["vertices"].size());
+}
+
+}  // namespace
+}  // namespace osimskin

@@ -9,7 +9,9 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/io/storage.hpp"
+#include "osimskin/core/atomic_file.hpp"
 #include "osimskin/muscle/activations.hpp"
+#include "osimskin/muscle/areas.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::app {
@@ -17,7 +19,9 @@ namespace osimskin::app {
 namespace {
 
 struct MusclesArgs {
-  std::filesystem::path model, motion, scale_set, lengths_out, activations;
+  std::filesystem::path model, motion, scale_set, lengths_out, activations, fit, areas_out;
+  double max_dist = 0.08;
+  bool falloff = false;
   bool degrees = false, radians = false;
 };
 
@@ -57,12 +61,43 @@ void report_activations(const MusclesArgs& a, const osim::Model& model, const Gl
   for (const auto& w : j["warnings"]) warn(g, w.get<std::string>());
 }
 
+// --areas: each muscle's area of influence on the fitted skin (bind pose), as JSON.
+void write_areas(const MusclesArgs& a, const osim::Model& model, const GlobalOptions& g) {
+  if (!(a.max_dist > 0.0)) throw InputError("", "", "--max-dist must be a positive distance in metres");
+  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, "makehuman", g);
+  muscle::AreaOptions options;
+  options.max_distance = a.max_dist;
+  options.falloff = a.falloff;
+  const auto areas = muscle::muscle_areas(model, body, options);
+  nlohmann::json list = nlohmann::json::array();
+  std::size_t empty = 0;
+  for (std::size_t m = 0; m < areas.size(); ++m) {
+    nlohmann::json bodies = nlohmann::json::array();
+    for (int b : areas[m].bodies) bodies.push_back(model.bodies[b].name);
+    nlohmann::json entry{{"name", model.muscles[m].name}, {"vertices", areas[m].vertices}, {"bodies", bodies}};
+    if (a.falloff) entry["weights"] = areas[m].weights;
+    list.push_back(entry);
+    empty += areas[m].vertices.empty() ? 1 : 0;
+  }
+  const nlohmann::json out{{"max_dist_m", a.max_dist}, {"falloff", a.falloff}, {"vertex_count", body.vertex_count()}, {"muscles", list}};
+  write_file_atomically(a.areas_out, [&](std::ostream& o) { o << out.dump() << '\n'; });
+  if (g.json) {
+    print_json({{"areas", a.areas_out.string()}, {"muscles", areas.size()}, {"empty", empty}});
+  } else {
+    say(g, fmt::format("wrote {} ({} muscles, {} with no vertex within {:.3f} m)", a.areas_out.string(), areas.size(), empty, a.max_dist));
+  }
+}
+
 void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
   const auto t0 = std::chrono::steady_clock::now();
   const osim::Model model = load_model(a.model, a.scale_set);
   if (model.muscles.empty()) throw InputError(a.model.string(), "", "the model has no muscles (no force with a GeometryPath)");
   if (!a.activations.empty()) {
     report_activations(a, model, g);
+    return;
+  }
+  if (!a.areas_out.empty()) {
+    write_areas(a, model, g);
     return;
   }
   if (a.motion.empty()) throw InputError("", "", "muscles: give a MOTION to compute lengths over");
@@ -114,6 +149,10 @@ void add_muscles(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)");
   cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
   cmd->add_option("--lengths", a->lengths_out, "Write one column per muscle: path length (m)");
+  cmd->add_option("--areas", a->areas_out, "Write each muscle's area of influence on the fitted skin (JSON); no motion needed");
+  cmd->add_option("--fit", a->fit, "With --areas: a fitted body from `osimskin fit` (else the fit runs and is cached)");
+  cmd->add_option("--max-dist", a->max_dist, "With --areas: C_maxDist, the area's reach from the muscle path (m)")->capture_default_str();
+  cmd->add_flag("--falloff", a->falloff, "With --areas: a smooth falloff with distance instead of a hard edge (weights in the JSON)");
   cmd->add_option("--activations", a->activations,
                   "Report which muscles an activation file (.sto: Static Optimization, CMC/forward states, Moco, controls) "
                   "matches and, with MOTION, how its times line up");
