@@ -37,27 +37,17 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
                      model.name, model.bodies.size(), model.joints.size(), model.dof(), model.markers.size(),
                      model.muscles.size(), model.total_mass()));
 
-  io::Table bodies, lengths;
-  bodies.name = "Positions";
-  bodies.header_in_degrees = true;
+  io::Table bodies = body_kinematics_table(model, motion.frames()), lengths;
   lengths.name = "Length";
-  for (const auto& b : model.bodies) {
-    for (const char* s : {"_X", "_Y", "_Z", "_Ox", "_Oy", "_Oz"}) bodies.labels.push_back(b.name + s);
-  }
   for (const auto& m : model.muscles) lengths.labels.push_back(m.name);
   const auto frames = static_cast<Eigen::Index>(motion.frames());
-  bodies.values.resize(frames, static_cast<Eigen::Index>(bodies.labels.size()));
   lengths.values.resize(frames, static_cast<Eigen::Index>(lengths.labels.size()));
   std::vector<RigidTransform> x(model.bodies.size());
   Progress progress("demo", motion.frames(), !g.quiet && !g.json);
   for (Eigen::Index f = 0; f < frames; ++f) {
     const double* q = motion.frame(static_cast<std::size_t>(f));
     osim::body_transforms(model, q, x);
-    for (std::size_t b = 0; b < model.bodies.size(); ++b) {
-      const auto c = static_cast<Eigen::Index>(6 * b);
-      bodies.values.block<1, 3>(f, c) = x[b].apply(model.bodies[b].mass_center).transpose();
-      bodies.values.block<1, 3>(f, c + 3) = (body_fixed_xyz_angles(x[b].rotation) * (180.0 / 3.14159265358979323846)).transpose();
-    }
+    set_body_kinematics_row(model, x, false, bodies, f);
     for (std::size_t m = 0; m < model.muscles.size(); ++m) {
       lengths.values(f, static_cast<Eigen::Index>(m)) = osim::muscle_length(model, model.muscles[m], q, x);
     }

@@ -1,7 +1,6 @@
 // `osimskin kinematics MODEL MOTION`: body, marker and joint-centre positions per frame, in the
 // file formats OpenSim's BodyKinematics and PointKinematics analyses write.
 #include <chrono>
-#include <numbers>
 
 #include <fmt/format.h>
 
@@ -28,50 +27,29 @@ void run_kinematics(const KinematicsArgs& a, const GlobalOptions& g) {
   const std::size_t frames = motion.frames();
   const std::size_t nb = model.bodies.size();
 
-  io::Table bodies, markers, joints;
+  const bool want_bodies = !a.bodies_out.empty(), want_markers = !a.markers_out.empty(), want_joints = !a.joints_out.empty();
+  io::Table bodies = body_kinematics_table(model, want_bodies ? frames : 0), markers, joints;
   const std::string model_label = model.name.empty() ? "model" : model.name;
-  bodies.name = "Positions";
-  bodies.header_in_degrees = true;
   markers.name = "MarkerPositions";
   markers.header_in_degrees = false;
   joints.name = "JointCenters";
   joints.header_in_degrees = false;
-  for (const auto& b : model.bodies) {
-    for (const char* s : {"_X", "_Y", "_Z", "_Ox", "_Oy", "_Oz"}) bodies.labels.push_back(b.name + s);
-  }
-  for (const char* s : {"center_of_mass_X", "center_of_mass_Y", "center_of_mass_Z"}) bodies.labels.push_back(s);
   for (const auto& m : model.markers) {
     for (const char* s : {"_tx", "_ty", "_tz"}) markers.labels.push_back(m.name + s);
   }
   for (const auto& j : model.joints) {
     for (const char* s : {"_X", "_Y", "_Z"}) joints.labels.push_back(j.name + s);
   }
-  const bool want_bodies = !a.bodies_out.empty(), want_markers = !a.markers_out.empty(), want_joints = !a.joints_out.empty();
-  if (want_bodies) bodies.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(bodies.labels.size()));
   if (want_markers) markers.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(markers.labels.size()));
   if (want_joints) joints.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(joints.labels.size()));
 
   std::vector<RigidTransform> x(nb);
   std::vector<Eigen::Vector3d> marker_pos(model.markers.size()), joint_pos(model.joints.size());
-  const double total_mass = model.total_mass();
-  constexpr double kRadToDeg = 180.0 / std::numbers::pi;
   Progress progress("kinematics", frames, !g.quiet && !g.json);
   for (std::size_t f = 0; f < frames; ++f) {
     osim::body_transforms(model, motion.frame(f), x);
     const auto row = static_cast<Eigen::Index>(f);
-    if (want_bodies) {
-      Eigen::Vector3d com = Eigen::Vector3d::Zero();
-      for (std::size_t b = 0; b < nb; ++b) {
-        const Eigen::Vector3d p = a.origins ? x[b].translation : x[b].apply(model.bodies[b].mass_center);
-        com += model.bodies[b].mass * x[b].apply(model.bodies[b].mass_center);
-        const Eigen::Vector3d angles = body_fixed_xyz_angles(x[b].rotation) * kRadToDeg;
-        const auto c = static_cast<Eigen::Index>(6 * b);
-        bodies.values.block<1, 3>(row, c) = p.transpose();
-        bodies.values.block<1, 3>(row, c + 3) = angles.transpose();
-      }
-      if (total_mass > 0) com /= total_mass;
-      bodies.values.block<1, 3>(row, static_cast<Eigen::Index>(6 * nb)) = com.transpose();
-    }
+    if (want_bodies) set_body_kinematics_row(model, x, a.origins, bodies, row);
     if (want_markers) {
       osim::marker_positions(model, x, marker_pos);
       for (std::size_t m = 0; m < marker_pos.size(); ++m) {

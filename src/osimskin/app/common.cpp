@@ -132,3 +132,38 @@ std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, 
 }
 
 }  // namespace osimskin::app
+
+#include <numbers>
+
+namespace osimskin::app {
+
+io::Table body_kinematics_table(const osim::Model& model, std::size_t frames) {
+  io::Table t;
+  t.name = "Positions";
+  t.header_in_degrees = true;
+  for (const auto& b : model.bodies) {
+    for (const char* s : {"_X", "_Y", "_Z", "_Ox", "_Oy", "_Oz"}) t.labels.push_back(b.name + s);
+  }
+  for (const char* s : {"center_of_mass_X", "center_of_mass_Y", "center_of_mass_Z"}) t.labels.push_back(s);
+  t.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(t.labels.size()));
+  return t;
+}
+
+void set_body_kinematics_row(const osim::Model& model, std::span<const RigidTransform> x, bool origins, io::Table& t,
+                             Eigen::Index row) {
+  constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  const std::size_t nb = model.bodies.size();
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Eigen::Vector3d mass_center = x[b].apply(model.bodies[b].mass_center);
+    com += model.bodies[b].mass * mass_center;
+    const auto c = static_cast<Eigen::Index>(6 * b);
+    t.values.block<1, 3>(row, c) = (origins ? x[b].translation : mass_center).transpose();
+    t.values.block<1, 3>(row, c + 3) = (body_fixed_xyz_angles(x[b].rotation) * kRadToDeg).transpose();
+  }
+  const double total_mass = model.total_mass();
+  if (total_mass > 0) com /= total_mass;
+  t.values.block<1, 3>(row, static_cast<Eigen::Index>(6 * nb)) = com.transpose();
+}
+
+}  // namespace osimskin::app

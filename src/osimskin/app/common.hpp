@@ -44,3 +44,20 @@ std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, 
                          fit::MatrixX3dR& out);
 
 }  // namespace osimskin::app
+
+#include <span>
+
+#include "osimskin/core/rigid_transform.hpp"
+#include "osimskin/io/storage.hpp"
+
+namespace osimskin::app {
+
+// An OpenSim BodyKinematics position table for `frames` rows: per body <body>_X/_Y/_Z (m) and
+// _Ox/_Oy/_Oz (body-fixed XYZ, deg), then center_of_mass_X/_Y/_Z; times not set.
+io::Table body_kinematics_table(const osim::Model& model, std::size_t frames);
+
+// Fills one row from the bodies' transforms in ground: mass centres (or origins) and angles.
+void set_body_kinematics_row(const osim::Model& model, std::span<const RigidTransform> x_gb, bool origins, io::Table& table,
+                             Eigen::Index row);
+
+}  // namespace osimskin::app
