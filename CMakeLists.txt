@@ -24,6 +24,15 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+# Rendering and encoding (render/): EGL + libepoxy for headless OpenGL, FFmpeg's libraries for
+# MP4/GIF, stb (Debian builds its implementations into libstb) for PNG and text.
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale libavfilter)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# glTF export (export/): meshoptimizer for vertex quantization and compression.
+find_package(meshoptimizer REQUIRED)
 
 add_library(osimskin_warnings INTERFACE)
 target_compile_options(osimskin_warnings INTERFACE -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
@@ -48,7 +57,8 @@ target_include_directories(osimskin PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(osimskin
   PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
   PUBLIC pugixml::pugixml
-  PRIVATE ZLIB::ZLIB osimskin_warnings)
+  PRIVATE ZLIB::ZLIB osimskin_warnings
+  PRIVATE PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
 target_compile_definitions(osimskin PRIVATE
   OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   OSIMSKIN_VERSION="${PROJECT_VERSION}")

@@ -9,6 +9,10 @@ packages=(
   zlib1g-dev libsuitesparse-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
+  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libavfilter-dev
+  libstb-dev fonts-dejavu-core ffmpeg
+  libtinygltf-dev libmeshoptimizer-dev
 )
 
 missing=()
