@@ -154,11 +154,17 @@ ResampledActivations resample_activations(const Activations& act, const std::vec
       out.a(static_cast<Eigen::Index>(f), m) = v;
     }
   }
-  if (out.frames_outside == times.size()) {
-    out.warnings.push_back(fmt::format("the activations ({:.3f} .. {:.3f} s) do not overlap the motion's frames at all", t0, t1));
+  // The motion's time range, for the warnings (its frames need not be sorted).
+  const double motion_t0 = times.empty() ? 0.0 : *std::min_element(times.begin(), times.end());
+  const double motion_t1 = times.empty() ? 0.0 : *std::max_element(times.begin(), times.end());
+  if (!times.empty() && out.frames_outside == times.size()) {
+    out.warnings.push_back(fmt::format("the activations ({:.3f} .. {:.3f} s) do not overlap the motion's frames ({:.3f} .. {:.3f} s) at all: no "
+                                       "muscle activity will show",
+                                       t0, t1, motion_t0, motion_t1));
   } else if (out.frames_outside > 0) {
-    out.warnings.push_back(fmt::format("{} motion frame(s) lie outside the activations' time range ({:.3f} .. {:.3f} s): activity zero there",
-                                       out.frames_outside, t0, t1));
+    out.warnings.push_back(fmt::format("{} of {} motion frame(s) ({:.3f} .. {:.3f} s) lie outside the activations' time range ({:.3f} .. {:.3f} s): "
+                                       "activity zero there",
+                                       out.frames_outside, times.size(), motion_t0, motion_t1, t0, t1));
   }
   if (out.nan_values) out.warnings.push_back(fmt::format("{} NaN activation value(s) set to zero", out.nan_values));
   if (out.clamped_values) out.warnings.push_back(fmt::format("{} activation value(s) outside [0, 1] clamped", out.clamped_values));

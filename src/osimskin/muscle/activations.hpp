@@ -39,7 +39,8 @@ Activations read_activations(const osim::Model& model, const std::filesystem::pa
 
 // Activations on the motion's time grid, frames x muscles, every value in [0, 1]: linear in time
 // inside the file's time range; zero outside it (not the nearest value) and for muscles with no
-// column; NaN zeroed and out-of-range values clamped, all counted.
+// column; NaN zeroed and out-of-range values clamped, all counted. The warnings name both time
+// ranges (the activations' and the motion's) when motion frames fall outside the file's.
 struct ResampledActivations {
   Eigen::MatrixXd a;               // times.size() x muscles
   std::size_t frames_outside = 0;  // motion frames outside the activation file's time range

@@ -1,6 +1,8 @@
 // Activations from every file in the shared data, matched to their models' muscles, and their
 // resampling onto a motion's frames.
 #include <cmath>
+#include <filesystem>
+#include <set>
 #include <iostream>
 #include <limits>
 
@@ -45,24 +47,35 @@ TEST_P(EveryActivationFile, IsReadWithItsMusclesMatched) {
 const char* const kSO = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto";
 const char* const kGait2392 = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
 
+// Every activation file in the shared data (EveryActivationFileIsPaired checks the list is
+// complete), with its model: the pairings of ../shared/data/README.md, and by content for the
+// files it does not list (DoublePendulum_controls.sto is arm26's controls despite its name; the
+// leg6dof9musc CMC states belong to the RRA-adjusted model CMC ran on).
+const ActivationCase kCases[] = {
+    ActivationCase{"gait2392_static_optimization", kGait2392, kSO, 92, false},
+    ActivationCase{"gait2354_forward_states", "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody_adjusted.osim",
+                   "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/ResultsForward/subject01_walk1_states.sto", 54, false},
+    ActivationCase{"gait10dof18musc_cmc_states", "opensim-models/Tutorials/Working_with_Static_Optimization/subject01.osim",
+                   "opensim-models/Tutorials/Design_to_Reduce_Metabolic_Cost/CMC/ResultsCMC/walk_subject_states.sto", 18, false},
+    ActivationCase{"gait10dof18musc_4x_states", "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_subject01.osim",
+                   "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_std_walk_subject_states_unix.sto", 18, false},
+    ActivationCase{"arm26_static_optimization", "opensim-models/Models/Arm26/arm26.osim",
+                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_activation.sto", 6, false},
+    ActivationCase{"arm26_cmc_states", "opensim-models/Models/Arm26/arm26.osim",
+                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_states.sto", 6, false},
+    ActivationCase{"arm26_controls", "opensim-models/Models/Arm26/arm26.osim",
+                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_controls.sto", 6, true},
+    ActivationCase{"moco_solution", "opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim",
+                   "opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto", 18, false},
+    ActivationCase{"arm26_forward_states", "opensim-models/Models/Arm26/arm26.osim",
+                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ForwardDynamics/PhysiologicalResults/arm26_states.sto", 6, false},
+    ActivationCase{"arm26_controls_double_pendulum_name", "opensim-models/Models/Arm26/arm26.osim",
+                   "opensim-core/Applications/Analyze/tests/resources/DoublePendulum_controls.sto", 6, true},
+    ActivationCase{"leg6dof9musc_cmc_states", "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/RRA/leg6dof9musc_RRA_adjusted.osim",
+                   "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false}};
+
 INSTANTIATE_TEST_SUITE_P(
-    SharedData, EveryActivationFile,
-    ::testing::Values(
-        ActivationCase{"gait2392_static_optimization", kGait2392, kSO, 92, false},
-        ActivationCase{"gait2354_forward_states", "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody_adjusted.osim",
-                       "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/ResultsForward/subject01_walk1_states.sto", 54, false},
-        ActivationCase{"gait10dof18musc_cmc_states", "opensim-models/Tutorials/Working_with_Static_Optimization/subject01.osim",
-                       "opensim-models/Tutorials/Design_to_Reduce_Metabolic_Cost/CMC/ResultsCMC/walk_subject_states.sto", 18, false},
-        ActivationCase{"gait10dof18musc_4x_states", "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_subject01.osim",
-                       "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_std_walk_subject_states_unix.sto", 18, false},
-        ActivationCase{"arm26_static_optimization", "opensim-models/Models/Arm26/arm26.osim",
-                       "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_activation.sto", 6, false},
-        ActivationCase{"arm26_cmc_states", "opensim-models/Models/Arm26/arm26.osim",
-                       "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_states.sto", 6, false},
-        ActivationCase{"arm26_controls", "opensim-models/Models/Arm26/arm26.osim",
-                       "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_controls.sto", 6, true},
-        ActivationCase{"moco_solution", "opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim",
-                       "opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto", 18, false}),
+    SharedData, EveryActivationFile, ::testing::ValuesIn(kCases),
     [](const ::testing::TestParamInfo<ActivationCase>& p) { return std::string(p.param.name); });
 
 TEST(Activations, StaticOptimizationListsTheReserveActuatorsAsUnmatched) {
@@ -110,6 +123,59 @@ TEST(Activations, ResampledByTimeZeroOutsideClampedAndNaNZeroed) {
   const ResampledActivations none = resample_activations(a, {t1 + 1.0, t1 + 2.0});
   EXPECT_EQ(none.frames_outside, 2u);
   EXPECT_NE(none.warnings.front().find("do not overlap"), std::string::npos);
+}
+
+// Every activation-like file in the shared data (*activation*.sto, *states*.sto, *controls*.sto,
+// Moco *solution*.sto) is in kCases, so a file added to the data must be paired with its model.
+TEST(Activations, EveryActivationFileIsPaired) {
+  const std::filesystem::path root = test::data_dir();
+  std::set<std::string> listed;
+  for (const auto& c : kCases) listed.insert(c.file);
+  std::vector<std::string> unpaired;
+  std::size_t found = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
+    if (!e.is_regular_file() || e.path().extension() != ".sto") continue;
+    const std::string name = e.path().filename().string();
+    const bool kind = name.find("activation") != std::string::npos || name.find("states") != std::string::npos ||
+                      name.find("controls") != std::string::npos || name.find("solution") != std::string::npos;
+    if (!kind) continue;
+    ++found;
+    const std::string rel = std::filesystem::relative(e.path(), root).generic_string();
+    if (!listed.count(rel)) unpaired.push_back(rel);
+  }
+  std::cout << found << " activation files in the shared data, " << listed.size() << " paired\n";
+  EXPECT_EQ(found, listed.size());
+  for (const auto& u : unpaired) ADD_FAILURE() << "not paired with a model in kCases: " << u;
+}
+
+TEST(Activations, AnArmFileForTheGaitModelIsRefusedNamingTheFile) {
+  const osim::Model gait = osim::read_model(test::data(kGait2392));
+  const auto file = test::data(
+      "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_activation.sto");
+  try {
+    read_activations(gait, file);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    std::cout << e.what() << "\n";
+    EXPECT_NE(std::string(e.what()).find("another model"), std::string::npos) << e.what();
+    EXPECT_NE(e.file().find("arm26_StaticOptimization_activation.sto"), std::string::npos) << e.file();
+  }
+}
+
+TEST(Activations, TimesOutsideTheMotionAreReportedWithBothRanges) {
+  const osim::Model model = osim::read_model(test::data(kGait2392));
+  const Activations a = read_activations(model, test::data(kSO));  // 0.5 .. 1.999 s
+  const ResampledActivations none = resample_activations(a, {3.0, 3.5, 4.0});
+  ASSERT_FALSE(none.warnings.empty());
+  std::cout << none.warnings.front() << "\n";
+  EXPECT_NE(none.warnings.front().find("do not overlap"), std::string::npos);
+  EXPECT_NE(none.warnings.front().find("0.500 .. 1.999 s"), std::string::npos) << none.warnings.front();
+  EXPECT_NE(none.warnings.front().find("3.000 .. 4.000 s"), std::string::npos) << none.warnings.front();
+  EXPECT_EQ(none.a.cwiseAbs().maxCoeff(), 0.0);
+  const ResampledActivations some = resample_activations(a, {0.0, 1.0, 2.5});
+  ASSERT_FALSE(some.warnings.empty());
+  std::cout << some.warnings.front() << "\n";
+  EXPECT_NE(some.warnings.front().find("2 of 3 motion frame(s) (0.000 .. 2.500 s)"), std::string::npos) << some.warnings.front();
 }
 
 }  // namespace
