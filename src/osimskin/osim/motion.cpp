@@ -1,6 +1,8 @@
 #include "osimskin/osim/motion.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -201,6 +203,47 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
 
 Motion read_motion(const Model& model, const std::filesystem::path& file, AngleUnits units) {
   return motion_from_table(model, io::read_storage(file), units);
+}
+
+}  // namespace osimskin::osim
+
+namespace osimskin::osim {
+
+void sample_motion(const Motion& motion, double t, std::span<double> q) {
+  const auto dof = static_cast<std::size_t>(motion.q.cols());
+  if (q.size() != dof) throw std::invalid_argument("sample_motion: q must hold one value per coordinate");
+  const std::size_t n = motion.frames();
+  if (n == 0) throw std::invalid_argument("sample_motion: the motion has no frames");
+  const auto& time = motion.time;
+  if (n == 1 || t <= time.front()) {
+    std::copy_n(motion.frame(0), dof, q.begin());
+    return;
+  }
+  if (t >= time.back()) {
+    std::copy_n(motion.frame(n - 1), dof, q.begin());
+    return;
+  }
+  const auto upper = std::upper_bound(time.begin(), time.end(), t);
+  const auto i1 = static_cast<std::size_t>(upper - time.begin());
+  const std::size_t i0 = i1 - 1;
+  const double span = time[i1] - time[i0];
+  const double u = span > 0.0 ? (t - time[i0]) / span : 0.0;
+  const double* a = motion.frame(i0);
+  const double* b = motion.frame(i1);
+  for (std::size_t c = 0; c < dof; ++c) q[c] = a[c] + u * (b[c] - a[c]);
+}
+
+std::vector<double> frame_times(double start, double end, double fps, double speed) {
+  if (!(fps > 0.0) || !std::isfinite(fps)) throw InputError("", "--fps", fmt::format("the frame rate must be positive, not {}", fps));
+  if (!(speed > 0.0) || !std::isfinite(speed)) throw InputError("", "--speed", fmt::format("the speed must be positive, not {}", speed));
+  if (!(end >= start)) throw std::invalid_argument("frame_times: the end is before the start");
+  std::vector<double> out;
+  const double step = speed / fps;
+  // A small tolerance keeps the end frame when the range is a whole number of steps.
+  const auto count = static_cast<std::size_t>(std::floor((end - start) / step + 1e-9)) + 1;
+  out.reserve(count);
+  for (std::size_t k = 0; k < count; ++k) out.push_back(start + static_cast<double>(k) * step);
+  return out;
 }
 
 }  // namespace osimskin::osim

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,16 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
 
 // Reads a .mot/.sto file and maps it (read_storage + motion_from_table).
 Motion read_motion(const Model& model, const std::filesystem::path& file, AngleUnits units = AngleUnits::automatic);
+
+// The coordinates at time t into q (model.dof() values): linear between the two frames around t,
+// the first or last frame outside the motion's time range. Times must not decrease (a repeated
+// time stamp is allowed). No allocation.
+void sample_motion(const Motion& motion, double t, std::span<double> q);
+
+// Times from `start` to `end` (inclusive where it falls on the grid) at `fps` frames per second
+// of output, advancing the motion `speed` times faster than real time: frame k shows
+// start + k * speed / fps. InputError (where "--fps"/"--speed") for non-positive values.
+std::vector<double> frame_times(double start, double end, double fps, double speed = 1.0);
 
 // Degrees-or-radians decision alone, for `info` on a table without a model: true if the header
 // says inDegrees=yes, or says nothing and the values look like degrees.
