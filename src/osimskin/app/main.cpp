@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   app::add_fit(app, g);
   app::add_export(app, g);
   app::add_quality(app, g);
+  app::add_render(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
