@@ -88,6 +88,28 @@ endif()
 set_target_properties(osimskin_cli PROPERTIES OUTPUT_NAME osimskin)
 target_link_libraries(osimskin_cli PRIVATE osimskin CLI11::CLI11 pugixml::pugixml osimskin_warnings)
 target_compile_definitions(osimskin_cli PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
+# The desktop viewer (`osimskin view`): a GLFW window with Dear ImGui controls (Debian builds
+# ImGui's GLFW and OpenGL 3 backends into libimgui).
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+target_link_libraries(osimskin_cli PRIVATE PkgConfig::GLFW PkgConfig::IMGUI PkgConfig::EPOXY PkgConfig::FFMPEG)
+
+# The web page template for `export -o page.html`: three.js and the page bundled by npm
+# (web/), built when its sources change, read by the CLI from the build tree.
+option(OSIMSKIN_BUILD_WEB "Build the web page template for `export -o page.html` (needs node and npm)" ON)
+if(OSIMSKIN_BUILD_WEB)
+  find_program(OSIMSKIN_NPM npm REQUIRED)
+  file(GLOB OSIMSKIN_WEB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/web/src/*)
+  set(OSIMSKIN_WEB_PAGE ${CMAKE_BINARY_DIR}/web/osimskin-page.html)
+  add_custom_command(OUTPUT ${OSIMSKIN_WEB_PAGE}
+    COMMAND ${PROJECT_SOURCE_DIR}/scripts/web-build.sh ${OSIMSKIN_WEB_PAGE}
+    DEPENDS ${OSIMSKIN_WEB_SOURCES} ${PROJECT_SOURCE_DIR}/web/build.mjs
+            ${PROJECT_SOURCE_DIR}/web/package.json ${PROJECT_SOURCE_DIR}/web/package-lock.json
+    COMMENT "Building the web page template (npm)" VERBATIM)
+  add_custom_target(osimskin_web ALL DEPENDS ${OSIMSKIN_WEB_PAGE})
+  add_dependencies(osimskin_cli osimskin_web)
+  target_compile_definitions(osimskin_cli PRIVATE OSIMSKIN_WEB_PAGE="${OSIMSKIN_WEB_PAGE}")
+endif()
 
 if(OSIMSKIN_BUILD_TESTS)
   enable_testing()
@@ -106,6 +128,11 @@ if(OSIMSKIN_BUILD_TESTS)
   endif()
   include(GoogleTest)
   gtest_discover_tests(osimskin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(OSIMSKIN_BUILD_WEB AND NOT OSIMSKIN_ONLY)
+    # The page in headless Chromium and the Khronos glTF validator (web/test).
+    add_test(NAME web_page_tests COMMAND ${PROJECT_SOURCE_DIR}/scripts/web-test.sh ${CMAKE_BINARY_DIR})
+    set_tests_properties(web_page_tests PROPERTIES TIMEOUT 900)
+  endif()
 endif()
 
 if(OSIMSKIN_BUILD_BENCH)

@@ -13,6 +13,8 @@ packages=(
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libavfilter-dev
   libstb-dev fonts-dejavu-core ffmpeg
   libtinygltf-dev libmeshoptimizer-dev
+  libglfw3-dev libimgui-dev xvfb xauth
+  chromium
 )
 
 missing=()
@@ -21,6 +23,9 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+# The web page (web/) is built with npm. This machine kind ships Node.js with npm; a fresh Debian
+# gets Debian's nodejs and npm (installing Debian's npm over another Node.js would conflict).
+command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 [ ${#missing[@]} -eq 0 ] && exit 0
 
 sudo=""

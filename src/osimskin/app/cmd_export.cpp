@@ -1,5 +1,12 @@
-// `osimskin export MODEL MOTION --frame N -o skin.obj [--bones bones.obj]`: one frame's deformed
-// skin as OBJ, and the model's bone meshes posed in ground, for inspection in any 3D tool.
+// `osimskin export MODEL MOTION ... -o OUT`: the skin for other tools and for people.
+//   .obj            one frame's deformed skin (and, with --bones FILE, the posed bone meshes)
+//   .glb / .gltf    the whole motion as glTF 2.0, skinned or baked (export/gltf_export.hpp)
+//   .html           a self-contained web page that plays it (export/web_page.hpp)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
 #include <fmt/format.h>
 
 #include "osimskin/app/app.hpp"
@@ -7,33 +14,67 @@
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/progress.hpp"
+#include "osimskin/deform/bone_transforms.hpp"
+#include "osimskin/deform/dual_quaternion_skinning.hpp"
+#include "osimskin/deform/linear_blend_skinning.hpp"
+#include "osimskin/deform/scape_deformer.hpp"
+#include "osimskin/export/gltf_export.hpp"
+#include "osimskin/export/web_page.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
+#include "osimskin/muscle/activations.hpp"
+#include "osimskin/muscle/areas.hpp"
+#include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/kinematics.hpp"
+
+#ifndef OSIMSKIN_WEB_PAGE
+#define OSIMSKIN_WEB_PAGE ""  // the build defines the built template's path in the build tree
+#endif
 
 namespace osimskin::app {
 
 namespace {
 
 struct ExportArgs {
-  std::filesystem::path model, motion, scale_set, fit, out, bones;
+  std::filesystem::path model, motion, scale_set, fit, out, bones, activations, page_template;
+  bool bones_given = false;
   std::string deform = "dqs";
   std::string template_name = "makehuman";
+  std::string form;  // skinned | baked; default by output type
+  std::string compress;  // none | meshopt; default by form
+  std::string frames;    // FROM:TO motion rows
+  std::string muscles;   // --muscles a,b,c
+  std::string colour_mode = "map", colour_map = "heat", intensity_scale = "force";
+  std::string title;
+  double fps = 30.0;
+  long max_frames = 240;
   long frame = 0;
+  bool muscle_lines = false, no_colour_fallback = false, falloff = false;
   bool degrees = false, radians = false;
 };
 
-void run_export(const ExportArgs& a, const GlobalOptions& g) {
-  const auto ext = a.out.extension().string();
-  if (ext != ".obj") throw InputError(a.out.string(), "", "export writes .obj for now (glTF and the web page come later)");
-  if (!a.out.parent_path().empty() && !std::filesystem::is_directory(a.out.parent_path())) {
-    throw InputError(a.out.string(), "", "the output folder does not exist");
+std::filesystem::path data_dir_or_empty(const GlobalOptions& g) {
+  try {
+    return resolve_data_dir(g.data_dir);
+  } catch (const InputError&) {
+    return {};
   }
+}
+
+void check_output_folder(const std::filesystem::path& out) {
+  if (!out.parent_path().empty() && !std::filesystem::is_directory(out.parent_path())) {
+    throw InputError(out.string(), "", "the output folder does not exist");
+  }
+}
+
+void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   const osim::Model model = load_model(a.model, a.scale_set);
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
   if (a.frame < 0 || static_cast<std::size_t>(a.frame) >= motion.frames()) {
     throw InputError(a.motion.string(), "", fmt::format("--frame {} is outside the motion (frames 0 .. {})", a.frame, motion.frames() - 1));
   }
+  if (a.bones_given && a.bones.empty()) throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g);
   const double* q = motion.frame(static_cast<std::size_t>(a.frame));
   fit::MatrixX3dR skin;
@@ -44,11 +85,7 @@ void run_export(const ExportArgs& a, const GlobalOptions& g) {
   say(g, fmt::format("wrote {} ({} vertices, {} skinning)", a.out.string(), skin.rows(), method));
   std::size_t meshes = 0;
   if (!a.bones.empty()) {
-    std::filesystem::path data_dir;
-    try {
-      data_dir = resolve_data_dir(g.data_dir);
-    } catch (const InputError&) {
-    }
+    const std::filesystem::path data_dir = data_dir_or_empty(g);
     const auto x = osim::body_transforms(model, Eigen::Map<const Eigen::VectorXd>(q, static_cast<Eigen::Index>(model.dof())));
     write_file_atomically(a.bones, [&](std::ostream& out) {
       out << "# osimskin: bone meshes of " << model.name << " posed in ground, metres\n";
@@ -84,23 +121,255 @@ void run_export(const ExportArgs& a, const GlobalOptions& g) {
   }
 }
 
+// "FROM:TO" motion rows, inclusive; InputError naming the option for anything else or for rows
+// outside the motion.
+std::pair<std::size_t, std::size_t> frame_range(const std::string& text, const osim::Motion& motion, const std::filesystem::path& file) {
+  if (text.empty()) return {0, motion.frames() - 1};
+  const auto colon = text.find(':');
+  long from = 0, to = 0;
+  try {
+    if (colon == std::string::npos) throw std::invalid_argument("no colon");
+    std::size_t used = 0;
+    from = std::stol(text.substr(0, colon), &used);
+    if (used != colon) throw std::invalid_argument("junk");
+    to = std::stol(text.substr(colon + 1), &used);
+    if (used != text.size() - colon - 1) throw std::invalid_argument("junk");
+  } catch (const std::exception&) {
+    throw InputError("", "--frames", fmt::format("'{}' is not FROM:TO (motion rows, 0-based, inclusive)", text));
+  }
+  if (from < 0 || to < from || static_cast<std::size_t>(to) >= motion.frames()) {
+    throw InputError(file.string(), "--frames",
+                     fmt::format("{} is outside the motion (rows 0 .. {}, FROM <= TO)", text, motion.frames() - 1));
+  }
+  return {static_cast<std::size_t>(from), static_cast<std::size_t>(to)};
+}
+
+// Sample times (motion time) from t0 to t1 at `fps`, the last sample at t1 exactly.
+std::vector<double> sample_times(double t0, double t1, double fps) {
+  std::vector<double> t;
+  const double dt = 1.0 / fps;
+  for (std::size_t k = 0;; ++k) {
+    const double tk = t0 + static_cast<double>(k) * dt;
+    if (tk > t1 - 1e-3 * dt) break;
+    t.push_back(tk);
+  }
+  t.push_back(t1);
+  return t;
+}
+
+// The coordinates at time t, linear between the motion's rows (couplers applied again after).
+void coordinates_at(const osim::Model& model, const osim::Motion& motion, double t, Eigen::VectorXd& q) {
+  const auto& time = motion.time;
+  const std::size_t n = static_cast<std::size_t>(motion.q.cols());
+  std::size_t i = static_cast<std::size_t>(std::upper_bound(time.begin(), time.end(), t) - time.begin());
+  i = std::clamp<std::size_t>(i, 1, time.size() - 1);
+  q.resize(static_cast<Eigen::Index>(n));
+  if (time.size() == 1) {
+    for (std::size_t c = 0; c < n; ++c) q[static_cast<Eigen::Index>(c)] = motion.frame(0)[c];
+    return;
+  }
+  const double span = time[i] - time[i - 1];
+  const double u = span > 0 ? std::clamp((t - time[i - 1]) / span, 0.0, 1.0) : 0.0;
+  const double* a = motion.frame(i - 1);
+  const double* b = motion.frame(i);
+  for (std::size_t c = 0; c < n; ++c) q[static_cast<Eigen::Index>(c)] = (1 - u) * a[c] + u * b[c];
+  osim::apply_couplers(model, q);
+}
+
+void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
+  const auto started = std::chrono::steady_clock::now();
+  const std::string form = a.form.empty() ? (html ? "baked" : "skinned") : a.form;
+  if (form != "skinned" && form != "baked") throw InputError("", "--gltf", fmt::format("'{}' is not skinned or baked", form));
+  const bool baked = form == "baked";
+  const std::string compress = a.compress.empty() ? (baked ? "meshopt" : "none") : a.compress;
+  if (!(a.fps > 0 && a.fps <= 1000)) throw InputError("", "--fps", fmt::format("{} is not a rate in (0, 1000] frames per second", a.fps));
+  if (a.max_frames < 2) throw InputError("", "--max-frames", "at least 2 frames are needed");
+  if (!a.bones.empty()) throw InputError("", "--bones", "with a glTF or web page, --bones is a flag (the bones go into the same file)");
+  std::string page_template;
+  if (html) {
+    const auto path = exporter::page_template_path(a.page_template, OSIMSKIN_WEB_PAGE);
+    if (!path) {
+      throw InputError(a.out.string(), "",
+                       "this osimskin was built without the web page (build it with `scripts/web-build.sh` and pass "
+                       "--page-template FILE, or set OSIMSKIN_WEB_PAGE)");
+    }
+    page_template = exporter::read_page_template(*path);
+  }
+
+  const osim::Model model = load_model(a.model, a.scale_set);
+  const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
+  const auto [row0, row1] = frame_range(a.frames, motion, a.motion);
+  // An activation file is read before the fit, so that a wrong one fails fast.
+  std::optional<muscle::Activations> activations;
+  if (!a.activations.empty()) {
+    activations = muscle::read_activations(model, a.activations);
+    for (const auto& w : activations->warnings) warn(g, a.activations.string() + ": " + w);
+  }
+  muscle::ColourOptions colours;
+  colours.mode = a.colour_mode == "paper" ? muscle::ColourMode::paper : muscle::ColourMode::map;
+  colours.map = a.colour_map;
+  if (colours.mode == muscle::ColourMode::map) (void)muscle::colour_map(colours.map);  // an unknown map fails here
+  std::vector<bool> shown;
+  if (!a.muscles.empty()) shown = muscle::select_muscles(model, a.muscles);
+
+  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g);
+
+  // Samples: by time at --fps, fewer when a baked file would carry too many frames.
+  double fps = a.fps;
+  const double t0 = motion.time[row0], t1 = motion.time[row1];
+  std::vector<double> times = row1 > row0 ? sample_times(t0, t1, fps) : std::vector<double>{t0};
+  if (times.size() == 1) times.push_back(t0 + 1.0 / fps);  // one row: a still, held for one frame
+  if (baked && times.size() > static_cast<std::size_t>(a.max_frames)) {
+    fps = static_cast<double>(a.max_frames - 1) / (t1 - t0) * (1 - 1e-9);
+    times = sample_times(t0, t1, fps);
+    warn(g, fmt::format("baked: {:.4g} s at {} fps would be more than --max-frames {} frames; sampling at {:.2f} fps", t1 - t0, a.fps,
+                        a.max_frames, fps));
+  }
+  const std::size_t k_count = times.size(), nb = model.bodies.size(), nv = body.vertex_count();
+
+  exporter::ExportScene scene;
+  scene.model = &model;
+  scene.body = &body;
+  scene.time_offset = t0;
+  scene.motion_name = a.motion.filename().string();
+  scene.muscle_lines = a.muscle_lines;
+  scene.x_gb.resize(k_count * nb);
+  for (const double t : times) scene.times.push_back(t - t0);
+  Eigen::VectorXd q;
+  const auto inverse_bind = deform::inverse_bind(body.bind);
+  std::vector<RigidTransform> bones(nb);
+  std::vector<deform::DualQuaternion> dq(nb);
+  std::optional<deform::ScapeDeformer> scape;
+  fit::MatrixX3dR lbs(static_cast<Eigen::Index>(nv), 3), skin(static_cast<Eigen::Index>(nv), 3);
+  if (baked) {
+    scene.baked.resize(k_count * nv * 3);
+    if (a.deform == "scape") scape.emplace(body);
+  }
+  scene.deform = !baked ? std::string("lbs") : a.deform == "scape" ? std::string("scape (") + scape->source_name() + ")" : a.deform;
+  {
+    Progress progress(baked ? "deform " + a.deform : std::string("poses"), k_count, !g.quiet && !g.json);
+    for (std::size_t k = 0; k < k_count; ++k) {
+      coordinates_at(model, motion, times[k], q);
+      const std::span<RigidTransform> x(&scene.x_gb[k * nb], nb);
+      osim::body_transforms(model, q.data(), x);
+      if (baked) {
+        deform::bone_transforms(x, inverse_bind, bones);
+        if (a.deform == "dqs") {
+          deform::bone_dual_quaternions(bones, dq);
+          deform::dual_quaternion_skinning(body, dq, skin);
+        } else {
+          deform::linear_blend_skinning(body, bones, a.deform == "lbs" ? skin : lbs);
+          if (a.deform == "scape") scape->deform(lbs, bones, skin);
+        }
+        for (std::size_t i = 0; i < nv * 3; ++i) scene.baked[k * nv * 3 + i] = static_cast<float>(skin.data()[i]);
+      }
+      progress.update(k + 1);
+    }
+    progress.finish();
+  }
+
+  exporter::MuscleActivity activity;
+  if (activations) {
+    std::vector<double> motion_times(times);
+    muscle::ResampledActivations r = muscle::resample_activations(*activations, motion_times);
+    for (const auto& w : r.warnings) warn(g, a.activations.string() + ": " + w);
+    muscle::AreaOptions area_options;
+    area_options.falloff = a.falloff;
+    const auto areas = muscle::muscle_areas(model, body, area_options);
+    activity.influence = muscle::skin_influence(model, areas, nv, shown);
+    activity.activations = std::move(r.a);
+    activity.intensity.scale = a.intensity_scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
+    activity.colours = colours;
+    activity.source = a.activations.filename().string();
+    scene.activity = &activity;
+  }
+
+  if (a.bones_given) {
+    const std::filesystem::path data_dir = data_dir_or_empty(g);
+    osim::BoneMeshes meshes = osim::load_bone_meshes(model, a.model.parent_path(), g.geometry_dirs, data_dir);
+    for (const auto& missing : meshes.missing) warn(g, "bone mesh " + missing + " not found");
+    for (auto& bone : meshes.meshes) {
+      if (bone.body != 0) scene.bones.push_back(std::move(bone));  // ground's geometry (a floor) is no bone
+    }
+  }
+
+  exporter::GltfOptions options;
+  options.form = baked ? exporter::GltfForm::baked : exporter::GltfForm::skinned;
+  options.meshopt = compress == "meshopt";
+  options.colour_fallback = !a.no_colour_fallback;
+  const gltf::Document doc = exporter::build_gltf(scene, options);
+  const std::string ext = a.out.extension().string();
+  std::string bytes;
+  if (html) {
+    const std::string title = a.title.empty() ? fmt::format("{} — {}", model.name, a.motion.filename().string()) : a.title;
+    bytes = exporter::fill_page(page_template, doc.glb(), title);
+  } else {
+    bytes = ext == ".gltf" ? doc.gltf_embedded() : doc.glb();
+  }
+  write_file_atomically(a.out, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  say(g, fmt::format("wrote {} ({}, {} skin, {} samples at {:.3g} fps over {:.4g} s, {}{}; {:.2f} MB in {:.2f} s)", a.out.string(), form,
+                     scene.deform, k_count, fps, times.back() - t0, compress == "meshopt" ? "meshopt-compressed" : "uncompressed",
+                     activations ? ", muscle activity" : "", static_cast<double>(bytes.size()) / 1e6, seconds));
+  if (g.json) {
+    print_json({{"output", a.out.string()}, {"format", html ? "html" : ext.substr(1)}, {"form", form}, {"deform", scene.deform},
+                {"compress", compress}, {"bytes", bytes.size()}, {"seconds", seconds}, {"samples", k_count}, {"fps", fps},
+                {"time_start", t0}, {"duration", times.back() - t0}, {"bodies", nb}, {"vertices", nv},
+                {"triangles", body.triangle_count()}, {"muscle_activity", activations.has_value()},
+                {"bone_meshes", scene.bones.size()}, {"muscle_lines", a.muscle_lines}});
+  }
+}
+
+void run_export(const ExportArgs& a, const GlobalOptions& g) {
+  std::string ext = a.out.extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".obj" && ext != ".glb" && ext != ".gltf" && ext != ".html") {
+    throw InputError(a.out.string(), "", "export writes .obj (one frame), .glb or .gltf (glTF 2.0) or .html (a web page)");
+  }
+  check_output_folder(a.out);
+  if (ext == ".obj") {
+    run_obj_export(a, g);
+  } else {
+    run_gltf_export(a, g, ext == ".html");
+  }
+}
+
 }  // namespace
 
 void add_export(CLI::App& app, GlobalOptions& g) {
-  auto* cmd = app.add_subcommand("export", "Write one frame's deformed skin (and posed bones) as OBJ");
+  auto* cmd = app.add_subcommand("export", "Write the skin as OBJ (one frame), glTF 2.0 (.glb/.gltf) or a web page (.html)");
   auto a = std::make_shared<ExportArgs>();
   cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
-  cmd->add_option("-o,--output", a->out, "The skin file to write (.obj)")->required();
-  cmd->add_option("--frame", a->frame, "Motion row to export (0-based)")->capture_default_str();
+  cmd->add_option("-o,--output", a->out, "The file to write: .obj, .glb, .gltf or .html")->required();
+  cmd->add_option("--frame", a->frame, "OBJ: the motion row to export (0-based)")->capture_default_str();
   cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
   cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
-  cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs (default) or scape")->check(CLI::IsMember({"lbs", "dqs", "scape"}));
-  cmd->add_option("--bones", a->bones, "Also write the model's bone meshes posed in ground (.obj)");
+  cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs (default) or scape (OBJ and baked glTF)")->check(CLI::IsMember({"lbs", "dqs", "scape"}));
+  auto* bones = cmd->add_option("--bones", a->bones, "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
+                    ->expected(0, 1);
+  cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC states, Moco...)");
+  cmd->add_option("--gltf", a->form, "glTF form: skinned (default for .glb/.gltf) or baked (default for .html)");
+  cmd->add_option("--compress", a->compress, "none (default for skinned) or meshopt (default for baked)")->check(CLI::IsMember({"none", "meshopt"}));
+  cmd->add_option("--fps", a->fps, "Samples per second of motion time (glTF/HTML)")->capture_default_str();
+  cmd->add_option("--frames", a->frames, "FROM:TO motion rows to export, 0-based, inclusive (glTF/HTML; default all)");
+  cmd->add_option("--max-frames", a->max_frames, "Most samples a baked file carries (fewer fps beyond)")->capture_default_str();
+  cmd->add_flag("--muscle-lines", a->muscle_lines, "Include the muscle paths as lines coloured by activation");
+  cmd->add_option("--muscles", a->muscles, "Only these muscles colour the skin (a,b,c; * matches any run)");
+  cmd->add_flag("--falloff", a->falloff, "Muscle areas fade out towards their edge instead of a hard 8 cm edge");
+  cmd->add_option("--colours", a->colour_mode, "Skin colouring: map (default) or paper (added to red)")->check(CLI::IsMember({"map", "paper"}));
+  cmd->add_option("--colour-map", a->colour_map, "Colour map of the map mode")->capture_default_str();
+  cmd->add_option("--intensity", a->intensity_scale, "force (eq. 5, default) or activation")->check(CLI::IsMember({"force", "activation"}));
+  cmd->add_flag("--no-colour-fallback", a->no_colour_fallback, "Leave out the COLOR_0 morph targets that generic viewers play");
+  cmd->add_option("--page-template", a->page_template, "HTML: the built page template (default: the build's)");
+  cmd->add_option("--title", a->title, "HTML: the page title");
   cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
   cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
   cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
-  cmd->callback([a, &g] { run_export(*a, g); });
+  cmd->callback([a, bones, &g] {
+    a->bones_given = bones->count() > 0;
+    run_export(*a, g);
+  });
 }
 
 }  // namespace osimskin::app
