@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_run.hpp"
+#include "osimskin/render/image_writer.hpp"
 #include "osimskin/io/storage.hpp"
 #include "test_data.hpp"
 
@@ -111,6 +112,25 @@ TEST(Cli, DemoWritesItsOutputs) {
     EXPECT_GT(std::filesystem::file_size(dir / skin), 500000u) << skin;  // 13 380 vertices, 26 756 triangles
   }
   EXPECT_TRUE(j["outputs"]["fit"].is_string());
+  // The pictures: the side-by-side MP4 (the whole walk at 30 fps), the GIF,
+  // the glTF and the page, and front+side PNGs in which the right calf is lit at push-off and
+  // not in swing (pixels well redder than the skin, in the side view, left of the legend).
+  const auto& pictures = j["outputs"]["pictures"];
+  EXPECT_EQ(pictures["mp4"]["frames"], 45);  // 0.5 .. 1.999 s
+  EXPECT_EQ(pictures["mp4"]["layout"], "side-by-side");
+  for (const char* file : {"demo_side_by_side.mp4", "demo_walk.gif", "demo_walk.glb", "demo_walk.html"}) {
+    EXPECT_GT(std::filesystem::file_size(dir / file), 100000u) << file;
+  }
+  int lit[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const render::Image image = render::read_png(dir / (k == 0 ? "demo_front_side_stance.png" : "demo_front_side_swing.png"));
+    ASSERT_EQ(image.width, 1280);
+    for (int y = 0; y < image.height; ++y) {
+      for (int x = image.width / 2; x < 1100; ++x) lit[k] += image.at(x, y)[0] - image.at(x, y)[2] > 110;
+    }
+  }
+  EXPECT_GT(lit[0], 1000);
+  EXPECT_LT(lit[1], 300);
 }
 
 TEST(Cli, BadInputExitsTwoWithTheFileAndLine) {

@@ -1,11 +1,14 @@
 // `osimskin demo [-o DIR]`: the main job on the embedded default, the gait2392 walk with its
-// Static Optimization activations from the shared data. Until the renderer exists it prints the
-// model's summary, writes the walk's body kinematics and muscle lengths, fits the skin and
-// writes a stance and a swing frame of it as OBJ.
+// Static Optimization activations from the shared data: the model's summary, the walk's body
+// kinematics and muscle lengths, the fitted skin, a stance and a swing frame as OBJ, then the
+// pictures: a side-by-side MP4 (skin beside the skeleton with muscle lines), a GIF, a front+side
+// PNG at stance and at swing, and the glTF and self-contained web page of the walk.
 #include <fmt/format.h>
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/export_job.hpp"
+#include "osimskin/app/render_job.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
@@ -19,12 +22,19 @@ namespace {
 
 constexpr const char* kDemoModel = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
 constexpr const char* kDemoMotion = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
+constexpr const char* kDemoActivations =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+    "subject01_StaticOptimization_activation.sto";
+// The right leg in late stance (push-off: soleus 0.69, gastrocnemii 0.44 and 0.22 in the Static
+// Optimization result) and in swing (every calf muscle near 0.01); this walk is on a treadmill.
+constexpr std::pair<const char*, double> kDemoMoments[] = {{"stance", 1.30}, {"swing", 1.55}};
 
 void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   const auto data = resolve_data_dir(g.data_dir);
   const auto model_file = data / kDemoModel;
   const auto motion_file = data / kDemoMotion;
-  for (const auto& f : {model_file, motion_file}) {
+  const auto activations_file = data / kDemoActivations;
+  for (const auto& f : {model_file, motion_file, activations_file}) {
     if (!std::filesystem::exists(f)) throw InputError(f.string(), "", "demo input missing from the data folder");
   }
   std::error_code ec;
@@ -66,7 +76,7 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   const auto fit_out = out_dir / "demo_body.fit";
   fit::write_fit(fit_out, body, nlohmann::json::object());
   nlohmann::json skins = nlohmann::json::object();
-  for (const auto& [name, time] : {std::pair<const char*, double>{"stance", 0.80}, {"swing", 1.30}}) {
+  for (const auto& [name, time] : kDemoMoments) {
     std::size_t f = 0;
     while (f + 1 < motion.frames() && motion.time[f] < time) ++f;
     fit::MatrixX3dR skin;
@@ -76,15 +86,56 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
                    fmt::format("osimskin demo: {} at t = {:.3f} s ({}), {} skinning", model.name, motion.time[f], name, method));
     skins[name] = file.string();
   }
+  // The pictures, from one load of the inputs (the fit comes from the cache written above).
+  GlobalOptions quiet = g;
+  quiet.json = false;
+  quiet.quiet = g.quiet || g.json;
+  const RenderInputs inputs =
+      load_render_inputs(model_file, motion_file, activations_file, fit_out, {}, "makehuman", false, false, false, quiet);
+  nlohmann::json pictures = nlohmann::json::object();
+  {
+    RenderSettings s;
+    s.stage.layout = render::Layout::side_by_side;
+    pictures["mp4"] = render_output(inputs, s, out_dir / "demo_side_by_side.mp4", quiet);
+  }
+  {
+    RenderSettings s;
+    s.width = 640;
+    s.height = 360;
+    s.fps = 15;
+    s.stage.layout = render::Layout::skin;
+    pictures["gif"] = render_output(inputs, s, out_dir / "demo_walk.gif", quiet);
+  }
+  for (const auto& [name, time] : kDemoMoments) {
+    RenderSettings s;
+    s.stage.layout = render::Layout::front_side;
+    s.time_range = std::pair{time, time};
+    pictures[std::string("png_") + name] = render_output(inputs, s, out_dir / (std::string("demo_front_side_") + name + ".png"), quiet);
+  }
+  for (const auto& [ext, html] : {std::pair<const char*, bool>{".glb", false}, {".html", true}}) {
+    ExportArgs e;
+    e.model = model_file;
+    e.motion = motion_file;
+    e.activations = activations_file;
+    e.fit = fit_out;
+    e.out = out_dir / (std::string("demo_walk") + ext);
+    e.bones_given = true;
+    e.muscle_lines = true;
+    e.title = "osimskin demo: gait2392 walk with Static Optimization activations";
+    run_gltf_export(e, quiet, html);
+    pictures[ext + 1] = e.out.string();
+  }
   if (g.json) {
-    print_json({{"model", model_file.string()}, {"motion", motion_file.string()}, {"frames", motion.frames()},
+    print_json({{"model", model_file.string()}, {"motion", motion_file.string()}, {"activations", activations_file.string()},
+                {"frames", motion.frames()},
                 {"outputs", {{"bodies", bodies_out.string()}, {"muscle_lengths", lengths_out.string()}, {"fit", fit_out.string()},
-                             {"skins", skins}}}});
+                             {"skins", skins}, {"pictures", pictures}}}});
   } else {
     say(g, "wrote " + bodies_out.string());
     say(g, "wrote " + lengths_out.string());
     say(g, "wrote " + fit_out.string());
     for (const auto& [name, file] : skins.items()) say(g, "wrote " + file.get<std::string>() + " (" + name + ")");
+    say(g, "the demo's pictures are in " + out_dir.string() + ": open demo_walk.html in a browser, or play demo_side_by_side.mp4");
   }
 }
 

@@ -11,6 +11,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/export_job.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -36,23 +37,6 @@ namespace osimskin::app {
 
 namespace {
 
-struct ExportArgs {
-  std::filesystem::path model, motion, scale_set, fit, out, bones, activations, page_template;
-  bool bones_given = false;
-  std::string deform = "dqs";
-  std::string template_name = "makehuman";
-  std::string form;  // skinned | baked; default by output type
-  std::string compress;  // none | meshopt; default by form
-  std::string frames;    // FROM:TO motion rows
-  std::string muscles;   // --muscles a,b,c
-  std::string colour_mode = "map", colour_map = "heat", intensity_scale = "force";
-  std::string title;
-  double fps = 30.0;
-  long max_frames = 240;
-  long frame = 0;
-  bool muscle_lines = false, no_colour_fallback = false, falloff = false;
-  bool degrees = false, radians = false;
-};
 
 std::filesystem::path data_dir_or_empty(const GlobalOptions& g) {
   try {
@@ -175,6 +159,8 @@ void coordinates_at(const osim::Model& model, const osim::Motion& motion, double
   for (std::size_t c = 0; c < n; ++c) q[static_cast<Eigen::Index>(c)] = (1 - u) * a[c] + u * b[c];
   osim::apply_couplers(model, q);
 }
+
+}  // namespace
 
 void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   const auto started = std::chrono::steady_clock::now();
@@ -319,6 +305,8 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
                 {"bone_meshes", scene.bones.size()}, {"muscle_lines", a.muscle_lines}});
   }
 }
+
+namespace {
 
 void run_export(const ExportArgs& a, const GlobalOptions& g) {
   std::string ext = a.out.extension().string();

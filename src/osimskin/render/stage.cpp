@@ -24,7 +24,7 @@ constexpr LayoutName kLayouts[] = {{Layout::skin, "skin"},     {Layout::side_by_
                                    {Layout::stages, "stages"}, {Layout::front_side, "front+side"}};
 
 const Rgb kBone{0.89f, 0.86f, 0.77f};
-const Rgb kGroundGeometry{0.42f, 0.43f, 0.45f};
+const Rgb kGroundGeometry{0.60f, 0.62f, 0.64f};  // a treadmill or floor plate: quiet grey
 const Rgb kMarker{1.0f, 0.42f, 0.71f};  // OpenSim's markers are pink
 const Rgb kJoint{0.15f, 0.35f, 0.75f};
 
