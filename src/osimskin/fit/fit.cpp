@@ -14,6 +14,7 @@
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/fit/bone_containment.hpp"
 #include "osimskin/fit/surface_distance.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
@@ -416,6 +417,19 @@ bool repose_unreachable_segments(body::BodyTemplate& tmpl, const BodyMap& map, s
   return true;
 }
 
+// The template's head and neck bones (role head, face bones by inheritance from theirs).
+std::vector<int> head_bones(const body::BodyTemplate& tmpl) {
+  std::vector<int> out;
+  std::vector<Role> roles(tmpl.bones.size(), Role::none);
+  for (std::size_t i = 0; i < tmpl.bones.size(); ++i) {
+    roles[i] = template_bone_role(tmpl.bones[i].name).role;
+    const int p = tmpl.bones[i].parent;
+    if (roles[i] == Role::none && p >= 0) roles[i] = roles[static_cast<std::size_t>(p)];
+    if (roles[i] == Role::head) out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
 // Steps 4-5 for a template of a given shape: alignment, per-segment scaling, pose matching and
 // the report. `result` comes with the body map and correspondences set.
 void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTemplate tmpl, const json& shape_report,
@@ -459,20 +473,99 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     targets.push_back({mk.name, mk.body, mk.location, Eigen::Vector3d::Zero(), options.marker_weight});
     result.virtual_markers.emplace_back(mk.name, Eigen::Vector3d::Zero());
   }
-  Eigen::VectorXd q0 = q1;
-  for (int round = 0; round < (model.markers.empty() ? 0 : 6); ++round) {
-    const auto x = osim::body_transforms(model, q0);
-    double moved = 0.0;
-    for (std::size_t i = 0; i < model.markers.size(); ++i) {
-      const auto& mk = model.markers[i];
-      const Eigen::Vector3d p = closest_surface_point(tmpl.vertices, tmpl.triangles, x[mk.body].apply(mk.location)).point;
-      moved = std::max(moved, (p - result.virtual_markers[i].second).norm());
-      result.virtual_markers[i].second = p;
-      targets[joint_targets + i].target = p;
-    }
-    q0 = solve_pose(model, targets, q0);
-    if (moved < 1e-4) break;
+  // The trunk's and head's bones must lie under the skin: hinge targets on their bone meshes
+  // (bone_containment.hpp) join the markers in each round.
+  std::vector<int> trunk_bodies;
+  for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+    const Role r = result.map.roles[b].role;
+    if ((r == Role::trunk || r == Role::head) && !result.map.bones_of_body[b].empty()) trunk_bodies.push_back(static_cast<int>(b));
   }
+  const BoneCloud bones = options.bone_weight > 0.0 ? load_bone_cloud(model, trunk_bodies, options.data_dir, 400, options.bone_weight)
+                                                    : BoneCloud{};
+  const std::size_t marker_targets = targets.size();
+  auto icp = [&](Eigen::VectorXd q, int max_rounds) {
+    const SkinProximity skin(tmpl.vertices, tmpl.triangles);
+    const int rounds = model.markers.empty() && bones.empty() ? 0 : max_rounds;
+    for (int round = 0; round < rounds; ++round) {
+      const auto x = osim::body_transforms(model, q);
+      double moved = 0.0;
+      for (std::size_t i = 0; i < model.markers.size(); ++i) {
+        const auto& mk = model.markers[i];
+        const Eigen::Vector3d p = skin.closest_point(x[mk.body].apply(mk.location)).point;
+        moved = std::max(moved, (p - result.virtual_markers[i].second).norm());
+        result.virtual_markers[i].second = p;
+        targets[joint_targets + i].target = p;
+      }
+      targets.resize(marker_targets);
+      for (const auto& t : bone_targets(bones, skin, x)) {
+        targets.push_back({"bone", bones.body[t.sample], bones.local[t.sample], t.target, bones.weight[t.sample]});
+      }
+      const Eigen::VectorXd before = q;
+      q = solve_pose(model, targets, q);
+      if (moved < 1e-4 && (q - before).norm() < 1e-4) break;
+    }
+    return q;
+  };
+  Eigen::VectorXd q0 = icp(q1, 6);
+  // The template's head and neck against the skull and jaw: the template carries its head
+  // differently on the trunk than each model does (forward, lower, bigger), which no pose of
+  // the model's joints can make up for where the head rides on the trunk's body.
+  if (!bones.empty() && options.correct_head) {
+    const std::vector<int> part = head_bones(tmpl);
+    if (!part.empty()) {
+      std::vector<bool> in_part(tmpl.bones.size(), false);
+      for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
+      std::vector<double> w(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
+      for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
+        for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
+          if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])]) w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
+        }
+      }
+      Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+      int roots = 0;
+      for (int b : part) {
+        const int p = tmpl.bones[static_cast<std::size_t>(b)].parent;
+        if (p >= 0 && !in_part[static_cast<std::size_t>(p)]) {
+          pivot += tmpl.bones[static_cast<std::size_t>(b)].head;
+          ++roots;
+        }
+      }
+      if (roots > 0) {
+        pivot /= roots;
+        const auto x = osim::body_transforms(model, q0);
+        std::vector<Eigen::Vector3d> marker_points;
+        for (const auto& mk : model.markers) marker_points.push_back(x[mk.body].apply(mk.location));
+        const PartCorrection c = fit_part_to_bones(tmpl.vertices, tmpl.triangles, w, pivot, bones, x, marker_points);
+        for (Eigen::Index v = 0; v < tmpl.vertices.rows(); ++v) {
+          const double wv_ = w[static_cast<std::size_t>(v)];
+          if (wv_ <= 0.0) continue;
+          const Eigen::Vector3d p = tmpl.vertices.row(v).transpose();
+          tmpl.vertices.row(v) = (p + wv_ * (c.apply(p) - p)).transpose();
+        }
+        std::map<std::string, int> bone_by_name;
+        for (std::size_t i = 0; i < tmpl.bones.size(); ++i) bone_by_name[tmpl.bones[i].name] = static_cast<int>(i);
+        for (int b : part) {
+          auto& bone = tmpl.bones[static_cast<std::size_t>(b)];
+          bone.head = c.apply(bone.head);
+          bone.tail = c.apply(bone.tail);
+          if (bone.roll_reference.allFinite()) bone.roll_reference = c.apply(bone.roll_reference);
+        }
+        for (auto& [name, p] : tmpl.joints) {
+          const auto it = bone_by_name.find(name.substr(0, name.find("____")));
+          if (it != bone_by_name.end() && in_part[static_cast<std::size_t>(it->second)]) p = c.apply(p);
+        }
+        update_template_points(result.correspondences, tmpl);
+        for (std::size_t i = 0; i < result.correspondences.size(); ++i) targets[i].target = result.correspondences[i].template_point;
+        const double angle = Eigen::AngleAxisd(c.rotation).angle();
+        report["head_correction"] = {{"rotation_deg", angle * 180.0 / 3.14159265358979},
+                                     {"translation_m", json::array({c.translation.x(), c.translation.y(), c.translation.z()})},
+                                     {"scale", 1.0 + c.scale}};
+        q0 = icp(q0, 3);
+      }
+    }
+  }
+  const SkinProximity skin(tmpl.vertices, tmpl.triangles);
+  report["bone_samples"] = bones.body.size();
   const auto x0 = osim::body_transforms(model, q0);
 
   // The fitted body.
@@ -518,14 +611,15 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   }
   json body_map = json::object();
   for (std::size_t b = 1; b < model.bodies.size(); ++b) {
-    json bones = json::array();
-    for (int i : result.map.bones_of_body[b]) bones.push_back(tmpl.bones[i].name);
+    json template_bones = json::array();
+    for (int i : result.map.bones_of_body[b]) template_bones.push_back(tmpl.bones[i].name);
     body_map[model.bodies[b].name] = {{"role", role_name(result.map.roles[b].role)}, {"found_by", result.map.roles[b].reason},
-                                      {"bones", bones}};
+                                      {"bones", template_bones}};
   }
   const auto box = body::bounds(tmpl);
   const auto skel = skeleton_height(model, q0, options.data_dir);
   report["template"] = tmpl.name;
+  report["trunk_bone_inside_share"] = bone_inside_share(bones, skin, x0);
   report["reposed_segments"] = reposed;
   report["model"] = model.name;
   report["markers"] = {{"count", nm},

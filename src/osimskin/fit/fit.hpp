@@ -33,6 +33,10 @@ struct FitOptions {
   std::filesystem::path cache_dir;  // compiled template cache (empty: the default)
   double joint_weight = 10.0;       // IK weight of a joint-centre correspondence
   double marker_weight = 1.0;       // IK weight of a marker
+  // IK weight of the trunk's and head's bone meshes lying under the skin (shared by each body's
+  // samples; bone_containment.hpp); 0 turns it off.
+  double bone_weight = 10.0;
+  bool correct_head = true;         // fit the template's head and neck to the skull (needs bone_weight > 0)
 };
 
 struct FitResult {

@@ -5,15 +5,18 @@
 #include <fstream>
 #include <iostream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "../../../tests/test_data.hpp"
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/deform/inside_mesh.hpp"
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::fit {
@@ -146,6 +149,26 @@ TEST(FitSurface, SignedDistanceOfACube) {
   EXPECT_NEAR(signed_distance(v, f, Eigen::Vector3d(2, 2, 0.5)), std::sqrt(2.0), 1e-12);
 }
 
+// The share of the trunk's and head's bone-mesh vertices (the model's hat_* meshes: spine, ribs,
+// skull, jaw) inside the fitted rest skin, the bones posed at the fit's q0; per mesh in `per_mesh`.
+double torso_containment(const osim::Model& model, const std::filesystem::path& model_file, const FitResult& r,
+                         std::string* per_mesh) {
+  const osim::BoneMeshes bones = osim::load_bone_meshes(model, model_file.parent_path(), {}, test::data_dir());
+  const deform::InsideMeshTester tester(r.body.rest_vertices, r.body.triangles);
+  std::size_t inside = 0, total = 0;
+  for (const auto& b : bones.meshes) {
+    if (b.mesh_file.find("hat_") == std::string::npos || b.body <= 0) continue;
+    const RigidTransform& x = r.body.bind[static_cast<std::size_t>(b.body)];
+    MatrixX3dR p(b.mesh.vertices.rows(), 3);
+    for (Eigen::Index v = 0; v < p.rows(); ++v) p.row(v) = x.apply(b.mesh.vertices.row(v).transpose()).transpose();
+    const std::size_t n = tester.count_inside(p);
+    inside += n;
+    total += static_cast<std::size_t>(p.rows());
+    if (per_mesh) *per_mesh += fmt::format(" {} {:.1f}%", b.mesh_file, 100.0 * static_cast<double>(n) / std::max<Eigen::Index>(1, p.rows()));
+  }
+  return total ? static_cast<double>(inside) / static_cast<double>(total) : 1.0;
+}
+
 struct FitCase {
   const char* name;
   const char* model;
@@ -179,11 +202,19 @@ TEST_P(FitModels, MeetsTheAims) {
     // NOT YET THE ISSUE'S AIM (RMSE <= 1 cm, max <= 2.5 cm, every marker between 1 cm inside and
     // 2.5 cm outside the skin): the template's girths are not fitted to the markers yet, so the
     // markers of the shank, thigh and pelvis sit 1-3 cm outside the skin and a few (sternum,
-    // sacrum) inside. These bounds guard what the fit reaches today (1.3-2.5 cm RMSE).
-    EXPECT_LE(rep["markers"]["rmse_m"].get<double>(), 0.03) << c.name;
-    EXPECT_LE(rep["markers"]["max_m"].get<double>(), 0.09) << c.name;
-    EXPECT_GE(rep["markers"]["skin_distance_min_m"].get<double>(), -0.09) << c.name;
-    EXPECT_LE(rep["markers"]["skin_distance_max_m"].get<double>(), 0.06) << c.name;
+    // sacrum) inside. These bounds guard what the fit reaches today (1.3-2.4 cm RMSE, max 3-8.5 cm).
+    EXPECT_LE(rep["markers"]["rmse_m"].get<double>(), 0.026) << c.name;
+    EXPECT_LE(rep["markers"]["max_m"].get<double>(), 0.088) << c.name;
+    EXPECT_GE(rep["markers"]["skin_distance_min_m"].get<double>(), -0.088) << c.name;
+    EXPECT_LE(rep["markers"]["skin_distance_max_m"].get<double>(), 0.04) << c.name;
+  }
+  {
+    std::string per_mesh;
+    const double contained = torso_containment(model, test::data(c.model), r, &per_mesh);
+    std::cout << "  torso bone containment " << contained << ":" << per_mesh << "\n";
+    // The trunk's and head's bones under the skin (bone_containment.hpp): before the bone
+    // objective 5-50 % of their vertices lay inside the MakeHuman skin; now 62-73 %.
+    EXPECT_GE(contained, std::string(c.tmpl) == "bash" ? 0.8 : 0.6) << c.name << ":" << per_mesh;
   }
   // The template's height against the skeleton's bone meshes, within 10 cm (the paper: 6.7 +- 4.8 cm
   // off; we measure 0.3-8 cm).

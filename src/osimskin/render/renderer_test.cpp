@@ -201,10 +201,18 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
     plain.evaluate(0, f);
     EXPECT_EQ(f.colours, off_frame.colours);
   }
-  // Where the soleus area projects (its vertices' pixel box, a few pixels of margin).
+  // Where the soleus area projects: colour is interpolated across every triangle with a corner in
+  // the area, so the box spans those triangles' vertices (plus antialiasing's pixel or two).
+  std::vector<bool> reached(g.body.vertex_count(), false);
+  for (Eigen::Index f = 0; f < g.body.triangles.rows(); ++f) {
+    const auto& t = g.body.triangles.row(f);
+    if (on_frame.intensity[t(0)] > 0.0f || on_frame.intensity[t(1)] > 0.0f || on_frame.intensity[t(2)] > 0.0f) {
+      for (int k = 0; k < 3; ++k) reached[static_cast<std::size_t>(t(k))] = true;
+    }
+  }
   float x0 = 1e9f, x1 = -1e9f, y0 = 1e9f, y1 = -1e9f;
   for (std::size_t v = 0; v < g.body.vertex_count(); ++v) {
-    if (on_frame.intensity[v] <= 0.0f) continue;
+    if (!reached[v]) continue;
     const Eigen::Vector2f px = to_pixel(camera, {on_frame.positions[3 * v], on_frame.positions[3 * v + 1], on_frame.positions[3 * v + 2]});
     x0 = std::min(x0, px.x()), x1 = std::max(x1, px.x()), y0 = std::min(y0, px.y()), y1 = std::max(y1, px.y());
   }
@@ -217,7 +225,7 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
       for (int c = 0; c < 3; ++c) diff = std::max(diff, std::abs(int(on[i + c]) - int(off[i + c])));
       if (diff <= 3) continue;
       ++changed;
-      const bool inside = x >= x0 - 4 && x <= x1 + 4 && y >= y0 - 4 && y <= y1 + 4;
+      const bool inside = x >= x0 - 2 && x <= x1 + 2 && y >= y0 - 2 && y <= y1 + 2;
       if (!inside) ++changed_outside;
       // Full activation is the map's dark red end: red well above green and blue.
       if (on[i] > on[i + 1] + 60 && on[i] > on[i + 2] + 60) ++red;
