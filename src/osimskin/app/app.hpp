@@ -34,5 +34,6 @@ void add_fit(CLI::App& app, GlobalOptions& g);
 void add_export(CLI::App& app, GlobalOptions& g);
 void add_quality(CLI::App& app, GlobalOptions& g);
 void add_render(CLI::App& app, GlobalOptions& g);
+void add_view(CLI::App& app, GlobalOptions& g);
 
 }  // namespace osimskin::app

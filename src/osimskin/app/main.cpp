@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   app::add_export(app, g);
   app::add_quality(app, g);
   app::add_render(app, g);
+  app::add_view(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
