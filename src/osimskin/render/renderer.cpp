@@ -94,18 +94,22 @@ void main() {
 // The floor is ray-cast per pixel in a full-screen pass (no geometry): an endless plane with no
 // clipping cracks, whose depth is written so the body stands on it.
 constexpr const char* kFloorVertex = R"(#version 330 core
-out vec2 v_ndc;
+uniform mat4 u_inverse_view_projection;
+noperspective out vec4 v_near;  // the pixel's ray, as homogeneous points on the near and far
+noperspective out vec4 v_far;   // planes: linear in screen space, so interpolated, not computed
 void main() {
   vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // full-screen triangle
-  v_ndc = p * 2.0 - 1.0;
-  gl_Position = vec4(v_ndc, 0.0, 1.0);
+  vec2 ndc = p * 2.0 - 1.0;
+  v_near = u_inverse_view_projection * vec4(ndc, -1.0, 1.0);
+  v_far = u_inverse_view_projection * vec4(ndc, 1.0, 1.0);
+  gl_Position = vec4(ndc, 0.0, 1.0);
 }
 )";
 
 constexpr const char* kFloorFragment = R"(#version 330 core
-in vec2 v_ndc;
+noperspective in vec4 v_near;
+noperspective in vec4 v_far;
 uniform mat4 u_view_projection;
-uniform mat4 u_inverse_view_projection;
 uniform float u_height;
 uniform sampler2D u_shadow;
 uniform vec4 u_shadow_rect;   // x0, z0, 1/width, 1/depth
@@ -117,17 +121,9 @@ uniform vec3 u_top;           // sky colour overhead
 uniform vec2 u_texel;         // one occlusion-map texel, in uv
 out vec4 o_colour;
 
-float grid(vec2 coord, float spacing, float width) {
-  vec2 c = coord / spacing;
-  vec2 d = abs(fract(c - 0.5) - 0.5) / max(fwidth(c), vec2(1e-6));
-  return 1.0 - min(min(d.x, d.y) / width, 1.0);
-}
-
 void main() {
-  vec4 near = u_inverse_view_projection * vec4(v_ndc, -1.0, 1.0);
-  vec4 far = u_inverse_view_projection * vec4(v_ndc, 1.0, 1.0);
-  vec3 a = near.xyz / near.w;
-  vec3 dir = far.xyz / far.w - a;
+  vec3 a = v_near.xyz / v_near.w;
+  vec3 dir = v_far.xyz / v_far.w - a;
   float t = (u_height - a.y) / dir.y;
   if (dir.y >= 0.0 || t < 0.0 || t > 1.0) {  // the sky, shaded by the ray's elevation
     gl_FragDepth = 1.0;
@@ -137,17 +133,24 @@ void main() {
   vec3 world = a + t * dir;
   vec4 clip = u_view_projection * vec4(world, 1.0);
   gl_FragDepth = clamp(0.5 * clip.z / clip.w + 0.5, 0.0, 1.0);
+  // Grid lines 1 m apart, antialiased by the pixel's footprint; between them a faint 0.5 m
+  // checker gives scale without a second set of lines (cheaper on a software rasterizer).
   vec2 xz = world.xz;
-  float major = grid(xz, 1.0, 1.2);
-  float minor = grid(xz, 0.1, 0.8);
-  vec3 colour = u_floor_colour * (1.0 - 0.16 * major - 0.05 * minor * (1.0 - major));
+  vec2 footprint = max(fwidth(xz), vec2(1e-6));
+  vec2 dm = abs(fract(xz - 0.5) - 0.5) / footprint;
+  float major = 1.0 - min(min(dm.x, dm.y) / 1.2, 1.0);
+  vec2 cell = floor(xz * 2.0);
+  float checker = mod(cell.x + cell.y, 2.0);
+  vec3 colour = u_floor_colour * (1.0 - 0.16 * major - 0.025 * checker);
   vec2 uv = (xz - u_shadow_rect.xy) * u_shadow_rect.zw;
-  // A small occlusion map read bilinearly at five points: a soft edge for five reads.
-  vec2 d = 1.5 * u_texel;
-  float occ = 0.28 * texture(u_shadow, uv).r +
-              0.18 * (texture(u_shadow, uv + vec2(d.x, d.y)).r + texture(u_shadow, uv + vec2(-d.x, d.y)).r +
-                      texture(u_shadow, uv + vec2(d.x, -d.y)).r + texture(u_shadow, uv + vec2(-d.x, -d.y)).r);
-  colour *= 1.0 - 0.75 * occ;
+  // The occlusion map covers only the ground around the body: most pixels skip its five reads.
+  if (all(greaterThan(uv, vec2(-0.02))) && all(lessThan(uv, vec2(1.02)))) {
+    vec2 d = 1.5 * u_texel;
+    float occ = 0.28 * texture(u_shadow, uv).r +
+                0.18 * (texture(u_shadow, uv + vec2(d.x, d.y)).r + texture(u_shadow, uv + vec2(-d.x, d.y)).r +
+                        texture(u_shadow, uv + vec2(d.x, -d.y)).r + texture(u_shadow, uv + vec2(-d.x, -d.y)).r);
+    colour *= 1.0 - 0.75 * occ;
+  }
   float fade = smoothstep(0.45 * u_fade_radius, u_fade_radius, distance(xz, u_centre));
   o_colour = vec4(mix(colour, u_horizon, fade), 1.0);
 }
