@@ -9,38 +9,21 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/vertex_normals.hpp"
 #include "osimskin/muscle/colour.hpp"
+#include "osimskin/render/scene_parts.hpp"
 
 namespace osimskin::app::viewer {
 
 namespace {
 
+using render::bounds_of;
+using render::root_body;
+using render::to_floats;
+using render::to_matrix;
+
 constexpr float kDegrees = 3.14159265358979f / 180.0f;
-const render::Rgb kBone{0.89f, 0.86f, 0.77f};
-const render::Rgb kGroundGeometry{0.42f, 0.43f, 0.45f};
-const render::Rgb kMarker{1.0f, 0.42f, 0.71f};  // as render::Stage (OpenSim's pink markers)
-const render::Rgb kJoint{0.15f, 0.35f, 0.75f};
 constexpr float kLineRadius = 0.004f;
-
-int root_body(const osim::Model& model) { return model.joints.empty() ? 0 : model.joints.front().child_body; }
-
-Eigen::Matrix4f to_matrix(const RigidTransform& x) {
-  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
-  m.topLeftCorner<3, 3>() = x.rotation.cast<float>();
-  m.topRightCorner<3, 1>() = x.translation.cast<float>();
-  return m;
-}
-
-std::vector<float> to_floats(const fit::MatrixX3dR& v) {
-  std::vector<float> out(static_cast<std::size_t>(v.size()));
-  for (Eigen::Index k = 0; k < v.size(); ++k) out[static_cast<std::size_t>(k)] = static_cast<float>(v.data()[k]);
-  return out;
-}
-
-Eigen::AlignedBox3f bounds_of(std::span<const float> p) {
-  Eigen::AlignedBox3f box;
-  for (std::size_t k = 0; k + 2 < p.size(); k += 3) box.extend(Eigen::Vector3f(p[k], p[k + 1], p[k + 2]));
-  return box;
-}
+constexpr float kNormalLength = 0.015f;                  // m
+constexpr render::Rgb kNormalColour{0.05f, 0.75f, 0.95f};  // cyan: apart from the skin and the colour maps
 
 Eigen::Vector3f direction(float azimuth, float elevation) {
   const float a = azimuth * kDegrees, e = std::clamp(elevation, -89.0f, 89.0f) * kDegrees;
@@ -211,6 +194,7 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
     }
   }
   const bool posed = skin == skin_;
+  const std::vector<float>& normals = posed ? frame.normals : skin == fitted_skin_ ? fitted_normals_ : template_normals_;
 
   const Eigen::Vector3f t = target(state.camera, frame, state.stage);
   render::Camera camera;
@@ -224,6 +208,7 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
     view_.viewport = vp;
     view_.camera = camera;
     view_.floor = L.floor;
+    view_.wireframe = L.wireframe;
     view_.floor_height = posed ? bounds_.floor_height : box.min().y();
     view_.shadow_region = box;
   };
@@ -234,11 +219,11 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
         d.mesh = mesh;
         d.model = to_matrix(frame.x_gb[static_cast<std::size_t>(b)]);
         if (b == 0) {
-          d.colour = kGroundGeometry;
+          d.colour = render::kGroundGeometryColour;
           d.material = render::Material::plastic;
           d.cast_shadow = false;
         } else {
-          d.colour = kBone;
+          d.colour = render::kBoneColour;
         }
         view_.meshes.push_back(d);
       }
@@ -259,10 +244,19 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
   const auto add_points = [&] {
     if (!posed) return;  // markers and joints belong to the posed model
     if (L.markers) {
-      for (const auto& p : frame.markers) view_.spheres.push_back({p, 0.009f, kMarker});
+      for (const auto& p : frame.markers) view_.spheres.push_back({p, 0.009f, render::kMarkerColour});
     }
     if (L.joints) {
-      for (const auto& p : frame.joint_centres) view_.spheres.push_back({p, 0.012f, kJoint});
+      for (const auto& p : frame.joint_centres) view_.spheres.push_back({p, 0.012f, render::kJointColour});
+    }
+  };
+
+  const auto add_normals = [&] {
+    if (!L.normals) return;
+    const std::vector<float>& p = *positions;
+    for (std::size_t v = 0; v + 2 < p.size() && v + 2 < normals.size(); v += 3) {
+      const Eigen::Vector3f a(p[v], p[v + 1], p[v + 2]), n(normals[v], normals[v + 1], normals[v + 2]);
+      view_.lines.push_back({a, a + kNormalLength * n, kNormalColour});
     }
   };
 
@@ -271,6 +265,7 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
     const render::Viewport left{0, 0, w / 2, h}, right{w / 2, 0, w - w / 2, h};
     begin_view(left);
     add_points();
+    add_normals();
     view_.skins.push_back({skin, 1.0f});
     last_viewport_ = left;
     r.draw(view_);
@@ -285,7 +280,10 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
     const float opacity = state.layout == ViewLayout::overlay ? std::min(L.skin_opacity, 0.35f) : L.skin_opacity;
     add_skeleton(L.bones || state.layout == ViewLayout::overlay, L.muscle_lines || state.layout == ViewLayout::overlay);
     add_points();
-    if (L.skin) view_.skins.push_back({skin, std::clamp(opacity, 0.05f, 1.0f)});
+    if (L.skin) {
+      view_.skins.push_back({skin, std::clamp(opacity, 0.05f, 1.0f)});
+      add_normals();
+    }
     last_viewport_ = vp;
     r.draw(view_);
     last_had_skin_ = L.skin;

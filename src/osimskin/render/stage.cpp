@@ -9,6 +9,7 @@
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/deform/vertex_normals.hpp"
 #include "osimskin/render/legend_overlay.hpp"
+#include "osimskin/render/scene_parts.hpp"
 #include "osimskin/render/text_raster.hpp"
 
 namespace osimskin::render {
@@ -22,32 +23,6 @@ struct LayoutName {
 constexpr LayoutName kLayouts[] = {{Layout::skin, "skin"},     {Layout::side_by_side, "side-by-side"},
                                    {Layout::overlay, "overlay"}, {Layout::trail, "trail"},
                                    {Layout::stages, "stages"}, {Layout::front_side, "front+side"}};
-
-const Rgb kBone{0.89f, 0.86f, 0.77f};
-const Rgb kGroundGeometry{0.60f, 0.62f, 0.64f};  // a treadmill or floor plate: quiet grey
-const Rgb kMarker{1.0f, 0.42f, 0.71f};  // OpenSim's markers are pink
-const Rgb kJoint{0.15f, 0.35f, 0.75f};
-
-int root_body(const osim::Model& model) { return model.joints.empty() ? 0 : model.joints.front().child_body; }
-
-Eigen::Matrix4f to_matrix(const RigidTransform& x) {
-  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
-  m.topLeftCorner<3, 3>() = x.rotation.cast<float>();
-  m.topRightCorner<3, 1>() = x.translation.cast<float>();
-  return m;
-}
-
-std::vector<float> to_floats(const fit::MatrixX3dR& v) {
-  std::vector<float> out(static_cast<std::size_t>(v.size()));
-  for (Eigen::Index k = 0; k < v.size(); ++k) out[static_cast<std::size_t>(k)] = static_cast<float>(v.data()[k]);
-  return out;
-}
-
-Eigen::AlignedBox3f bounds_of(std::span<const float> p) {
-  Eigen::AlignedBox3f box;
-  for (std::size_t k = 0; k + 2 < p.size(); k += 3) box.extend(Eigen::Vector3f(p[k], p[k + 1], p[k + 2]));
-  return box;
-}
 
 }  // namespace
 
@@ -146,11 +121,11 @@ struct Stage::Impl {
       d.mesh = mesh;
       d.model = to_matrix(frame.x_gb[static_cast<std::size_t>(b)]);
       if (b == 0) {
-        d.colour = kGroundGeometry;
+        d.colour = kGroundGeometryColour;
         d.material = Material::plastic;
         d.cast_shadow = false;
       } else {
-        d.colour = kBone;
+        d.colour = kBoneColour;
       }
       view.meshes.push_back(d);
     }
@@ -169,10 +144,10 @@ struct Stage::Impl {
 
   void add_points(const AnimationFrame& frame) {
     if (options.markers) {
-      for (const auto& p : frame.markers) view.spheres.push_back({p, 0.009f, kMarker});
+      for (const auto& p : frame.markers) view.spheres.push_back({p, 0.009f, kMarkerColour});
     }
     if (options.joint_centres) {
-      for (const auto& p : frame.joint_centres) view.spheres.push_back({p, 0.012f, kJoint});
+      for (const auto& p : frame.joint_centres) view.spheres.push_back({p, 0.012f, kJointColour});
     }
   }
 
