@@ -101,6 +101,43 @@ TEST(CliView, ScriptPlaysTogglesLayersMovesTheCameraAndTakesScreenshots) {
   EXPECT_NE(render::read_png(side).rgba, render::read_png(front).rgba);  // the camera moved, layers changed
 }
 
+TEST(CliView, WireframeAndNormalsLayersChangeThePicture) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian package xvfb)";
+  const auto dir = test::scratch_dir("cli-view-wireframe");
+  const auto plain = dir / "plain.png", wire = dir / "wire.png", both = dir / "both.png";
+  // Front view, zoomed in on the body, so the edges and the normals cover many pixels.
+  const std::string script = "frame 200; key 1; zoom 0.6; screenshot " + plain.string() + "; show wireframe; screenshot " +
+                             wire.string() + "; key n; screenshot " + both.string() + "; hide wireframe; hide normals; quit";
+  const auto r = run_with(kXvfb, "--json view " + walk() + " --size 640x400 --no-watch --script '" + script + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["screenshots"].size(), 3u);
+  const render::Image a = render::read_png(plain), b = render::read_png(wire), c = render::read_png(both);
+  const auto changed = [](const render::Image& x, const render::Image& y) {
+    int n = 0;
+    for (std::size_t k = 0; k + 3 < x.rgba.size(); k += 4) {
+      int d = 0;
+      for (std::size_t i = k; i < k + 3; ++i) d += std::abs(static_cast<int>(x.rgba[i]) - static_cast<int>(y.rgba[i]));
+      n += d > 30;
+    }
+    return n;
+  };
+  ASSERT_EQ(a.rgba.size(), b.rgba.size());
+  ASSERT_EQ(a.rgba.size(), c.rgba.size());
+  const int area = a.width * a.height;
+  EXPECT_GT(changed(a, b), area / 200);  // the edges darken the skin
+  EXPECT_GT(changed(b, c), area / 200);  // the normals add cyan strokes
+  EXPECT_LT(skin_pixels(b), skin_pixels(a));
+  for (const auto* image : {&b, &c}) EXPECT_GT(skin_pixels(*image), area / 100);  // the skin still shows through
+  // Cyan pixels (blue and green well over red) appear only with the normals.
+  const auto cyan = [](const render::Image& x) {
+    int n = 0;
+    for (std::size_t k = 0; k + 3 < x.rgba.size(); k += 4) n += x.rgba[k + 2] > x.rgba[k] + 60 && x.rgba[k + 1] > x.rgba[k] + 40;
+    return n;
+  };
+  EXPECT_GT(cyan(c), cyan(b) + area / 200);
+}
+
 TEST(CliView, ScreenshotOptionSavesThatFrameAndExits) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian package xvfb)";
   const auto dir = test::scratch_dir("cli-view-screenshot");

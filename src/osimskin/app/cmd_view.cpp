@@ -75,6 +75,7 @@ const char* key_help[][2] = {
     {"F", "follow the pelvis on / off"},
     {"0 or C", "reset the camera"},
     {"S B M K J G", "skin, bones, muscle lines, markers, joint centres, floor"},
+    {"W N", "wireframe, vertex normals"},
     {"T", "next skin stage: template, fitted, LBS, DQS, SCAPE"},
     {"V", "next layout: skin, overlay, side-by-side"},
     {"P", "screenshot (PNG)"},
@@ -469,6 +470,8 @@ void Viewer::toggle_layer(const std::string& name, std::optional<bool> on) {
   else if (name == "markers") flip(L.markers);
   else if (name == "joints") flip(L.joints);
   else if (name == "floor") flip(L.floor);
+  else if (name == "wireframe") flip(L.wireframe);
+  else if (name == "normals") flip(L.normals);
   else if (name == "gui") flip(show_gui_);
   else if (name == "help") flip(show_help_);
   else if (name == "hover") flip(hover_);
@@ -478,7 +481,7 @@ void Viewer::toggle_layer(const std::string& name, std::optional<bool> on) {
     scene_->set_follow(state_.camera, f, frame_, state_.stage);
   } else {
     throw InputError("", "--script", fmt::format("'{}' is not a layer: expected skin, bones, muscles, markers, joints, floor, "
-                                                 "follow, gui, help or hover", name));
+                                                 "wireframe, normals, follow, gui, help or hover", name));
   }
 }
 
@@ -509,6 +512,8 @@ void Viewer::handle_key(int key, int mods) {
     case GLFW_KEY_K: toggle_layer("markers", std::nullopt); break;
     case GLFW_KEY_J: toggle_layer("joints", std::nullopt); break;
     case GLFW_KEY_G: toggle_layer("floor", std::nullopt); break;
+    case GLFW_KEY_W: toggle_layer("wireframe", std::nullopt); break;
+    case GLFW_KEY_N: toggle_layer("normals", std::nullopt); break;
     case GLFW_KEY_T: {
       // template -> fitted -> LBS -> DQS -> SCAPE -> template
       using M = deform::Method;
@@ -680,6 +685,9 @@ void Viewer::draw_controls() {
     ImGui::Checkbox("joints", &L.joints);
     ImGui::SameLine(200);
     ImGui::Checkbox("floor", &L.floor);
+    ImGui::Checkbox("wireframe", &L.wireframe);
+    ImGui::SameLine(100);
+    ImGui::Checkbox("normals", &L.normals);
     ImGui::SliderFloat("skin opacity", &L.skin_opacity, 0.05f, 1.0f, "%.2f");
     const char* layouts[] = {"skin", "overlay", "side-by-side"};
     int layout = static_cast<int>(state_.layout);

@@ -37,6 +37,8 @@ struct Layers {
   bool markers = false;
   bool joints = false;
   bool floor = true;
+  bool wireframe = false;  // the skin's triangle edges over it
+  bool normals = false;    // a short line along each skin vertex's normal
   float skin_opacity = 1.0f;  // < 1: the skin translucent over the bones
 };
 

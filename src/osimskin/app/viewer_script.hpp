@@ -9,8 +9,8 @@
 //   frame N            go to motion row N (0-based)      time T      go to T seconds
 //   step [N]           N frames forward (negative: back; default 1)
 //   speed X            playback speed                    loop on|off
-//   toggle|show|hide L a layer or panel: skin, bones, muscles, markers, joints, floor, follow,
-//                      gui, help, hover
+//   toggle|show|hide L a layer or panel: skin, bones, muscles, markers, joints, floor,
+//                      wireframe, normals, follow, gui, help, hover
 //   key NAME           a key press, as typed: space, left, right, up, down, home, end, tab, esc,
 //                      f1, a single character (1, 2, p, ...), shift+NAME
 //   camera P           front, side, back, top or reset

@@ -200,6 +200,31 @@ out vec4 o_occlusion;
 void main() { o_occlusion = vec4(exp(-max(v_height - u_floor, 0.0) / 0.18), 0.0, 0.0, 1.0); }
 )";
 
+// Unlit lines: the skins' wireframe (a skin's positions, one colour) and View::lines (per-vertex
+// colours), written as given (sRGB), with an alpha for a wireframe that does not bury the skin.
+constexpr const char* kLineVertex = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 2) in vec3 a_colour;
+uniform mat4 u_view_projection;
+uniform int u_vertex_colour;
+uniform vec3 u_colour;
+out vec3 v_colour;
+void main() {
+  v_colour = u_vertex_colour == 1 ? a_colour : u_colour;
+  gl_Position = u_view_projection * vec4(a_position, 1.0);
+}
+)";
+
+constexpr const char* kLineFragment = R"(#version 330 core
+in vec3 v_colour;
+uniform float u_alpha;
+out vec4 o_colour;
+void main() { o_colour = vec4(v_colour, u_alpha); }
+)";
+
+constexpr float kWireframeAlpha = 0.35f;
+constexpr Rgb kWireframeColour{0.16f, 0.12f, 0.11f};  // a dark warm brown: edges read over any muscle colour
+
 constexpr int kShadowSize = 160;  // ~3 cm texels over a 4.5 m region; blurred anyway
 
 // ---------------------------------------------------------------------------------------------
@@ -368,7 +393,7 @@ struct Renderer::Impl {
   GLuint resolve_fbo = 0, resolve_colour = 0;
   GLuint shadow_fbo = 0, shadow_texture = 0;
   GLuint empty_vao = 0;
-  Program lit, floor, sky, shadow;
+  Program lit, floor, sky, shadow, line;
   std::vector<GpuMesh> meshes;
   std::vector<GpuMesh> skins;
   // Tubes and spheres are built on the CPU into one batch per view: llvmpipe runs instanced
@@ -378,6 +403,8 @@ struct Renderer::Impl {
   std::vector<float> batch_p, batch_n, batch_c;  // reused per view
   std::vector<std::uint32_t> batch_t;
   GLuint batch_vao = 0, batch_buffers[4] = {0, 0, 0, 0};
+  std::vector<float> line_p, line_c;  // View::lines, batched the same way (one draw per view)
+  GLuint line_vao = 0, line_buffers[2] = {0, 0};
   std::vector<std::uint8_t> rows;   // readback, bottom-up
 
   Rgb sky_top{0.93f, 0.945f, 0.96f};
@@ -522,6 +549,7 @@ Renderer::Renderer(int width, int height, int samples) : impl_(std::make_unique<
   r.floor = Program(kFloorVertex, kFloorFragment, "floor");
   r.sky = Program(kSkyVertex, kSkyFragment, "sky");
   r.shadow = Program(kShadowVertex, kShadowFragment, "shadow");
+  r.line = Program(kLineVertex, kLineFragment, "line");
 
   glGenVertexArrays(1, &r.empty_vao);
 
@@ -532,6 +560,11 @@ Renderer::Renderer(int width, int height, int samples) : impl_(std::make_unique<
   glBindVertexArray(r.batch_vao);
   for (GLuint k = 0; k < 3; ++k) attribute(r.batch_buffers[k], k, 3);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.batch_buffers[3]);
+  glGenVertexArrays(1, &r.line_vao);
+  glGenBuffers(2, r.line_buffers);
+  glBindVertexArray(r.line_vao);
+  attribute(r.line_buffers[0], 0, 3);
+  attribute(r.line_buffers[1], 2, 3);
   glBindVertexArray(0);
   if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
     throw std::runtime_error(fmt::format("renderer: OpenGL error 0x{:x} while setting up", e));
@@ -544,6 +577,8 @@ Renderer::~Renderer() {
   for (auto& m : r.skins) delete_mesh(m);
   glDeleteBuffers(4, r.batch_buffers);
   glDeleteVertexArrays(1, &r.batch_vao);
+  glDeleteBuffers(2, r.line_buffers);
+  glDeleteVertexArrays(1, &r.line_vao);
   glDeleteVertexArrays(1, &r.empty_vao);
   glDeleteTextures(1, &r.shadow_texture);
   const GLuint fbos[] = {r.msaa_fbo, r.resolve_fbo, r.shadow_fbo};
@@ -755,11 +790,36 @@ void Renderer::draw(const View& view) {
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
   glFrontFace(GL_CCW);
+  // Wireframe: the skin's front-facing edges again as lines, pulled towards the eye so they win
+  // the depth test against their own surface, blended so the colours still show through.
+  const auto wireframe = [&](const GpuMesh& m) {
+    r.line.use();
+    r.line.set("u_view_projection", view_projection);
+    r.line.set("u_vertex_colour", 0);
+    r.line.set("u_colour", kWireframeColour);
+    r.line.set("u_alpha", kWireframeAlpha);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    glEnable(GL_POLYGON_OFFSET_LINE);
+    glPolygonOffset(-1.0f, -1.0f);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthFunc(GL_LEQUAL);
+    glBindVertexArray(m.vao);
+    glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_POLYGON_OFFSET_LINE);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    r.lit.use();
+  };
   for (const SkinDraw& s : view.skins) {
     if (s.opacity < 1.0f) continue;
     const GpuMesh& m = skin_mesh(s);
     glBindVertexArray(m.vao);
     glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
+    if (view.wireframe) wireframe(m);
   }
   glDisable(GL_CULL_FACE);
 
@@ -816,6 +876,29 @@ void Renderer::draw(const View& view) {
     r.set_material(r.lit, Material::skin);
   }
 
+  // Lines, all in one draw.
+  if (!view.lines.empty()) {
+    r.line_p.clear();
+    r.line_c.clear();
+    for (const LineDraw& l : view.lines) {
+      r.line_p.insert(r.line_p.end(), {l.a.x(), l.a.y(), l.a.z(), l.b.x(), l.b.y(), l.b.z()});
+      r.line_c.insert(r.line_c.end(), l.colour.begin(), l.colour.end());
+      r.line_c.insert(r.line_c.end(), l.colour.begin(), l.colour.end());
+    }
+    const std::pair<const std::vector<float>*, GLuint> arrays[] = {{&r.line_p, r.line_buffers[0]}, {&r.line_c, r.line_buffers[1]}};
+    for (const auto& [data, buffer] : arrays) {
+      glBindBuffer(GL_ARRAY_BUFFER, buffer);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data->size() * sizeof(float)), data->data(), GL_STREAM_DRAW);
+    }
+    r.line.use();
+    r.line.set("u_view_projection", view_projection);
+    r.line.set("u_vertex_colour", 1);
+    r.line.set("u_alpha", 1.0f);
+    glBindVertexArray(r.line_vao);
+    glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(2 * view.lines.size()));
+    r.lit.use();
+  }
+
   // Translucent skins: depth pre-pass, then only the nearest layer blends.
   bool any_translucent = false;
   for (const SkinDraw& s : view.skins) any_translucent |= s.opacity < 1.0f;
@@ -841,6 +924,7 @@ void Renderer::draw(const View& view) {
       glDisable(GL_BLEND);
       glDepthMask(GL_TRUE);
       glDepthFunc(GL_LESS);
+      if (view.wireframe) wireframe(m);
     }
     glDisable(GL_CULL_FACE);
   }

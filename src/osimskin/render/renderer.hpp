@@ -10,7 +10,8 @@
 // rim) and a sky/ground ambient; a skin material with wrapped diffuse and a warm terminator
 // for the look of light scattered under skin, a broad faint specular; bone, tube and sphere
 // materials. A translucent skin (opacity < 1) is drawn last over a depth pre-pass, so only its
-// nearest layer blends over the bones.
+// nearest layer blends over the bones. Optionally the skins' triangle edges (wireframe) and thin
+// unlit lines (vertex normals, guides) on top.
 //
 // Requires a current OpenGL context for its whole life (construct and destroy it on that thread).
 #pragma once
@@ -57,6 +58,10 @@ struct SphereDraw {
   float radius;
   Rgb colour;
 };
+struct LineDraw {  // a 1-pixel line from a to b, unlit, depth-tested
+  Eigen::Vector3f a, b;
+  Rgb colour;
+};
 
 struct View {
   Viewport viewport;
@@ -65,11 +70,14 @@ struct View {
   std::vector<MeshDraw> meshes;
   std::vector<TubeDraw> tubes;
   std::vector<SphereDraw> spheres;
+  std::vector<LineDraw> lines;
   bool floor = true;
+  // The skins' triangle edges as dark lines over their shaded surface.
+  bool wireframe = false;
   float floor_height = 0.0f;
   // Where the contact shadow is computed (its x/z extent); empty = 3 m around the camera target.
   Eigen::AlignedBox3f shadow_region;
-  void clear() { skins.clear(); meshes.clear(); tubes.clear(); spheres.clear(); }
+  void clear() { skins.clear(); meshes.clear(); tubes.clear(); spheres.clear(); lines.clear(); }
 };
 
 class Renderer {
