@@ -13,6 +13,7 @@ namespace osimskin {
 namespace {
 
 using test::data;
+using test::capture;
 using test::run_cli;
 
 const std::string kDir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/";
@@ -21,16 +22,6 @@ std::string walk() {
   return "'" + data(kDir + "subject01_simbody_adjusted_StaticOp.osim").string() + "' '" +
          data(kDir + "subject01_walk1_Kinematics.sto").string() + "' --activations '" +
          data(kDir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto").string() + "'";
-}
-
-std::string capture(const std::string& command) {
-  std::string out;
-  if (FILE* p = popen(command.c_str(), "r")) {
-    char buffer[4096];
-    while (std::size_t n = fread(buffer, 1, sizeof buffer, p)) out.append(buffer, n);
-    pclose(p);
-  }
-  return out;
 }
 
 TEST(CliRender, Mp4HasTheFramesRateAndSizeAsked) {

@@ -45,4 +45,15 @@ inline CliResult run_cli(const std::string& arguments) {
   return r;
 }
 
+// Runs a shell command and returns its standard output (ffprobe and the like, in tests).
+inline std::string capture(const std::string& command) {
+  std::string out;
+  if (FILE* p = popen(command.c_str(), "r")) {
+    char buffer[4096];
+    while (std::size_t n = fread(buffer, 1, sizeof buffer, p)) out.append(buffer, n);
+    pclose(p);
+  }
+  return out;
+}
+
 }  // namespace osimskin::test

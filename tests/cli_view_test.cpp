@@ -14,6 +14,7 @@
 namespace osimskin {
 namespace {
 
+using test::capture;
 using test::data;
 
 const std::string kDir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/";
@@ -58,16 +59,6 @@ int skin_pixels(const render::Image& image) {
     }
   }
   return skin;
-}
-
-std::string capture(const std::string& command) {
-  std::string out;
-  if (FILE* p = popen(command.c_str(), "r")) {
-    char buffer[4096];
-    while (std::size_t n = fread(buffer, 1, sizeof buffer, p)) out.append(buffer, n);
-    pclose(p);
-  }
-  return out;
 }
 
 TEST(CliView, ScriptPlaysTogglesLayersMovesTheCameraAndTakesScreenshots) {
