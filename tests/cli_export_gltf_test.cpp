@@ -56,8 +56,10 @@ double animation_duration(const nlohmann::json& j) {
 
 class CliExportGltf : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = test::scratch_dir("cli-export-gltf");
+  // A folder and a fit per test: CTest runs each test in its own process, in parallel, so a
+  // folder shared by the suite would be emptied under another test's feet.
+  void SetUp() override {
+    dir_ = test::scratch_dir(std::string("cli-export-gltf-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     const auto r = run_cli("-q fit '" + data(kModel).string() + "' -o '" + (dir_ / "body.fit").string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
