@@ -38,7 +38,7 @@ void write_fit_obj(const std::filesystem::path& file, const osim::Model& model, 
     };
     for (std::size_t i = 0; i < model.markers.size(); ++i) {
       point("marker:" + model.markers[i].name, x[model.markers[i].body].apply(model.markers[i].location));
-      point("skin_marker:" + model.markers[i].name, r.virtual_markers[i].second);
+      if (r.internal_markers[i].empty()) point("skin_marker:" + model.markers[i].name, r.virtual_markers[i].second);
     }
     for (const auto& c : r.correspondences) point("joint:" + c.name, x[c.body].apply(c.body_point));
   });

@@ -15,7 +15,9 @@
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/fit/bone_containment.hpp"
+#include "osimskin/fit/internal_markers.hpp"
 #include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/fit/trunk_height.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
 #include "osimskin/osim/jacobian.hpp"
@@ -164,14 +166,33 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   }
   for (int p : param) out.fitted.push_back(names[p]);
   const Eigen::VectorXd lo = body::shape_parameter_lower_bounds(assets), hi = body::shape_parameter_upper_bounds(assets);
-  // Model segment lengths at the default pose.
+  // Model segment lengths at the default pose: the scaling's pairs, plus the trunk's height from
+  // the hips' midpoint to the shoulders' and the shoulders' width where the model has them. The lumbar joint is placed
+  // differently in every model and template, so the pairs through it say little of how tall
+  // the trunk is; without the hip-to-shoulder pair a trunk too short for the model's shoulders
+  // is made up for by pose matching with a pelvis tilted 30 degrees (the Hamner and Rajagopal
+  // models).
   const auto x = osim::body_transforms(model, osim::default_coordinates(model));
-  const auto pairs = segment_pairs(model, cs);
-  if (pairs.empty()) return out;
-  std::vector<double> model_len;
-  for (const auto& [a, b] : pairs) {
-    model_len.push_back((x[cs[a].body].apply(cs[a].body_point) - x[cs[b].body].apply(cs[b].body_point)).norm());
+  std::vector<std::pair<std::vector<int>, std::vector<int>>> pairs;
+  for (const auto& [a, b] : segment_pairs(model, cs)) pairs.push_back({{a}, {b}});
+  {
+    std::vector<int> hips, shoulders;
+    for (std::size_t i = 0; i < cs.size(); ++i) {
+      if (cs[i].name.rfind("hip_", 0) == 0) hips.push_back(static_cast<int>(i));
+      if (cs[i].name.rfind("shoulder_", 0) == 0) shoulders.push_back(static_cast<int>(i));
+    }
+    if (hips.size() == 2 && shoulders.size() == 2) pairs.push_back({hips, shoulders});
+    // The shoulders' width: both hang on the trunk, so no scaling pair joins them.
+    if (shoulders.size() == 2) pairs.push_back({{shoulders[0]}, {shoulders[1]}});
   }
+  if (pairs.empty()) return out;
+  auto model_point = [&](const std::vector<int>& group) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    for (int i : group) s += x[cs[i].body].apply(cs[i].body_point);
+    return Eigen::Vector3d(s / static_cast<double>(group.size()));
+  };
+  std::vector<double> model_len;
+  for (const auto& [a, b] : pairs) model_len.push_back((model_point(a) - model_point(b)).norm());
   std::vector<std::vector<int>> joint_ids(cs.size());
   body::ShapeParameters shape;
   const body::BodyTemplate t0 = body::instantiate(assets, shape);
@@ -183,10 +204,25 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   }
   Eigen::VectorXd p = body::shape_parameter_vector(assets, shape);
   const Eigen::VectorXd p_default = p;
-  auto point = [&](const io::MatrixX3dR& joints, std::size_t i) {
+  // A group's template point is the mean of its correspondences' points, each the mean of its
+  // joints; its derivative by each shape parameter likewise.
+  auto point = [&](const io::MatrixX3dR& joints, const std::vector<int>& group) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
-    for (int j : joint_ids[i]) s += joints.row(j).transpose();
-    return Eigen::Vector3d(s / static_cast<double>(std::max<std::size_t>(1, joint_ids[i].size())));
+    for (int i : group) {
+      Eigen::Vector3d si = Eigen::Vector3d::Zero();
+      for (int j : joint_ids[i]) si += joints.row(j).transpose();
+      s += si / static_cast<double>(std::max<std::size_t>(1, joint_ids[i].size()));
+    }
+    return Eigen::Vector3d(s / static_cast<double>(group.size()));
+  };
+  auto derivative = [&](const Eigen::MatrixXd& d_joints, const std::vector<int>& group, int parameter) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    for (int i : group) {
+      Eigen::Vector3d si = Eigen::Vector3d::Zero();
+      for (int j : joint_ids[i]) si += d_joints.block<3, 1>(3 * j, parameter);
+      s += si / static_cast<double>(std::max<std::size_t>(1, joint_ids[i].size()));
+    }
+    return Eigen::Vector3d(s / static_cast<double>(group.size()));
   };
   auto rms = [&](const io::MatrixX3dR& joints) {
     double sum = 0.0;
@@ -216,13 +252,8 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
       res[static_cast<Eigen::Index>(k)] = len - model_len[k];
       const Eigen::Vector3d u = len > 1e-12 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::Zero();
       for (Eigen::Index c = 0; c < np; ++c) {
-        Eigen::Vector3d dd = Eigen::Vector3d::Zero();
-        for (int j : joint_ids[pairs[k].first]) dd += lin.d_joints.block<3, 1>(3 * j, param[c]);
-        dd /= static_cast<double>(std::max<std::size_t>(1, joint_ids[pairs[k].first].size()));
-        Eigen::Vector3d de = Eigen::Vector3d::Zero();
-        for (int j : joint_ids[pairs[k].second]) de += lin.d_joints.block<3, 1>(3 * j, param[c]);
-        de /= static_cast<double>(std::max<std::size_t>(1, joint_ids[pairs[k].second].size()));
-        jac(static_cast<Eigen::Index>(k), c) = u.dot(dd - de);
+        jac(static_cast<Eigen::Index>(k), c) =
+            u.dot(derivative(lin.d_joints, pairs[k].first, param[c]) - derivative(lin.d_joints, pairs[k].second, param[c]));
       }
     }
     for (Eigen::Index c = 0; c < np; ++c) {
@@ -448,6 +479,8 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   result.scaling = compute_segment_scaling(model, result.correspondences, q_default);
   apply_segment_scaling(tmpl, result.map, result.scaling, wb, wv);
   update_template_points(result.correspondences, tmpl);
+  result.trunk_stretch = stretch_trunk_to_model(tmpl, result.map, result.correspondences, model, q_default);
+  update_template_points(result.correspondences, tmpl);
 
   // 5. Pose matching: joint centres first, then with the markers carried onto the skin.
   std::vector<PointTarget> targets;
@@ -468,9 +501,14 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   // The markers are carried onto the skin at their closest points, and the pose is solved
   // again; repeated, this is an iterative-closest-point fit of the markers to the skin, which
   // also orients what the joints leave free (a trunk with only a lumbar joint).
+  // Joint-centre and other internal markers stay out: they are not on the skin
+  // (internal_markers.hpp).
   const std::size_t joint_targets = targets.size();
-  for (const auto& mk : model.markers) {
-    targets.push_back({mk.name, mk.body, mk.location, Eigen::Vector3d::Zero(), options.marker_weight});
+  result.internal_markers = internal_marker_reasons(model);
+  for (std::size_t i = 0; i < model.markers.size(); ++i) {
+    const auto& mk = model.markers[i];
+    const double w = result.internal_markers[i].empty() ? options.marker_weight : 0.0;
+    targets.push_back({mk.name, mk.body, mk.location, Eigen::Vector3d::Zero(), w});
     result.virtual_markers.emplace_back(mk.name, Eigen::Vector3d::Zero());
   }
   // The trunk's and head's bones must lie under the skin: hinge targets on their bone meshes
@@ -491,6 +529,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
       double moved = 0.0;
       for (std::size_t i = 0; i < model.markers.size(); ++i) {
         const auto& mk = model.markers[i];
+        if (!result.internal_markers[i].empty()) continue;
         const Eigen::Vector3d p = skin.closest_point(x[mk.body].apply(mk.location)).point;
         moved = std::max(moved, (p - result.virtual_markers[i].second).norm());
         result.virtual_markers[i].second = p;
@@ -534,7 +573,10 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
         pivot /= roots;
         const auto x = osim::body_transforms(model, q0);
         std::vector<Eigen::Vector3d> marker_points;
-        for (const auto& mk : model.markers) marker_points.push_back(x[mk.body].apply(mk.location));
+        for (std::size_t i = 0; i < model.markers.size(); ++i) {
+          const auto& mk = model.markers[i];
+          if (result.internal_markers[i].empty()) marker_points.push_back(x[mk.body].apply(mk.location));
+        }
         const PartCorrection c = fit_part_to_bones(tmpl.vertices, tmpl.triangles, w, pivot, bones, x, marker_points);
         for (Eigen::Index v = 0; v < tmpl.vertices.rows(); ++v) {
           const double wv_ = w[static_cast<std::size_t>(v)];
@@ -581,20 +623,25 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   fb.bind = x0;
 
   // Report.
-  json markers = json::array();
+  json markers = json::array(), internal = json::array();
   double sum2 = 0.0, max_err = 0.0, dmin = 1e300, dmax = -1e300;
+  std::size_t nm = 0;
   for (std::size_t i = 0; i < model.markers.size(); ++i) {
     const auto& mk = model.markers[i];
     const Eigen::Vector3d p = x0[mk.body].apply(mk.location);
-    const double err = (p - result.virtual_markers[i].second).norm();
     const double sd = signed_distance(tmpl.vertices, tmpl.triangles, p);
+    if (!result.internal_markers[i].empty()) {
+      internal.push_back({{"name", mk.name}, {"why", result.internal_markers[i]}, {"skin_distance_m", sd}});
+      continue;
+    }
+    ++nm;
+    const double err = (p - result.virtual_markers[i].second).norm();
     sum2 += err * err;
     max_err = std::max(max_err, err);
     dmin = std::min(dmin, sd);
     dmax = std::max(dmax, sd);
     markers.push_back({{"name", mk.name}, {"error_m", err}, {"skin_distance_m", sd}});
   }
-  const std::size_t nm = model.markers.size();
   json joints = json::array();
   for (const auto& c : result.correspondences) {
     const Eigen::Vector3d mp = x0[c.body].apply(c.body_point);
@@ -621,13 +668,17 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   report["template"] = tmpl.name;
   report["trunk_bone_inside_share"] = bone_inside_share(bones, skin, x0);
   report["reposed_segments"] = reposed;
+  report["trunk_stretch"] = {{"applied", result.trunk_stretch.applied}, {"ratio", result.trunk_stretch.ratio},
+                             {"template_hips_to_shoulders_m", result.trunk_stretch.template_length},
+                             {"model_hips_to_shoulders_m", result.trunk_stretch.model_length}};
   report["model"] = model.name;
   report["markers"] = {{"count", nm},
                        {"rmse_m", nm ? std::sqrt(sum2 / static_cast<double>(nm)) : 0.0},
                        {"max_m", max_err},
                        {"skin_distance_min_m", nm ? dmin : 0.0},
                        {"skin_distance_max_m", nm ? dmax : 0.0},
-                       {"per_marker", markers}};
+                       {"per_marker", markers},
+                       {"internal", internal}};
   report["joint_centers"] = joints;
   report["height_m"] = box.sizes().y();
   report["skeleton_height_m"] = skel ? json(*skel) : json(nullptr);
@@ -656,6 +707,8 @@ body::BodyTemplate load_template(const FitOptions& options) {
   if (options.template_name == "bash") return body::load_bash_template(bash_dir(options));
   throw InputError("", "", "unknown template \"" + options.template_name + "\" (expected makehuman or bash)");
 }
+
+const char* fit_code_stamp() { return __DATE__ " " __TIME__; }
 
 FitResult fit_body(const osim::Model& model, const FitOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();

@@ -20,6 +20,7 @@
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/correspondences.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/fit/trunk_height.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/osim/model.hpp"
 
@@ -46,6 +47,10 @@ struct FitResult {
   std::vector<JointCorrespondence> correspondences;
   SegmentScaling scaling;
   std::vector<std::pair<std::string, Eigen::Vector3d>> virtual_markers;  // on the skin
+  // Per model marker: empty for a skin marker, else why it is internal (internal_markers.hpp);
+  // an internal marker is not matched to the skin and its virtual marker is meaningless.
+  std::vector<std::string> internal_markers;
+  TrunkStretch trunk_stretch;  // hips to shoulders matched to the model (trunk_height.hpp)
   nlohmann::json report;
 };
 
@@ -54,6 +59,10 @@ struct FitResult {
 body::BodyTemplate load_template(const FitOptions& options);
 
 FitResult fit_body(const osim::Model& model, const FitOptions& options);
+
+// When the fit's code was compiled: part of the key of cached fits, so that a rebuilt fit does
+// not reuse fits made by an older one.
+const char* fit_code_stamp();
 
 // Fit files: the FittedBody in a compact binary form (magic, version, a JSON header with the
 // names, then raw arrays), written atomically. read_fit checks the file against the model it is

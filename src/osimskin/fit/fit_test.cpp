@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 #include "osimskin/deform/inside_mesh.hpp"
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit/internal_markers.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/fit/surface_distance.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
@@ -208,6 +210,16 @@ TEST_P(FitModels, MeetsTheAims) {
     EXPECT_GE(rep["markers"]["skin_distance_min_m"].get<double>(), -0.088) << c.name;
     EXPECT_LE(rep["markers"]["skin_distance_max_m"].get<double>(), 0.04) << c.name;
   }
+  // The bind pose stands upright: before the trunk was stretched to the model's hips-to-shoulders
+  // height (trunk_height.hpp), pose matching tilted the Hamner and Rajagopal pelvis 30 degrees
+  // forward and bent the lumbar joint 45 degrees back to reach the shoulders. Upright here means
+  // within 15 degrees (we measure 4-10 degrees; the template stands with its hips slightly flexed).
+  for (std::size_t k = 0; k < model.coordinates.size(); ++k) {
+    const std::string& n = model.coordinates[k].name;
+    if (n == "pelvis_tilt" || n == "pelvis_list" || n.rfind("lumbar_", 0) == 0) {
+      EXPECT_LE(std::abs(r.body.q0[static_cast<Eigen::Index>(k)]), 15.0 * 3.14159265358979 / 180.0) << c.name << " " << n;
+    }
+  }
   {
     std::string per_mesh;
     const double contained = torso_containment(model, test::data(c.model), r, &per_mesh);
@@ -274,6 +286,62 @@ TEST(Fit, AStaleOrCorruptFitFileIsRefused) {
     std::ofstream(dir / "y.fit") << "hello";
   }
   EXPECT_THROW(read_fit(dir / "y.fit"), InputError);
+}
+
+
+// Markers at joint centres are not on the skin (internal_markers.hpp): the Hamner model's
+// virtual RHJC, RKJC, RSJC, REJC, RWJC and RAJC (and their left twins) are found, by name and by
+// lying on a joint centre, and no skin marker is taken for one.
+TEST(FitMarkers, JointCentreMarkersAreNotSkinMarkers) {
+  EXPECT_TRUE(joint_centre_marker_name("RHJC"));
+  EXPECT_TRUE(joint_centre_marker_name("L_KJC"));
+  EXPECT_TRUE(joint_centre_marker_name("hjc_r"));
+  EXPECT_TRUE(joint_centre_marker_name("R.SJC"));
+  EXPECT_TRUE(joint_centre_marker_name("LeftHipJointCenter"));
+  EXPECT_FALSE(joint_centre_marker_name("R.Heel"));
+  EXPECT_FALSE(joint_centre_marker_name("RJCAL"));  // "jc" followed by a letter
+  EXPECT_FALSE(joint_centre_marker_name("Sternum"));
+
+  const osim::Model hamner = osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
+  const auto reasons = internal_marker_reasons(hamner);
+  std::set<std::string> internal;
+  for (std::size_t i = 0; i < reasons.size(); ++i) {
+    if (!reasons[i].empty()) internal.insert(hamner.markers[i].name);
+  }
+  const std::set<std::string> expected = {"RHJC", "LHJC", "RKJC", "LKJC", "RAJC", "LAJC",
+                                          "RSJC", "LSJC", "REJC", "LEJC", "RWJC", "LWJC"};
+  EXPECT_EQ(internal, expected);
+
+  // Rajagopal: the joint-centre markers and the tibial plateaus (1.35 cm from the knee centre).
+  const osim::Model raj = osim::read_model(test::data("opensim-models/Models/Rajagopal/Rajagopal2016.osim"));
+  const auto rr = internal_marker_reasons(raj);
+  std::set<std::string> raj_internal;
+  for (std::size_t i = 0; i < rr.size(); ++i) {
+    if (!rr[i].empty()) raj_internal.insert(raj.markers[i].name);
+  }
+  EXPECT_TRUE(raj_internal.count("R_tibial_plateau")) << "the tibial plateau lies on the knee centre";
+  EXPECT_FALSE(raj_internal.count("RCAL")) << "the heel marker is a skin marker";
+  EXPECT_FALSE(raj_internal.count("RLEL")) << "the lateral epicondyle marker is a skin marker";
+
+  // A model whose markers are all on the skin keeps them all.
+  const osim::Model gait = osim::read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
+  for (const auto& why : internal_marker_reasons(gait)) EXPECT_TRUE(why.empty()) << why;
+}
+
+// The trunk stretch of trunk_height.hpp on the Rajagopal model: the fitted template's hips-to-
+// shoulders distance equals the model's (to 2 mm: the joints are then moved by the pose
+// matching's repose step only), while the legs keep their length.
+TEST(FitTrunk, HipsToShouldersMatchTheModel) {
+  const osim::Model model = osim::read_model(test::data("opensim-models/Models/Rajagopal/Rajagopal2016.osim"));
+  const FitResult r = fit_body(model, options());
+  ASSERT_TRUE(r.trunk_stretch.applied);
+  EXPECT_GT(r.trunk_stretch.ratio, 1.05) << "the MakeHuman trunk is shorter than Rajagopal's";
+  Eigen::Vector3d hips = Eigen::Vector3d::Zero(), shoulders = Eigen::Vector3d::Zero();
+  for (const auto& c : r.correspondences) {
+    if (c.name.rfind("hip_", 0) == 0) hips += 0.5 * c.template_point;
+    if (c.name.rfind("shoulder_", 0) == 0) shoulders += 0.5 * c.template_point;
+  }
+  EXPECT_NEAR((shoulders - hips).norm(), r.trunk_stretch.model_length, 0.002);
 }
 
 }  // namespace
