@@ -1,6 +1,7 @@
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <numeric>
 #include <stdexcept>
@@ -103,6 +104,8 @@ struct DeformationGradientSolver::Impl {
   std::vector<int> anchors;
   std::vector<int> reduced;                   // vertex -> unknown index, -1 for anchors
   MatrixX3dR rest_anchor_positions;
+  MatrixX3dR rest;                            // the soft positions' default targets
+  std::vector<double> position_weight;        // per vertex; empty without soft positions
   Eigen::SparseMatrix<double> a;              // reduced L, full symmetric storage, CSC
   Eigen::SparseMatrix<double> coupling;       // n_free x A: L(free, anchor)
   std::vector<double> rhs;                    // n_free x 3, column-major
@@ -253,17 +256,36 @@ DeformationGradientSolver::DeformationGradientSolver(DeformationGradientSolver&&
 DeformationGradientSolver& DeformationGradientSolver::operator=(DeformationGradientSolver&&) noexcept = default;
 
 void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref<const MatrixX3iR> triangles,
-                                           SparseSolver solver, std::span<const int> anchors) {
+                                           SparseSolver solver, std::span<const int> anchors,
+                                           std::span<const double> position_weights) {
   auto impl = std::make_unique<Impl>();
   const Eigen::Index nv = rest.rows();
   check_triangles(triangles, nv, "DeformationGradientSolver::precompute");
   impl->solver = solver;
   impl->n_vertices = nv;
   impl->triangles = triangles;
+  if (!position_weights.empty()) {
+    if (static_cast<Eigen::Index>(position_weights.size()) != nv)
+      throw std::invalid_argument(fmt::format("DeformationGradientSolver: {} position weights for {} vertices",
+                                              position_weights.size(), nv));
+    for (const double w : position_weights)
+      if (!(w >= 0.0) || !std::isfinite(w))
+        throw std::invalid_argument("DeformationGradientSolver: position weights must be finite and >= 0");
+    impl->position_weight.assign(position_weights.begin(), position_weights.end());
+    impl->rest = rest;
+  }
 
-  // Anchors: given (checked to cover every component) or one per component.
+  // Anchors: given (checked to cover every component) or one per component (with soft
+  // positions: per component that has no positive weight).
   const std::vector<int> label = connected_components(triangles, nv);
-  if (anchors.empty()) {
+  if (anchors.empty() && !impl->position_weight.empty()) {
+    const int components = label.empty() ? 0 : *std::max_element(label.begin(), label.end()) + 1;
+    std::vector<char> held(static_cast<std::size_t>(components), 0);
+    for (Eigen::Index v = 0; v < nv; ++v)
+      if (impl->position_weight[static_cast<std::size_t>(v)] > 0.0) held[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
+    for (int v : component_anchors(triangles, nv))
+      if (!held[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])]) impl->anchors.push_back(v);
+  } else if (anchors.empty()) {
     impl->anchors = component_anchors(triangles, nv);
   } else {
     impl->anchors.assign(anchors.begin(), anchors.end());
@@ -276,6 +298,9 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
         throw std::invalid_argument(fmt::format("DeformationGradientSolver: anchor {} given twice", v));
       covered[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
     }
+    if (!impl->position_weight.empty())
+      for (Eigen::Index v = 0; v < nv; ++v)
+        if (impl->position_weight[static_cast<std::size_t>(v)] > 0.0) covered[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
     for (int c = 0; c < components; ++c)
       if (!covered[static_cast<std::size_t>(c)]) {
         const auto it = std::find(label.begin(), label.end(), c);
@@ -317,6 +342,12 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
       if (rc >= 0) inner.emplace_back(ri, rc, it.value());
       else outer.emplace_back(ri, anchor_slot[static_cast<std::size_t>(col)], it.value());
     }
+  if (!impl->position_weight.empty())
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      const int r = impl->reduced[static_cast<std::size_t>(v)];
+      const double w = impl->position_weight[static_cast<std::size_t>(v)];
+      if (r >= 0 && w > 0.0) inner.emplace_back(r, r, w);
+    }
   impl->a.resize(impl->n_free, impl->n_free);
   impl->a.setFromTriplets(inner.begin(), inner.end());
   impl->a.makeCompressed();
@@ -332,7 +363,21 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
 void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients,
                                       Eigen::Ref<const MatrixX3dR> anchor_positions, Eigen::Ref<MatrixX3dR> out) {
   if (!impl_) throw std::logic_error("DeformationGradientSolver::solve before precompute");
+  if (impl_->position_weight.empty()) {
+    solve(gradients, anchor_positions, Eigen::Ref<const MatrixX3dR>(out), out);  // targets unread
+  } else {
+    solve(gradients, anchor_positions, impl_->rest, out);
+  }
+}
+
+void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients,
+                                      Eigen::Ref<const MatrixX3dR> anchor_positions, Eigen::Ref<const MatrixX3dR> targets,
+                                      Eigen::Ref<MatrixX3dR> out) {
+  if (!impl_) throw std::logic_error("DeformationGradientSolver::solve before precompute");
   Impl& s = *impl_;
+  if (!s.position_weight.empty() && targets.rows() != s.n_vertices)
+    throw std::invalid_argument(fmt::format("DeformationGradientSolver::solve: {} soft-position targets for {} vertices",
+                                            targets.rows(), s.n_vertices));
   if (gradients.size() != static_cast<std::size_t>(s.triangles.rows()) ||
       anchor_positions.rows() != static_cast<Eigen::Index>(s.anchors.size()) || out.rows() != s.n_vertices)
     throw std::invalid_argument(fmt::format(
@@ -370,6 +415,16 @@ void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients
       bz[r] -= it.value() * p.z();
     }
   }
+  // Soft positions: + lambda_v p_v.
+  if (!s.position_weight.empty())
+    for (Eigen::Index v = 0; v < s.n_vertices; ++v) {
+      const int r = s.reduced[static_cast<std::size_t>(v)];
+      const double w = s.position_weight[static_cast<std::size_t>(v)];
+      if (r < 0 || w <= 0.0) continue;
+      bx[r] += w * targets(v, 0);
+      by[r] += w * targets(v, 1);
+      bz[r] += w * targets(v, 2);
+    }
   s.back_substitute();
   const double* x = s.solution();
   for (Eigen::Index v = 0; v < s.n_vertices; ++v) {

@@ -16,6 +16,15 @@
 // reduced matrix symmetric positive definite. The anchors' positions are the caller's: the
 // rigid registration that follows (procrustes.hpp) removes any translation they imply.
 //
+// Soft positions (optional, our addition; the "soft constraints" of Sorkine et al., "Laplacian
+// surface editing", SGP 2004, section 3): a weight lambda_v >= 0 per vertex adds
+//
+//   + sum_v lambda_v || v - p_v ||^2,      so L becomes L + diag(lambda), the right side + lambda p
+//
+// with the targets p_v given per frame (the skinned positions: the solve then keeps each vertex
+// near where the bones put it, as strongly as its weight says, and joins the triangle transforms
+// in between). A component with a positive weight needs no anchor.
+//
 // Two factorisations of the same reduced matrix: SuiteSparse CHOLMOD (simplicial sparse LDL^T
 // with CHOLMOD's default fill-reducing ordering, the default) and UMFPACK (sparse LU with
 // UMFPACK's default controls, including its iterative refinement: what BASH itself calls; kept
@@ -64,12 +73,19 @@ class DeformationGradientSolver {
   // Builds the reduced L for these triangles and factorises it. anchors: the vertices held at
   // given positions, empty for component_anchors(); std::invalid_argument if a component has no
   // anchor or an index is out of range, std::runtime_error if the factorisation fails.
+  // position_weights: empty, or lambda_v for every vertex (see above); with weights, anchors
+  // empty means one anchor only in each component without a positive weight.
   void precompute(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref<const MatrixX3iR> triangles,
-                  SparseSolver solver = SparseSolver::cholmod, std::span<const int> anchors = {});
+                  SparseSolver solver = SparseSolver::cholmod, std::span<const int> anchors = {},
+                  std::span<const double> position_weights = {});
 
-  // Per frame: eq. 4 for these per-triangle transforms, anchors placed at anchor_positions.
+  // Per frame: eq. 4 for these per-triangle transforms, anchors placed at anchor_positions, the
+  // soft positions (if any) pulled towards their rest positions.
   void solve(std::span<const Eigen::Matrix3d> gradients, Eigen::Ref<const MatrixX3dR> anchor_positions,
              Eigen::Ref<MatrixX3dR> out);
+  // The same with soft-position targets (V x 3; read only where a weight is positive).
+  void solve(std::span<const Eigen::Matrix3d> gradients, Eigen::Ref<const MatrixX3dR> anchor_positions,
+             Eigen::Ref<const MatrixX3dR> targets, Eigen::Ref<MatrixX3dR> out);
   // The same with every anchor at its rest position.
   void solve(std::span<const Eigen::Matrix3d> gradients, Eigen::Ref<MatrixX3dR> out);
 

@@ -8,6 +8,7 @@
 #include <set>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "../../../tests/test_data.hpp"
@@ -92,6 +93,58 @@ TEST(DeformGradientSolve, SolutionIsTheLeastSquaresMinimiser) {
   const Eigen::SparseMatrix<double> l = deformation_gradient_normal_matrix(tube.triangles, nv);
   const Eigen::MatrixXd residual = Eigen::MatrixXd(l * Eigen::MatrixXd(x_chol)) - Eigen::MatrixXd(gtd);
   EXPECT_LT(residual.bottomRows(nv - 1).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// Soft positions (Sorkine et al. 2004): a rigid motion in both the gradients and the targets is
+// reproduced exactly whatever the weights; no anchor is needed once a vertex has weight; large
+// weights pull the solution onto the targets and small ones leave it near the gradients' shape.
+TEST(DeformGradientSolve, SoftPositionsFollowConsistentTargetsAndPullInconsistentOnes) {
+  const fit::FittedBody tube = tube_chain({});
+  const Eigen::Index nv = tube.rest_vertices.rows();
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::RowVector3d t(0.3, -0.1, 0.2);
+  MatrixX3dR moved(nv, 3);
+  for (Eigen::Index v = 0; v < nv; ++v) moved.row(v) = tube.rest_vertices.row(v) * r.transpose() + t;
+  const std::vector<Eigen::Matrix3d> rotation(static_cast<std::size_t>(tube.triangles.rows()), r);
+  std::vector<double> weights(static_cast<std::size_t>(nv), 0.0);
+  for (Eigen::Index v = 0; v < 8; ++v) weights[static_cast<std::size_t>(v)] = 10.0;  // one end held
+  const MatrixX3dR no_anchors(0, 3);
+  for (SparseSolver solver : kSolvers) {
+    DeformationGradientSolver s;
+    s.precompute(tube.rest_vertices, tube.triangles, solver, {}, weights);
+    EXPECT_TRUE(s.anchors().empty()) << "a held component needs no anchor";
+    EXPECT_EQ(s.unknowns(), nv);
+    MatrixX3dR out(nv, 3);
+    s.solve(rotation, no_anchors, moved, out);
+    EXPECT_LT((out - moved).cwiseAbs().maxCoeff(), 1e-9) << sparse_solver_name(solver);
+
+    // Identity gradients but the targets moved: the held end goes (nearly) to its targets, the
+    // free end keeps the rest shape's offset from it.
+    const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()), Eigen::Matrix3d::Identity());
+    MatrixX3dR shifted = tube.rest_vertices;
+    shifted.rowwise() += Eigen::RowVector3d(0.0, 0.05, 0.0);
+    s.solve(identity, no_anchors, shifted, out);
+    EXPECT_LT((out - shifted).cwiseAbs().maxCoeff(), 1e-9) << "a pure translation is consistent too";
+  }
+  // Heavier weights everywhere pull a solve with inconsistent gradients closer to its targets.
+  const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()), Eigen::Matrix3d::Identity());
+  double previous = 1e300;
+  for (const double w : {0.01, 1.0, 100.0}) {
+    DeformationGradientSolver s;
+    s.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {}, std::vector<double>(static_cast<std::size_t>(nv), w));
+    MatrixX3dR out(nv, 3);
+    s.solve(identity, no_anchors, moved, out);
+    const double off = (out - moved).norm();
+    EXPECT_LT(off, previous) << w;
+    previous = off;
+  }
+  EXPECT_LT(previous / moved.norm(), 0.01) << "weight 100 nearly pins every vertex";
+  DeformationGradientSolver bad;
+  EXPECT_THROW(bad.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {}, std::vector<double>(3, 1.0)),
+               std::invalid_argument);
+  EXPECT_THROW(bad.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {},
+                              std::vector<double>(static_cast<std::size_t>(nv), -1.0)),
+               std::invalid_argument);
 }
 
 TEST(DeformGradientSolve, OneAnchorPerComponent) {

@@ -45,6 +45,7 @@ struct ScapeDeformer::Impl {
   MatrixX3dR anchor_positions;
   std::vector<double> registration_weights;
   bool register_rigidly = true;
+  bool soft_positions = false;
   RigidTransform registration;
   std::vector<int> isolated;  // vertices in no triangle: they keep their skinned position
 
@@ -87,7 +88,18 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
         throw std::invalid_argument(fmt::format("ScapeDeformer: vertex {} names body {}, but the body has {} bodies", v,
                                                 body.weight_bodies(v, k), s.n_bodies));
   s.rest = body.rest_vertices;
-  s.solve.precompute(body.rest_vertices, body.triangles, options.solver);
+  std::vector<double> position_weights;
+  if (options.position_weight > 0.0 || options.foot_position_weight > 0.0) {
+    std::vector<double> per_body(s.n_bodies, 0.0);
+    for (std::size_t b = 0; b < per_body.size(); ++b) {
+      const bool foot = b < body.body_names.size() && is_foot_body(body.body_names[b]);
+      per_body[b] = foot ? options.foot_position_weight : options.position_weight;
+    }
+    position_weights.resize(static_cast<std::size_t>(s.n_vertices));
+    vertex_weights_from_bodies(body.weight_bodies, body.weight_values, per_body, position_weights);
+    s.soft_positions = true;
+  }
+  s.solve.precompute(body.rest_vertices, body.triangles, options.solver, {}, position_weights);
   s.gradients.assign(static_cast<std::size_t>(s.n_triangles), Eigen::Matrix3d::Identity());
   s.anchor_positions.resize(static_cast<Eigen::Index>(s.solve.anchors().size()), 3);
   {
@@ -265,8 +277,8 @@ void ScapeDeformer::deform(Eigen::Ref<const MatrixX3dR> lbs, std::span<const Rig
   }
   const std::vector<int>& anchors = s.solve.anchors();
   for (std::size_t k = 0; k < anchors.size(); ++k) s.anchor_positions.row(static_cast<Eigen::Index>(k)) = lbs.row(anchors[k]);
-  s.solve.solve(s.gradients, s.anchor_positions, out);
-  if (s.register_rigidly) {
+  s.solve.solve(s.gradients, s.anchor_positions, lbs, out);
+  if (s.register_rigidly && !s.soft_positions) {
     s.registration = procrustes(out, lbs, s.registration_weights);
     apply_transform(s.registration, out);
   } else {

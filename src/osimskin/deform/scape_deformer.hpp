@@ -18,9 +18,16 @@
 //    each body's region (the vertices it dominates) from rest to the skinned mesh. Eq. 4 then
 //    joins the parts smoothly with no training data.
 //
-// Registration: orthogonal Procrustes of the solved vertices onto the skinned ones, weighted per
-// vertex by sum_k w_k * body_weight[b_k], with foot bodies weighted 100 by default, so SCAPE does
-// not shift the feet (the paper's reported problem).
+// Placement: BASH registers the solved mesh rigidly onto the skinned one, which shifted the feet
+// (the paper's reported problem); a rigid registration weighted to the feet still left them
+// 6-14 mm off in stance, as the solve bends the legs' own shape. By default the feet are instead
+// held in the solve itself: the foot bodies' vertices are soft positions (weight 10) pulled to
+// their skinned places, so the solve grows the body from where the skeleton puts the feet
+// (Hamner run: sole error 14 mm -> 0.5 mm, deep bones inside 46% -> 64%, volume unchanged).
+// Holding more of the body (pelvis, every vertex weakly) keeps bones inside better still but
+// costs volume (1-3 points on the same run), so it is not the default. With no soft positions,
+// the Procrustes registration weighted per vertex by sum_k w_k * body_weight[b_k] (foot bodies
+// foot_weight) runs as before.
 //
 // Shapes: lbs and out V x 3 (row-major, caller-sized, out must not be lbs); bones one M_B per body.
 // deform() allocates nothing.
@@ -53,6 +60,12 @@ struct ScapeDeformerOptions {
   std::vector<double> registration_body_weights;
   double foot_weight = 100.0;
   bool register_rigidly = true;  // false: leave the eq. 4 result where its anchors put it
+  // Soft positions (deformation_gradient_solve.hpp): every vertex pulled towards its skinned
+  // position with lambda_v = sum_k w_k lambda[b_k], lambda = foot_position_weight on the foot
+  // bodies and position_weight elsewhere. With any positive, the solve itself places the skin and
+  // the rigid registration is skipped (it would move the feet off their skinned places again).
+  double position_weight = 0.0;
+  double foot_position_weight = 10.0;
 };
 
 class ScapeDeformer {

@@ -434,13 +434,17 @@ TEST(ScapeDeformer, FootWeightsKeepTheFootWhereSkinningPutIt) {
   MatrixX3dR lbs(body.rest_vertices.rows(), 3);
   linear_blend_skinning(body, bones, lbs);
 
-  ScapeDeformer weighted(body);
-  ScapeDeformerOptions flat;
+  ScapeDeformerOptions registered;  // BASH's placement, the registration weighted to the feet
+  registered.foot_position_weight = 0.0;
+  ScapeDeformer weighted(body, nullptr, registered);
+  ScapeDeformerOptions flat = registered;
   flat.registration_body_weights = {1.0, 1.0, 1.0, 1.0};
   ScapeDeformer unweighted(body, nullptr, flat);
-  MatrixX3dR a(lbs.rows(), 3), b(lbs.rows(), 3);
+  ScapeDeformer held(body);  // the default: the feet held in the solve itself
+  MatrixX3dR a(lbs.rows(), 3), b(lbs.rows(), 3), c(lbs.rows(), 3);
   weighted.deform(lbs, bones, a);
   unweighted.deform(lbs, bones, b);
+  held.deform(lbs, bones, c);
   auto foot_shift = [&](const MatrixX3dR& out) {
     double sum = 0.0;
     int n = 0;
@@ -456,6 +460,10 @@ TEST(ScapeDeformer, FootWeightsKeepTheFootWhereSkinningPutIt) {
   const SoleReference soles = sole_reference(body, 0.005);
   EXPECT_LT(std::abs(sole_height_error(soles, a, lbs).mean_difference),
             std::abs(sole_height_error(soles, b, lbs).mean_difference));
+  // Held in the solve, the foot stays closer still: under 1 mm on average here.
+  EXPECT_LT(foot_shift(c), foot_shift(a));
+  EXPECT_LT(foot_shift(c), 0.001);
+  EXPECT_LE(sole_height_error(soles, c, lbs).max_abs_difference, sole_height_error(soles, a, lbs).max_abs_difference);
 
   // Both factorisations give the same skin.
   ScapeDeformerOptions umf;
@@ -463,7 +471,7 @@ TEST(ScapeDeformer, FootWeightsKeepTheFootWhereSkinningPutIt) {
   ScapeDeformer u(body, nullptr, umf);
   MatrixX3dR cu(lbs.rows(), 3);
   u.deform(lbs, bones, cu);
-  EXPECT_LT((cu - a).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((cu - c).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_EQ(u.solver().solver(), SparseSolver::umfpack);
   EXPECT_THROW(u.deform(lbs, std::vector<RigidTransform>(2), cu), std::invalid_argument);
   EXPECT_THROW(u.deform(lbs, bones, lbs), std::invalid_argument);
