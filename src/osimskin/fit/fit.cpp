@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -546,65 +547,70 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     return q;
   };
   Eigen::VectorXd q0 = icp(q1, 6);
+  // A part of the template moved as one against the model's bones under it and the markers on
+  // it (fit_part_to_bones), blended into the rest by the part's skin weight; then the pose is
+  // matched again. Returns the correction, or nullopt when the part is empty or has no root.
+  auto correct_part = [&](const std::vector<int>& part) -> std::optional<PartCorrection> {
+    if (part.empty()) return std::nullopt;
+    std::vector<bool> in_part(tmpl.bones.size(), false);
+    for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
+    std::vector<double> w(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
+    for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
+      for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
+        if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])]) w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
+      }
+    }
+    Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+    int roots = 0;
+    for (int b : part) {
+      const int p = tmpl.bones[static_cast<std::size_t>(b)].parent;
+      if (p >= 0 && !in_part[static_cast<std::size_t>(p)]) {
+        pivot += tmpl.bones[static_cast<std::size_t>(b)].head;
+        ++roots;
+      }
+    }
+    if (roots == 0) return std::nullopt;
+    pivot /= roots;
+    const auto x = osim::body_transforms(model, q0);
+    std::vector<Eigen::Vector3d> marker_points;
+    for (std::size_t i = 0; i < model.markers.size(); ++i) {
+      const auto& mk = model.markers[i];
+      if (result.internal_markers[i].empty()) marker_points.push_back(x[mk.body].apply(mk.location));
+    }
+    const PartCorrection c = fit_part_to_bones(tmpl.vertices, tmpl.triangles, w, pivot, bones, x, marker_points);
+    for (Eigen::Index v = 0; v < tmpl.vertices.rows(); ++v) {
+      const double wv_ = w[static_cast<std::size_t>(v)];
+      if (wv_ <= 0.0) continue;
+      const Eigen::Vector3d p = tmpl.vertices.row(v).transpose();
+      tmpl.vertices.row(v) = (p + wv_ * (c.apply(p) - p)).transpose();
+    }
+    std::map<std::string, int> bone_by_name;
+    for (std::size_t i = 0; i < tmpl.bones.size(); ++i) bone_by_name[tmpl.bones[i].name] = static_cast<int>(i);
+    for (int b : part) {
+      auto& bone = tmpl.bones[static_cast<std::size_t>(b)];
+      bone.head = c.apply(bone.head);
+      bone.tail = c.apply(bone.tail);
+      if (bone.roll_reference.allFinite()) bone.roll_reference = c.apply(bone.roll_reference);
+    }
+    for (auto& [name, p] : tmpl.joints) {
+      const auto it = bone_by_name.find(name.substr(0, name.find("____")));
+      if (it != bone_by_name.end() && in_part[static_cast<std::size_t>(it->second)]) p = c.apply(p);
+    }
+    update_template_points(result.correspondences, tmpl);
+    for (std::size_t i = 0; i < result.correspondences.size(); ++i) targets[i].target = result.correspondences[i].template_point;
+    q0 = icp(q0, 3);
+    return c;
+  };
+  auto correction_json = [](const PartCorrection& c) {
+    return json{{"rotation_deg", Eigen::AngleAxisd(c.rotation).angle() * 180.0 / 3.14159265358979},
+                {"translation_m", json::array({c.translation.x(), c.translation.y(), c.translation.z()})},
+                {"scale", 1.0 + c.scale}};
+  };
   // The template's head and neck against the skull and jaw: the template carries its head
   // differently on the trunk than each model does (forward, lower, bigger), which no pose of
   // the model's joints can make up for where the head rides on the trunk's body.
   if (!bones.empty() && options.correct_head) {
-    const std::vector<int> part = head_bones(tmpl);
-    if (!part.empty()) {
-      std::vector<bool> in_part(tmpl.bones.size(), false);
-      for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
-      std::vector<double> w(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
-      for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
-        for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
-          if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])]) w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
-        }
-      }
-      Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
-      int roots = 0;
-      for (int b : part) {
-        const int p = tmpl.bones[static_cast<std::size_t>(b)].parent;
-        if (p >= 0 && !in_part[static_cast<std::size_t>(p)]) {
-          pivot += tmpl.bones[static_cast<std::size_t>(b)].head;
-          ++roots;
-        }
-      }
-      if (roots > 0) {
-        pivot /= roots;
-        const auto x = osim::body_transforms(model, q0);
-        std::vector<Eigen::Vector3d> marker_points;
-        for (std::size_t i = 0; i < model.markers.size(); ++i) {
-          const auto& mk = model.markers[i];
-          if (result.internal_markers[i].empty()) marker_points.push_back(x[mk.body].apply(mk.location));
-        }
-        const PartCorrection c = fit_part_to_bones(tmpl.vertices, tmpl.triangles, w, pivot, bones, x, marker_points);
-        for (Eigen::Index v = 0; v < tmpl.vertices.rows(); ++v) {
-          const double wv_ = w[static_cast<std::size_t>(v)];
-          if (wv_ <= 0.0) continue;
-          const Eigen::Vector3d p = tmpl.vertices.row(v).transpose();
-          tmpl.vertices.row(v) = (p + wv_ * (c.apply(p) - p)).transpose();
-        }
-        std::map<std::string, int> bone_by_name;
-        for (std::size_t i = 0; i < tmpl.bones.size(); ++i) bone_by_name[tmpl.bones[i].name] = static_cast<int>(i);
-        for (int b : part) {
-          auto& bone = tmpl.bones[static_cast<std::size_t>(b)];
-          bone.head = c.apply(bone.head);
-          bone.tail = c.apply(bone.tail);
-          if (bone.roll_reference.allFinite()) bone.roll_reference = c.apply(bone.roll_reference);
-        }
-        for (auto& [name, p] : tmpl.joints) {
-          const auto it = bone_by_name.find(name.substr(0, name.find("____")));
-          if (it != bone_by_name.end() && in_part[static_cast<std::size_t>(it->second)]) p = c.apply(p);
-        }
-        update_template_points(result.correspondences, tmpl);
-        for (std::size_t i = 0; i < result.correspondences.size(); ++i) targets[i].target = result.correspondences[i].template_point;
-        const double angle = Eigen::AngleAxisd(c.rotation).angle();
-        report["head_correction"] = {{"rotation_deg", angle * 180.0 / 3.14159265358979},
-                                     {"translation_m", json::array({c.translation.x(), c.translation.y(), c.translation.z()})},
-                                     {"scale", 1.0 + c.scale}};
-        q0 = icp(q0, 3);
-      }
-    }
+    if (const auto c = correct_part(head_bones(tmpl))) report["head_correction"] = correction_json(*c);
   }
   const SkinProximity skin(tmpl.vertices, tmpl.triangles);
   report["bone_samples"] = bones.body.size();
