@@ -59,7 +59,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
     throw InputError(a.motion.string(), "", fmt::format("--frame {} is outside the motion (frames 0 .. {})", a.frame, motion.frames() - 1));
   }
   if (a.bones_given && a.bones.empty()) throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
-  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g);
+  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
   const double* q = motion.frame(static_cast<std::size_t>(a.frame));
   fit::MatrixX3dR skin;
   const std::string method = deform_frame(model, body, q, a.deform, skin);
@@ -198,7 +198,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   std::vector<bool> shown;
   if (!a.muscles.empty()) shown = muscle::select_muscles(model, a.muscles);
 
-  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g);
+  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
 
   // Samples: by time at --fps, fewer when a baked file would carry too many frames.
   double fps = a.fps;
@@ -333,6 +333,7 @@ void add_export(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--frame", a->frame, "OBJ: the motion row to export (0-based)")->capture_default_str();
   cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
   cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
+  add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs (default) or scape (OBJ and baked glTF)")->check(CLI::IsMember({"lbs", "dqs", "scape"}));
   auto* bones = cmd->add_option("--bones", a->bones, "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
                     ->expected(0, 1);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/app/app.hpp"
+#include "osimskin/app/common.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/render/camera.hpp"
@@ -20,7 +21,7 @@ struct RenderArgs {
   long frame = -1;
   int crf = 20, samples = 4;
   bool falloff = false, markers = false, joints = false, no_legend = false, no_caption = false;
-  bool degrees = false, radians = false;
+  bool degrees = false, radians = false, subdivide = false;
 };
 
 RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
@@ -63,7 +64,7 @@ void run_render(const RenderArgs& a, const GlobalOptions& g) {
   (void)parse_size(a.size);
   const bool stages = a.layout == "stages";
   const RenderInputs in = load_render_inputs(a.model, a.motion, a.activations, a.fit, a.scale_set, a.template_name, a.degrees,
-                                             a.radians, stages, g);
+                                             a.radians, stages, g, a.subdivide);
   const RenderSettings s = settings_from(a, in.model);
   const nlohmann::json j = render_output(in, s, a.out, g);
   if (g.json) print_json(j);
@@ -80,6 +81,7 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
   cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
   cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
+  add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--layout", a->layout, "skin, side-by-side, overlay, trail, stages or front+side")->capture_default_str();
   cmd->add_option("--camera", a->camera, "front, side, back, top, follow, or AZ,EL[,DIST] (deg, deg, m)")->capture_default_str();
   cmd->add_option("--size", a->size, "Picture size WIDTHxHEIGHT")->capture_default_str();

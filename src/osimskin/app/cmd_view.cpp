@@ -29,6 +29,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/app/app.hpp"
+#include "osimskin/app/common.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/app/viewer_scene.hpp"
 #include "osimskin/app/viewer_script.hpp"
@@ -62,7 +63,7 @@ struct ViewArgs {
   long frame = -1;
   int samples = 4;
   bool falloff = false, markers = false, joints = false, bones = false, lines = false, no_follow = false;
-  bool no_watch = false, degrees = false, radians = false;
+  bool no_watch = false, degrees = false, radians = false, subdivide = false;
 };
 
 const char* key_help[][2] = {
@@ -232,7 +233,7 @@ void key_callback(GLFWwindow* window, int key, int /*scancode*/, int action, int
 
 void Viewer::load_inputs() {
   in_ = std::make_unique<RenderInputs>(load_render_inputs(a_.model, a_.motion, a_.activations, a_.fit, a_.scale_set,
-                                                          a_.template_name, a_.degrees, a_.radians, true, g_));
+                                                          a_.template_name, a_.degrees, a_.radians, true, g_, a_.subdivide));
   bounds_ = render::subject_bounds(in_->model, in_->body, in_->motion, in_->motion.time, options_.method);
   shown_.assign(in_->model.muscles.size(), true);
   if (!options_.shown_muscles.empty()) shown_ = options_.shown_muscles;
@@ -382,7 +383,8 @@ void Viewer::set_stage(SkinStage stage, std::optional<deform::Method> method) {
 void Viewer::reload_files() {
   try {
     auto fresh = std::make_unique<RenderInputs>(load_render_inputs(a_.model, a_.motion, a_.activations, a_.fit, a_.scale_set,
-                                                                   a_.template_name, a_.degrees, a_.radians, true, g_));
+                                                                   a_.template_name, a_.degrees, a_.radians, true, g_,
+                                                                   a_.subdivide));
     // The animation and scene point into the inputs: drop them first.
     std::string selected_name = selected_ >= 0 ? in_->model.muscles[static_cast<std::size_t>(selected_)].name : "";
     animation_.reset();
@@ -1308,6 +1310,7 @@ void add_view(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
   cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
   cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
+  add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--layout", a->layout, "skin, overlay or side-by-side (switchable in the window)")->capture_default_str();
   cmd->add_option("--camera", a->camera, "Starting camera: front, side, back, top, or AZ,EL[,DIST]")->capture_default_str();
   cmd->add_flag("--no-follow", a->no_follow, "Do not follow the pelvis (F in the window)");

@@ -32,11 +32,13 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
 
 }  // namespace osimskin::app
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/data_dir.hpp"
+#include "osimskin/deform/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
 
 namespace osimskin::app {
@@ -50,7 +52,8 @@ std::string file_contents(const std::filesystem::path& p) {
 }
 }  // namespace
 
-fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::path& model_file,
+namespace {
+fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::path& model_file,
                             const std::filesystem::path& scale_set, const std::filesystem::path& fit_file,
                             const std::string& template_name, const GlobalOptions& g) {
   if (!fit_file.empty()) {
@@ -59,8 +62,9 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
     return body;
   }
   // The cache key: what the fit depends on (the fit's own version is in the file's magic).
-  // The fit's code changes what a fit is: the build's version and date are part of the key.
-  std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " __DATE__ " " __TIME__ + '\0';
+  // The fit's code changes what a fit is: the version and the fit code's build stamp are part
+  // of the key.
+  std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " + fit::fit_code_stamp() + '\0';
   if (!scale_set.empty()) key += file_contents(scale_set);
   const auto cache = body::default_cache_dir() / "fits" /
                      fmt::format("{}-{:016x}.fit", model_file.stem().string(), std::hash<std::string>{}(key));
@@ -88,6 +92,31 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
   say(g, fmt::format("fitted the {} template ({:.2f} s; marker RMSE {:.1f} mm)", template_name,
                      result.report["seconds"].get<double>(), 1e3 * result.report["markers"]["rmse_m"].get<double>()));
   return result.body;
+}
+}  // namespace
+
+fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::path& model_file,
+                            const std::filesystem::path& scale_set, const std::filesystem::path& fit_file,
+                            const std::string& template_name, const GlobalOptions& g, bool subdivide) {
+  fit::FittedBody body = read_or_fit(model, model_file, scale_set, fit_file, template_name, g);
+  if (!subdivide) return body;
+  const auto t0 = std::chrono::steady_clock::now();
+  fit::FittedBody fine;
+  try {
+    fine = deform::loop_subdivide(body);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(fit_file.string(), "--subdivide", std::string("the fitted skin cannot be subdivided: ") + e.what());
+  }
+  say(g, fmt::format("subdivided the skin once (Loop): {} -> {} vertices, {} -> {} triangles ({:.2f} s)", body.vertex_count(),
+                     fine.vertex_count(), body.triangle_count(), fine.triangle_count(),
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+  return fine;
+}
+
+CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
+  return cmd.add_flag("--subdivide", subdivide,
+                      "Smooth the fitted skin by one level of Loop subdivision (4x the triangles, weights carried along) "
+                      "before deforming");
 }
 
 }  // namespace osimskin::app

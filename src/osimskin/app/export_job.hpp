@@ -24,6 +24,7 @@ struct ExportArgs {
   long frame = 0;
   bool muscle_lines = false, no_colour_fallback = false, falloff = false;
   bool degrees = false, radians = false;
+  bool subdivide = false;  // one level of Loop subdivision of the fitted body
 };
 
 // Writes a.out as .glb/.gltf (html false) or as a self-contained .html page (html true).

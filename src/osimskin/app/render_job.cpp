@@ -10,6 +10,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
+#include "osimskin/deform/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
@@ -91,7 +92,7 @@ std::pair<double, double> parse_range(const std::string& text, const char* optio
 RenderInputs load_render_inputs(const std::filesystem::path& model_file, const std::filesystem::path& motion_file,
                                 const std::filesystem::path& activations_file, const std::filesystem::path& fit_file,
                                 const std::filesystem::path& scale_set, const std::string& template_name, bool degrees,
-                                bool radians, bool need_template, const GlobalOptions& g) {
+                                bool radians, bool need_template, const GlobalOptions& g, bool subdivide) {
   RenderInputs in;
   in.model_file = model_file;
   in.motion_file = motion_file;
@@ -107,7 +108,7 @@ RenderInputs load_render_inputs(const std::filesystem::path& model_file, const s
                           in.activations->missing_muscles.size(), in.model.muscles.size()));
     }
   }
-  in.body = load_or_fit(in.model, model_file, scale_set, fit_file, template_name, g);
+  in.body = load_or_fit(in.model, model_file, scale_set, fit_file, template_name, g, subdivide);
   std::filesystem::path data_dir;
   try {
     data_dir = resolve_data_dir(g.data_dir);
@@ -122,7 +123,9 @@ RenderInputs load_render_inputs(const std::filesystem::path& model_file, const s
     fit::FitOptions options;
     options.template_name = template_name;
     options.data_dir = data_dir;
-    in.generic_template = fit::load_template(options).vertices;
+    const body::BodyTemplate t = fit::load_template(options);
+    // The stages layout shows it on the body's triangles: subdivided the same way.
+    in.generic_template = subdivide ? deform::loop_subdivide(t.vertices, t.triangles).vertices : t.vertices;
   }
   return in;
 }

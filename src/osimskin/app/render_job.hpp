@@ -46,11 +46,11 @@ struct RenderSettings {
 };
 
 // Loads model, motion, activations (optional), the fit (read from fit_file or fitted and
-// cached) and the bone meshes.
+// cached; subdivided once with `subdivide`, the generic template too) and the bone meshes.
 RenderInputs load_render_inputs(const std::filesystem::path& model_file, const std::filesystem::path& motion_file,
                                 const std::filesystem::path& activations_file, const std::filesystem::path& fit_file,
                                 const std::filesystem::path& scale_set, const std::string& template_name, bool degrees,
-                                bool radians, bool need_template, const GlobalOptions& g);
+                                bool radians, bool need_template, const GlobalOptions& g, bool subdivide = false);
 
 // Renders to `out`; returns a JSON summary (file, frames, size, fps, layout, timings).
 nlohmann::json render_output(const RenderInputs& inputs, const RenderSettings& settings, const std::filesystem::path& out,

@@ -152,7 +152,7 @@ CrossSection limb_cross_section(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Re
 
 CrossSection min_cross_section(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
                                const Eigen::Vector3d& centre, const Eigen::Vector3d& axis, double half_length,
-                               int samples) {
+                               int samples, bool enclosing_only) {
   if (samples < 1) throw std::invalid_argument("min_cross_section: samples must be at least 1");
   if (!(axis.norm() > 0.0)) throw std::invalid_argument("min_cross_section: zero axis");
   const Eigen::Vector3d n = axis.normalized();
@@ -162,7 +162,7 @@ CrossSection min_cross_section(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref
     const double s = samples == 1 ? 0.0 : -half_length + 2.0 * half_length * k / (samples - 1);
     CrossSection c = limb_cross_section(vertices, triangles, centre + s * n, n);
     c.offset = s;
-    if (c.loop_count > 0 && c.area < best.area) best = c;
+    if (c.loop_count > 0 && (c.encloses_axis || !enclosing_only) && c.area < best.area) best = c;
   }
   if (best.loop_count == 0) best.area = 0.0;
   return best;
@@ -171,7 +171,7 @@ CrossSection min_cross_section(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref
 CandyWrapper candy_wrapper(Eigen::Ref<const MatrixX3dR> rest_vertices, Eigen::Ref<const MatrixX3dR> posed_vertices,
                            Eigen::Ref<const MatrixX3iR> triangles, const Eigen::Vector3d& rest_start,
                            const Eigen::Vector3d& rest_end, const Eigen::Vector3d& posed_start,
-                           const Eigen::Vector3d& posed_end, int samples, double margin) {
+                           const Eigen::Vector3d& posed_end, int samples, double margin, bool enclosing_only) {
   if (samples < 1) throw std::invalid_argument("candy_wrapper: samples must be at least 1");
   if (rest_vertices.rows() != posed_vertices.rows())
     throw std::invalid_argument(fmt::format("candy_wrapper: {} rest and {} posed vertices", rest_vertices.rows(),
@@ -184,8 +184,9 @@ CandyWrapper candy_wrapper(Eigen::Ref<const MatrixX3dR> rest_vertices, Eigen::Re
   for (int k = 0; k < samples; ++k) {
     const double s = samples == 1 ? 0.5 : margin + (1.0 - 2.0 * margin) * k / (samples - 1);
     const CrossSection r = limb_cross_section(rest_vertices, triangles, rest_start + s * rest_axis, rn);
-    if (r.loop_count == 0 || r.area <= 0.0) continue;
+    if (r.loop_count == 0 || r.area <= 0.0 || (enclosing_only && !r.encloses_axis)) continue;
     const CrossSection p = limb_cross_section(posed_vertices, triangles, posed_start + s * posed_axis, pn);
+    if (enclosing_only && !p.encloses_axis) continue;
     const double ratio = p.area / r.area;
     if (ratio < out.min_ratio) {
       out.min_ratio = ratio;

@@ -49,16 +49,20 @@ CrossSection limb_cross_section(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Re
 
 // Around a joint: planes perpendicular to `axis` (normalised here) through centre + s axis for
 // `samples` values of s evenly spaced in [-half_length, half_length] (samples >= 1; one sample is
-// s = 0); the plane whose limb loop is smallest.
+// s = 0); the plane whose limb loop is smallest. With enclosing_only, a plane counts only when a
+// loop encloses its axis point (no nearest-centroid fallback): on a real limb a plane can also
+// cut a small closed fold or the tip of a bent joint beside the limb, which is no section of it;
+// no plane counting gives loop_count 0 and area 0.
 CrossSection min_cross_section(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
                                const Eigen::Vector3d& centre, const Eigen::Vector3d& axis, double half_length,
-                               int samples);
+                               int samples, bool enclosing_only = false);
 
 // Candy wrapper along a bone from `start` to `end` (e.g. elbow to wrist centre), at rest and posed:
 // at fractions s_k evenly spaced in [margin, 1 - margin] (samples >= 1) the limb loops of the
 // planes perpendicular to each segment through start + s_k (end - start), and the smallest ratio
 // posed area / rest area. 1 means no loss; LBS on a 180-degree forearm twist tends to 0. NaN when
-// no plane cuts the rest mesh.
+// no plane cuts the rest mesh. With enclosing_only, a plane counts only when its limb loops, at
+// rest and posed, enclose the axis point (as for min_cross_section); NaN when none does.
 struct CandyWrapper {
   double min_ratio = 1.0;
   double at_fraction = 0.0;
@@ -68,6 +72,7 @@ struct CandyWrapper {
 CandyWrapper candy_wrapper(Eigen::Ref<const MatrixX3dR> rest_vertices, Eigen::Ref<const MatrixX3dR> posed_vertices,
                            Eigen::Ref<const MatrixX3iR> triangles, const Eigen::Vector3d& rest_start,
                            const Eigen::Vector3d& rest_end, const Eigen::Vector3d& posed_start,
-                           const Eigen::Vector3d& posed_end, int samples, double margin = 0.1);
+                           const Eigen::Vector3d& posed_end, int samples, double margin = 0.1,
+                           bool enclosing_only = false);
 
 }  // namespace osimskin::deform

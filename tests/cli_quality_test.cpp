@@ -1,0 +1,212 @@
+// End-to-end tests of the joint and region measures of `osimskin quality` and of --subdivide in
+// `quality`, `export` and `render`.
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_run.hpp"
+#include "osimskin/render/image_writer.hpp"
+#include "test_data.hpp"
+
+namespace osimskin {
+namespace {
+
+using test::data;
+using test::run_cli;
+
+const std::string kGait = "opensim-models/Models/Gait2392_Simbody/subject01.osim";
+const std::string kWalk = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
+const std::string kHamner = "opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim";
+const std::string kRun = "opensim-models/Pipelines/Hamner/outputReference/ResultsIK/subject02_running_ik.mot";
+
+std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+// Fits `model` into `dir`/body.fit and returns that path.
+std::filesystem::path fit_into(const std::filesystem::path& dir, const std::string& model) {
+  const auto fit = dir / "body.fit";
+  const auto r = run_cli("-q fit " + quoted(data(model)) + " -o " + quoted(fit));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return fit;
+}
+
+std::size_t count_lines_starting(const std::filesystem::path& file, const std::string& prefix) {
+  std::ifstream in(file);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) n += line.rfind(prefix, 0) == 0 ? 1 : 0;
+  return n;
+}
+
+TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
+  const auto dir = test::scratch_dir("cli-quality-joints-gait");
+  const auto fit = fit_into(dir, kGait);
+  const auto r = run_cli("--json quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) + " --every 100");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  // The flat fields of the first method, old and new.
+  for (const char* key : {"volume_change_max", "bone_containment_min", "self_intersections_max", "foot_sole_error_max_m"}) {
+    EXPECT_TRUE(j[key].is_number()) << key;
+  }
+  for (const char* key : {"region_volume_change_max", "joint_cross_section_min_ratio", "candy_wrapper_min_ratio"}) {
+    EXPECT_TRUE(j[key].is_object()) << key;
+  }
+  // gait2392 has hips and knees and no arms.
+  ASSERT_EQ(j["joints"].size(), 4u);
+  EXPECT_TRUE(j["candy_wrapper_min_ratio"].empty());
+  EXPECT_EQ(j["per_frame"].size(), 15u);  // frames 0, 100, ..., 1400
+  for (const char* method : {"lbs", "dqs", "scape"}) {
+    const auto& s = j["summary"][method];
+    // Measured (2026-12): lbs knees 0.88, hips 0.97; dqs knees 0.98; scape knees 0.90. A ratio
+    // of 0 would be a lost section, above 1.5 a plane cutting more than the limb.
+    for (const char* joint : {"hip_r", "hip_l", "knee_r", "knee_l"}) {
+      ASSERT_TRUE(s["joint_cross_section_min_ratio"][joint].is_number()) << method << " " << joint;
+      const double ratio = s["joint_cross_section_min_ratio"][joint].get<double>();
+      EXPECT_GT(ratio, 0.0) << method << " " << joint;
+      EXPECT_LE(ratio, 1.5) << method << " " << joint;
+      EXPECT_EQ(s["joint_cross_section_unmeasured_frames"][joint], 0) << method << " " << joint;
+    }
+    // Regions: every body with skin; the worst is the largest of them (measured: pelvis 8 %).
+    const auto& regions = s["region_volume_change_max"];
+    for (const char* body : {"pelvis", "femur_r", "femur_l", "tibia_r", "tibia_l", "torso"}) {
+      ASSERT_TRUE(regions[body].is_number()) << method << " " << body;
+      EXPECT_GE(regions[body].get<double>(), 0.0);
+      EXPECT_LT(regions[body].get<double>(), 0.5) << method << " " << body;
+    }
+    double largest = 0.0;
+    for (const auto& [body, value] : regions.items()) largest = std::max(largest, value.get<double>());
+    EXPECT_EQ(s["region_volume_change_worst"]["value"].get<double>(), largest);
+    EXPECT_TRUE(regions.contains(s["region_volume_change_worst"]["body"].get<std::string>()));
+    EXPECT_TRUE(s["joint_cross_section_worst"]["joint"].is_string());
+  }
+  // Knees: LBS loses more section than DQS (measured 0.88 against 0.98).
+  for (const char* knee : {"knee_r", "knee_l"}) {
+    EXPECT_LT(j["summary"]["lbs"]["joint_cross_section_min_ratio"][knee].get<double>(),
+              j["summary"]["dqs"]["joint_cross_section_min_ratio"][knee].get<double>()) << knee;
+  }
+  const auto& frame = j["per_frame"][0];
+  EXPECT_EQ(frame["joint_cross_section_ratio"].size(), 4u);
+  EXPECT_TRUE(frame["region_volume_change"]["pelvis"].is_number());
+  EXPECT_TRUE(frame["region_volume_change_worst"]["body"].is_string());
+}
+
+TEST(CliQuality, LbsCollapsesMoreThanDqsOnTheHamnerRun) {
+  const auto dir = test::scratch_dir("cli-quality-joints-hamner");
+  const auto fit = fit_into(dir, kHamner);
+  const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
+                         " --deform all --every 20 -o " + quoted(dir / "q.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["joints"].size(), 6u);  // hips, knees and elbows
+  const auto& lbs = j["summary"]["lbs"];
+  const auto& dqs = j["summary"]["dqs"];
+  // Knees in the running swing (about 120 degrees of flexion): measured lbs 0.72-0.76, dqs
+  // 0.92-0.94. Asserted: LBS below DQS by at least 0.05.
+  for (const char* knee : {"knee_r", "knee_l"}) {
+    EXPECT_LT(lbs["joint_cross_section_min_ratio"][knee].get<double>() + 0.05, dqs["joint_cross_section_min_ratio"][knee].get<double>())
+        << knee;
+  }
+  // Forearms: measured lbs 0.990, dqs 0.998 (little forearm twist when running). LBS loses at
+  // least as much as DQS, within 0.002; both keep most of the section.
+  for (const char* forearm : {"forearm_r", "forearm_l"}) {
+    ASSERT_TRUE(lbs["candy_wrapper_min_ratio"][forearm].is_number()) << forearm;
+    const double l = lbs["candy_wrapper_min_ratio"][forearm].get<double>(), d = dqs["candy_wrapper_min_ratio"][forearm].get<double>();
+    EXPECT_LE(l, d + 0.002) << forearm;
+    EXPECT_GT(l, 0.5) << forearm;
+    EXPECT_LE(d, 1.05) << forearm;
+  }
+  for (const char* elbow : {"elbow_r", "elbow_l"}) EXPECT_TRUE(lbs["joint_cross_section_min_ratio"][elbow].is_number()) << elbow;
+  std::ifstream in(dir / "q.json");
+  const auto full = nlohmann::json::parse(in);
+  EXPECT_EQ(full["per_frame"]["dqs"].size(), 30u);
+  EXPECT_TRUE(full["per_frame"]["lbs"][0]["candy_wrapper_ratio"]["forearm_r"].is_number());
+}
+
+TEST(CliSubdivide, ExportAndRenderTheSubdividedSkin) {
+  const auto dir = test::scratch_dir("cli-subdivide");
+  const auto fit = fit_into(dir, kGait);
+  const std::string inputs = quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit);
+  auto r = run_cli("-q export " + inputs + " --frame 700 -o " + quoted(dir / "plain.obj"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_cli("-q export " + inputs + " --subdivide --frame 700 -o " + quoted(dir / "fine.obj"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // One Loop level of a closed mesh: V' = V + E = V + 3F/2, F' = 4F (about 4x the vertices).
+  const std::size_t v = count_lines_starting(dir / "plain.obj", "v "), f = count_lines_starting(dir / "plain.obj", "f ");
+  EXPECT_EQ(count_lines_starting(dir / "fine.obj", "v "), v + 3 * f / 2);
+  EXPECT_EQ(count_lines_starting(dir / "fine.obj", "f "), 4 * f);
+  // glTF, skinned and baked, carries the finer skin.
+  for (const char* form : {"skinned", "baked"}) {
+    r = run_cli("--json export " + inputs + " --subdivide --gltf " + form + " --frames 600:640 -o " + quoted(dir / (std::string(form) + ".glb")));
+    ASSERT_EQ(r.exit_code, 0) << form << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["vertices"].get<std::size_t>(), v + 3 * f / 2) << form;
+    EXPECT_EQ(j["triangles"].get<std::size_t>(), 4 * f) << form;
+  }
+  // A picture of the subdivided skin with muscle colours.
+  const std::string so = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+                         "subject01_StaticOptimization_activation.sto";
+  const auto png = dir / "fine.png";
+  r = run_cli("render " + inputs + " --activations " + quoted(data(so)) + " --subdivide --frame 700 --size 480x270 --layout skin -o " +
+              quoted(png));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const render::Image image = render::read_png(png);
+  EXPECT_EQ(image.width, 480);
+  int skin = 0;
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      const auto p = image.at(x, y);
+      skin += p[0] > p[2] + 35 && p[0] > 120;
+    }
+  }
+  EXPECT_GT(skin, image.width * image.height / 100) << "skin-coloured pixels";
+  // Quality on the subdivided body says so.
+  r = run_cli("--json quality " + inputs + " --subdivide --deform dqs --every 700");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto q = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(q["subdivided"].get<bool>());
+  EXPECT_EQ(q["vertices"].get<std::size_t>(), v + 3 * f / 2);
+  EXPECT_TRUE(q["joint_cross_section_min_ratio"]["knee_r"].is_number());
+}
+
+// Sets an environment variable for one scope.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const std::string& value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    ::setenv(name, value.c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (old_) ::setenv(name_, old_->c_str(), 1);
+    else ::unsetenv(name_);
+  }
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+TEST(CliSubdivide, TheFitCacheKeepsTheFitAsFitted) {
+  const auto dir = test::scratch_dir("cli-subdivide-cache");
+  const ScopedEnv cache("XDG_CACHE_HOME", (dir / "cache").string());
+  const std::string inputs = quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --frame 100";
+  auto r = run_cli("export " + inputs + " --subdivide -o " + quoted(dir / "fine.obj"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("fitted the makehuman template"), std::string::npos) << r.out;
+  r = run_cli("export " + inputs + " -o " + quoted(dir / "plain.obj"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("using the cached fit"), std::string::npos) << r.out;
+  const std::size_t f = count_lines_starting(dir / "plain.obj", "f ");
+  EXPECT_EQ(count_lines_starting(dir / "fine.obj", "f "), 4 * f);
+}
+
+TEST(CliSubdivide, EveryDeformingCommandTakesTheFlag) {
+  for (const char* command : {"quality", "render", "export", "view"}) {
+    const auto r = run_cli(std::string(command) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << command;
+    EXPECT_NE(r.out.find("--subdivide"), std::string::npos) << command;
+  }
+}
+
+}  // namespace
+}  // namespace osimskin
