@@ -56,6 +56,10 @@ TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
   ASSERT_EQ(j["joints"].size(), 4u);
   EXPECT_TRUE(j["candy_wrapper_min_ratio"].empty());
   EXPECT_EQ(j["per_frame"].size(), 15u);  // frames 0, 100, ..., 1400
+  // The fitted skin's own self-intersections at the bind pose, reported apart (the template's
+  // pelvis folds; its toes touch each other, which is not counted).
+  EXPECT_TRUE(j["self_intersections_rest"].is_number());
+  EXPECT_FALSE(j["self_intersections_rest_by_regions"].contains("toes_r/toes_r"));
   for (const char* method : {"lbs", "dqs", "scape"}) {
     const auto& s = j["summary"][method];
     // Measured (2026-12): lbs knees 0.88, hips 0.97; dqs knees 0.98; scape knees 0.90. A ratio
@@ -79,6 +83,16 @@ TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
     EXPECT_EQ(s["region_volume_change_worst"]["value"].get<double>(), largest);
     EXPECT_TRUE(regions.contains(s["region_volume_change_worst"]["body"].get<std::string>()));
     EXPECT_TRUE(s["joint_cross_section_worst"]["joint"].is_string());
+    // Self-intersections located by region pair: no pair of regions holds more than the worst
+    // frame's total, and each pair of regions names two bodies of the model, never two toes.
+    std::size_t by_regions_max = 0;
+    for (const auto& [where, n] : s["self_intersections_max_by_regions"].items()) {
+      EXPECT_NE(where.find('/'), std::string::npos) << where;
+      EXPECT_NE(where, "toes_r/toes_r");
+      EXPECT_NE(where, "toes_l/toes_l");
+      by_regions_max = std::max(by_regions_max, n.get<std::size_t>());
+    }
+    EXPECT_LE(by_regions_max, s["self_intersections_max"].get<std::size_t>()) << method;
   }
   // Knees: LBS loses more section than DQS (measured 0.88 against 0.98).
   for (const char* knee : {"knee_r", "knee_l"}) {

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -155,8 +156,35 @@ bool superficial_bone(std::string name) {
   return false;
 }
 
-bool hand_body(const std::string& name) {
-  return name.find("hand") != std::string::npos || name.find("finger") != std::string::npos;
+// Fingers and toes touch their neighbours in every pose (and at rest: the template's toes
+// already do), so pairs within one hand or one foot's toes are not counted.
+enum class Digits { none, hand, toes };
+Digits digits_of(const std::string& body_name) {
+  const std::string n = lower(body_name);
+  if (n.find("hand") != std::string::npos || n.find("finger") != std::string::npos) return Digits::hand;
+  if (n.find("toe") != std::string::npos) return Digits::toes;
+  return Digits::none;
+}
+
+// The counted self-intersections, in total and per pair of regions ("femur_l/femur_r").
+struct SelfIntersections {
+  std::size_t count = 0;
+  std::map<std::string, std::size_t> by_regions;
+};
+SelfIntersections count_skin_self_intersections(const osim::Model& model, const std::vector<int>& tri_body,
+                                                const std::vector<std::pair<int, int>>& pairs) {
+  SelfIntersections out;
+  for (const auto& [f1, f2] : pairs) {
+    const int b1 = tri_body[static_cast<std::size_t>(f1)], b2 = tri_body[static_cast<std::size_t>(f2)];
+    std::string n1 = b1 >= 0 ? model.bodies[static_cast<std::size_t>(b1)].name : "none";
+    std::string n2 = b2 >= 0 ? model.bodies[static_cast<std::size_t>(b2)].name : "none";
+    if (b1 == b2 && digits_of(n1) != Digits::none) continue;
+    if (digits_of(n1) == Digits::hand && digits_of(n2) == Digits::hand) continue;
+    ++out.count;
+    if (n2 < n1) std::swap(n1, n2);
+    ++out.by_regions[n1 + "/" + n2];
+  }
+  return out;
 }
 
 struct BoneCloud {
@@ -208,6 +236,13 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   const double rest_volume = deform::signed_volume(body.rest_vertices, body.triangles);
   const deform::SoleReference soles = deform::sole_reference(body);
   const std::vector<int> tri_body = deform::triangle_dominant_body(body);
+  // The fitted skin's own self-intersections at the bind pose: what no skinning method causes.
+  SelfIntersections rest_self;
+  {
+    std::vector<std::pair<int, int>> rest_pairs;
+    deform::count_self_intersections(body.rest_vertices, body.triangles, &rest_pairs);
+    rest_self = count_skin_self_intersections(model, tri_body, rest_pairs);
+  }
   const int nb = static_cast<int>(model.bodies.size());
   // Regions: the bodies that dominate some skin, with a positive rest volume (an open region's
   // cone volume, see deform/mesh_volume.hpp).
@@ -273,6 +308,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     nlohmann::json pf = nlohmann::json::array();
     double vol_max = 0.0, deep_min = 1.0, sup_min = 1.0, sole_max = 0.0;
     std::size_t self_max = 0;
+    std::map<std::string, std::size_t> self_by_regions;  // the most in any frame, per pair of regions
     std::vector<double> sole_errors(frames.size(), 0.0);
     std::vector<double> mesh_min(bones.mesh_names.size(), 1.0);
     std::vector<double> region_max(regions.size(), 0.0), joint_min(sites.size(), std::numeric_limits<double>::infinity()),
@@ -356,10 +392,9 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
         }
       }
       deform::count_self_intersections(skin, body.triangles, &pairs);
-      std::size_t self = 0;
-      for (const auto& [f1, f2] : pairs) {
-        if (!(hand_body(model.bodies[tri_body[f1]].name) && hand_body(model.bodies[tri_body[f2]].name))) ++self;
-      }
+      const SelfIntersections self_found = count_skin_self_intersections(model, tri_body, pairs);
+      const std::size_t self = self_found.count;
+      for (const auto& [where, n] : self_found.by_regions) self_by_regions[where] = std::max(self_by_regions[where], n);
       const auto sole = deform::sole_height_error(soles, skin, lbs);
       double low = 1e300;
       for (int v : soles.foot_vertices) low = std::min(low, lbs(v, 1));
@@ -395,6 +430,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
                        {"superficial_bone_containment_min", sup_min}, {"self_intersections_max", self_max},
                        {"foot_sole_error_max_m", sole_max}, {"stance_frames", stance}, {"frames", frames.size()}};
     if (method == "scape") summary[method]["source"] = scape.source_name();
+    summary[method]["self_intersections_max_by_regions"] = self_by_regions;
     nlohmann::json per_mesh = nlohmann::json::object();
     for (std::size_t i = 0; i < mesh_min.size(); ++i) per_mesh[bones.mesh_names[i]] = mesh_min[i];
     summary[method]["bone_containment_min_per_mesh"] = per_mesh;
@@ -436,8 +472,9 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     }
     per_frame[method] = pf;
     say(g, fmt::format("{:>5}: volume change max {:.2f}%, deep bones inside min {:.2f}%, superficial {:.2f}%, "
-                       "self-intersections max {}, foot sole error max {:.1f} mm ({} stance frames of {})",
-                       method, 100 * vol_max, 100 * deep_min, 100 * sup_min, self_max, 1e3 * sole_max, stance, frames.size()));
+                       "self-intersections max {} ({} at rest), foot sole error max {:.1f} mm ({} stance frames of {})",
+                       method, 100 * vol_max, 100 * deep_min, 100 * sup_min, self_max, rest_self.count, 1e3 * sole_max, stance,
+                       frames.size()));
     if (!extra.empty()) say(g, fmt::format("{:>5}  {}", "", extra));
   }
   nlohmann::json joints = nlohmann::json::array(), rest_region_json = nlohmann::json::object();
@@ -451,6 +488,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   const nlohmann::json result{{"model", model.name}, {"motion", a.motion.string()}, {"template", body.template_name},
                               {"vertices", body.vertex_count()}, {"triangles", body.triangle_count()}, {"subdivided", a.subdivide},
                               {"bone_vertices", bones.local.rows()}, {"joints", joints},
+                              {"self_intersections_rest", rest_self.count}, {"self_intersections_rest_by_regions", rest_self.by_regions},
                               {"cross_section", {{"half_length_m", kJointHalfLength}, {"samples", kJointSamples},
                                                  {"candy_samples", kCandySamples}, {"candy_margin", kCandyMargin}}},
                               {"region_rest_volumes_m3", rest_region_json}, {"summary", summary},
