@@ -154,7 +154,7 @@ struct ShapeFitOutcome {
 // then the weight slider so that the body's mass (volume x 1000 kg/m^3, the density of the
 // human body to within 5%) matches the model's.
 ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model& model,
-                          std::vector<JointCorrespondence>& cs) {
+                          std::vector<JointCorrespondence>& cs, std::optional<double> fixed_gender = std::nullopt) {
   ShapeFitOutcome out;
   const auto names = body::shape_parameter_names(assets);
   const std::vector<std::string> chosen = {"height", "proportions", "gender", "upperleg-height", "lowerleg-height",
@@ -164,6 +164,9 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   for (const auto& c : chosen) {
     const auto it = std::find(names.begin(), names.end(), c);
     if (it != names.end()) param.push_back(static_cast<int>(it - names.begin()));
+  }
+  if (fixed_gender) {
+    param.erase(std::remove_if(param.begin(), param.end(), [&](int q) { return names[q] == "gender"; }), param.end());
   }
   for (int p : param) out.fitted.push_back(names[p]);
   const Eigen::VectorXd lo = body::shape_parameter_lower_bounds(assets), hi = body::shape_parameter_upper_bounds(assets);
@@ -196,6 +199,7 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   for (const auto& [a, b] : pairs) model_len.push_back((model_point(a) - model_point(b)).norm());
   std::vector<std::vector<int>> joint_ids(cs.size());
   body::ShapeParameters shape;
+  if (fixed_gender) shape.gender = *fixed_gender;
   const body::BodyTemplate t0 = body::instantiate(assets, shape);
   for (std::size_t i = 0; i < cs.size(); ++i) {
     for (int bone : cs[i].template_bones) {
@@ -744,6 +748,33 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
     tmpl = body::instantiate(*assets, s.shape);
     shape_report = {{"parameters", shape_json(s.shape)}, {"fitted", s.fitted},
                     {"segment_length_rms_before_m", s.rms_before}, {"segment_length_rms_after_m", s.rms_after}};
+    // Segment lengths say little of the sex of a body; the markers on the skin say more (the
+    // thighs' and shoulders' girths): with enough skin markers, the female and male ends are
+    // fitted too and the body whose skin the markers fit best is kept (Hamner: marker RMSE
+    // 17.6 mm as fitted by lengths, 15.1 mm male; Rajagopal 16.1 / 13.7 mm).
+    const std::vector<std::string> internal = internal_marker_reasons(model);
+    const auto skin_markers = static_cast<std::size_t>(std::count(internal.begin(), internal.end(), std::string()));
+    if (skin_markers >= 8) {
+      FitResult best = result;
+      pose_fit(model, options, tmpl, shape_report, best, t_start);
+      json tried = json::array({{{"gender", s.shape.gender}, {"markers_rmse_m", best.report["markers"]["rmse_m"]}}});
+      for (const double g : {0.0, 1.0}) {
+        if (std::abs(g - s.shape.gender) < 0.1) continue;
+        const ShapeFitOutcome sg = fit_shape(*assets, model, result.correspondences, g);
+        const json report_g = {{"parameters", shape_json(sg.shape)}, {"fitted", sg.fitted},
+                               {"segment_length_rms_before_m", sg.rms_before}, {"segment_length_rms_after_m", sg.rms_after}};
+        FitResult candidate = result;
+        pose_fit(model, options, body::instantiate(*assets, sg.shape), report_g, candidate, t_start);
+        tried.push_back({{"gender", g}, {"markers_rmse_m", candidate.report["markers"]["rmse_m"]}});
+        if (candidate.report["markers"]["rmse_m"].get<double>() < best.report["markers"]["rmse_m"].get<double>()) {
+          best = std::move(candidate);
+        }
+      }
+      result = std::move(best);
+      result.report["shape"]["gender_tried"] = tried;
+      result.report["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      return result;
+    }
   } else if (assets) {
     shape_report = {{"parameters", shape_json(body::ShapeParameters{})}, {"fitted", json::array()}};
   }
