@@ -229,7 +229,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   fit::MatrixX3dR lbs(static_cast<Eigen::Index>(nv), 3), skin(static_cast<Eigen::Index>(nv), 3);
   if (baked) {
     scene.baked.resize(k_count * nv * 3);
-    if (a.deform == "scape") scape.emplace(body);
+    if (a.deform == "scape") scape.emplace(body, nullptr, deform::scape_options_for(model));
   }
   scene.deform = !baked ? std::string("lbs") : a.deform == "scape" ? std::string("scape (") + scape->source_name() + ")" : a.deform;
   {

@@ -297,7 +297,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   fit::MatrixX3dR lbs(nv, 3), skin(nv, 3), bone_points(bones.local.rows(), 3);
   std::vector<RigidTransform> m(model.bodies.size());
   std::vector<deform::DualQuaternion> dq(model.bodies.size());
-  deform::ScapeDeformer scape(body);
+  deform::ScapeDeformer scape(body, nullptr, deform::scape_options_for(model));
   deform::InsideMeshTester inside;
   std::vector<std::uint8_t> flags(static_cast<std::size_t>(bones.local.rows()));
   std::vector<std::pair<int, int>> pairs;

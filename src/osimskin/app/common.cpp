@@ -155,7 +155,7 @@ std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, 
   }
   fit::MatrixX3dR lbs(body.rest_vertices.rows(), 3);
   deform::linear_blend_skinning(body, bones, lbs);
-  deform::ScapeDeformer scape(body);
+  deform::ScapeDeformer scape(body, nullptr, deform::scape_options_for(model));
   scape.deform(lbs, bones, out);
   return std::string("scape (") + scape.source_name() + ")";
 }

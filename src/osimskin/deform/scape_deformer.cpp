@@ -15,6 +15,14 @@
 
 namespace osimskin::deform {
 
+ScapeDeformerOptions scape_options_for(const osim::Model& model) {
+  ScapeDeformerOptions o;
+  for (std::size_t b = 1; b < model.bodies.size() && o.root_body < 0; ++b) {
+    if (model.joints[static_cast<std::size_t>(model.bodies[b].joint)].parent_body == 0) o.root_body = static_cast<int>(b);
+  }
+  return o;
+}
+
 const char* gradient_source_name(GradientSource source) {
   switch (source) {
     case GradientSource::learned: return "learned SCAPE model";
@@ -89,11 +97,13 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
                                                 body.weight_bodies(v, k), s.n_bodies));
   s.rest = body.rest_vertices;
   std::vector<double> position_weights;
-  if (options.position_weight > 0.0 || options.foot_position_weight > 0.0) {
+  if (options.position_weight > 0.0 || options.foot_position_weight > 0.0 ||
+      (options.root_body >= 0 && options.root_position_weight > 0.0)) {
     std::vector<double> per_body(s.n_bodies, 0.0);
     for (std::size_t b = 0; b < per_body.size(); ++b) {
       const bool foot = b < body.body_names.size() && is_foot_body(body.body_names[b]);
-      per_body[b] = foot ? options.foot_position_weight : options.position_weight;
+      per_body[b] = foot ? options.foot_position_weight
+                         : static_cast<int>(b) == options.root_body ? options.root_position_weight : options.position_weight;
     }
     position_weights.resize(static_cast<std::size_t>(s.n_vertices));
     vertex_weights_from_bodies(body.weight_bodies, body.weight_values, per_body, position_weights);

@@ -20,14 +20,15 @@
 //
 // Placement: BASH registers the solved mesh rigidly onto the skinned one, which shifted the feet
 // (the paper's reported problem); a rigid registration weighted to the feet still left them
-// 6-14 mm off in stance, as the solve bends the legs' own shape. By default the feet are instead
-// held in the solve itself: the foot bodies' vertices are soft positions (weight 10) pulled to
-// their skinned places, so the solve grows the body from where the skeleton puts the feet
-// (Hamner run: sole error 14 mm -> 0.5 mm, deep bones inside 46% -> 64%, volume unchanged).
-// Holding more of the body (pelvis, every vertex weakly) keeps bones inside better still but
-// costs volume (1-3 points on the same run), so it is not the default. With no soft positions,
-// the Procrustes registration weighted per vertex by sum_k w_k * body_weight[b_k] (foot bodies
-// foot_weight) runs as before.
+// 6-14 mm off in stance, as the solve bends the legs' own shape. By default the feet and the
+// pelvis are instead held in the solve itself: their vertices are soft positions (weights 10 and
+// 1) pulled to their skinned places, and the solve joins the rest in between. Measured on the
+// Hamner run (every 20th frame): sole error 14 mm -> 0.5 mm; deep bones inside 53% with the feet
+// alone, 88% with the pelvis held too (LBS: 93%), for a whole-body volume change of 4.6% against
+// 3.5% (gait2392 walk: 59% -> 88% inside, volume 0.8% -> 2.0%). Holding the torso too adds 3
+// points of containment on the run for another half point of volume; not the default. With no
+// soft positions, the Procrustes registration weighted per vertex by
+// sum_k w_k * body_weight[b_k] (foot bodies foot_weight) runs as before.
 //
 // Shapes: lbs and out V x 3 (row-major, caller-sized, out must not be lbs); bones one M_B per body.
 // deform() allocates nothing.
@@ -44,6 +45,7 @@
 #include "osimskin/deform/scape_model.hpp"
 #include "osimskin/deform/types.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/osim/model.hpp"
 
 namespace osimskin::deform {
 
@@ -62,11 +64,19 @@ struct ScapeDeformerOptions {
   bool register_rigidly = true;  // false: leave the eq. 4 result where its anchors put it
   // Soft positions (deformation_gradient_solve.hpp): every vertex pulled towards its skinned
   // position with lambda_v = sum_k w_k lambda[b_k], lambda = foot_position_weight on the foot
-  // bodies and position_weight elsewhere. With any positive, the solve itself places the skin and
-  // the rigid registration is skipped (it would move the feet off their skinned places again).
+  // bodies, root_position_weight on root_body (scape_options_for: the model's first body under
+  // ground, the pelvis of every gait and full-body model; -1: none) and position_weight
+  // elsewhere. With any positive, the solve itself
+  // places the skin and the rigid registration is skipped (it would move the feet off their
+  // skinned places again).
   double position_weight = 0.0;
   double foot_position_weight = 10.0;
+  double root_position_weight = 1.0;
+  int root_body = -1;
 };
+
+// The options every command uses for a model: the defaults with the model's root body held.
+ScapeDeformerOptions scape_options_for(const osim::Model& model);
 
 class ScapeDeformer {
  public:

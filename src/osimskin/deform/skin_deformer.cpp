@@ -47,7 +47,7 @@ SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body
   impl_->dq.resize(model.bodies.size());
   if (method == Method::scape) {
     impl_->lbs.resize(body.rest_vertices.rows(), 3);
-    impl_->scape.emplace(body);
+    impl_->scape.emplace(body, nullptr, scape_options_for(model));
   }
 }
 
