@@ -554,7 +554,10 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   // A part of the template moved as one against the model's bones under it and the markers on
   // it (fit_part_to_bones), blended into the rest by the part's skin weight; then the pose is
   // matched again. Returns the correction, or nullopt when the part is empty or has no root.
-  auto correct_part = [&](const std::vector<int>& part) -> std::optional<PartCorrection> {
+  // move_rig: the part's bones and joints move with its skin (the head, whose neck joints are
+  // soft); else only the skin moves about them (the feet: the ankle is a hard correspondence).
+  auto correct_part = [&](const std::vector<int>& part, const BoneCloud& cloud, bool repose = true,
+                          bool move_rig = true) -> std::optional<PartCorrection> {
     if (part.empty()) return std::nullopt;
     std::vector<bool> in_part(tmpl.bones.size(), false);
     for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
@@ -581,12 +584,16 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
       const auto& mk = model.markers[i];
       if (result.internal_markers[i].empty()) marker_points.push_back(x[mk.body].apply(mk.location));
     }
-    const PartCorrection c = fit_part_to_bones(tmpl.vertices, tmpl.triangles, w, pivot, bones, x, marker_points);
+    const PartCorrection c = fit_part_to_bones(tmpl.vertices, tmpl.triangles, w, pivot, cloud, x, marker_points);
     for (Eigen::Index v = 0; v < tmpl.vertices.rows(); ++v) {
       const double wv_ = w[static_cast<std::size_t>(v)];
       if (wv_ <= 0.0) continue;
       const Eigen::Vector3d p = tmpl.vertices.row(v).transpose();
       tmpl.vertices.row(v) = (p + wv_ * (c.apply(p) - p)).transpose();
+    }
+    if (!move_rig) {
+      if (repose) q0 = icp(q0, 3);
+      return c;
     }
     std::map<std::string, int> bone_by_name;
     for (std::size_t i = 0; i < tmpl.bones.size(); ++i) bone_by_name[tmpl.bones[i].name] = static_cast<int>(i);
@@ -602,7 +609,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     }
     update_template_points(result.correspondences, tmpl);
     for (std::size_t i = 0; i < result.correspondences.size(); ++i) targets[i].target = result.correspondences[i].template_point;
-    q0 = icp(q0, 3);
+    if (repose) q0 = icp(q0, 3);
     return c;
   };
   auto correction_json = [](const PartCorrection& c) {
@@ -614,7 +621,38 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   // differently on the trunk than each model does (forward, lower, bigger), which no pose of
   // the model's joints can make up for where the head rides on the trunk's body.
   if (!bones.empty() && options.correct_head) {
-    if (const auto c = correct_part(head_bones(tmpl))) report["head_correction"] = correction_json(*c);
+    if (const auto c = correct_part(head_bones(tmpl), bones)) report["head_correction"] = correction_json(*c);
+  }
+  // Each foot against its bones (calcaneus, talus, toes) and the markers on it: the template's
+  // foot is placed on the ankle and the soft toe joint only, and its heel and toes missed the
+  // model's by 2-3 cm.
+  if (options.bone_weight > 0.0 && options.correct_feet) {
+    // One bone cloud for both feet (each part takes only the samples under its own skin), one
+    // pose match after both.
+    std::vector<int> foot_bodies;
+    std::vector<std::vector<int>> parts(2);
+    for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+      const Role r = result.map.roles[b].role;
+      const Side side = result.map.roles[b].side;
+      if ((r == Role::talus || r == Role::calcn || r == Role::toes) && side != Side::middle) {
+        foot_bodies.push_back(static_cast<int>(b));
+        auto& part = parts[side == Side::right ? 0 : 1];
+        part.insert(part.end(), result.map.bones_of_body[b].begin(), result.map.bones_of_body[b].end());
+      }
+    }
+    const BoneCloud foot = foot_bodies.empty() ? BoneCloud{} : load_bone_cloud(model, foot_bodies, options.data_dir, 400, options.bone_weight);
+    json feet = json::object();
+    bool moved = false;
+    for (int k = 0; k < 2 && !foot.empty(); ++k) {
+      if (parts[static_cast<std::size_t>(k)].empty()) continue;
+      std::sort(parts[static_cast<std::size_t>(k)].begin(), parts[static_cast<std::size_t>(k)].end());
+      if (const auto c = correct_part(parts[static_cast<std::size_t>(k)], foot, false, false)) {
+        feet[k == 0 ? "r" : "l"] = correction_json(*c);
+        moved = true;
+      }
+    }
+    if (moved) q0 = icp(q0, 3);
+    report["foot_correction"] = feet;
   }
   const SkinProximity skin(tmpl.vertices, tmpl.triangles);
   report["bone_samples"] = bones.body.size();
@@ -754,26 +792,33 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
     // 17.6 mm as fitted by lengths, 15.1 mm male; Rajagopal 16.1 / 13.7 mm).
     const std::vector<std::string> internal = internal_marker_reasons(model);
     const auto skin_markers = static_cast<std::size_t>(std::count(internal.begin(), internal.end(), std::string()));
+    // The candidates are compared before the head's and feet's corrections (which move few
+    // markers), and only the chosen one gets them: a third of the time.
     if (skin_markers >= 8) {
-      FitResult best = result;
-      pose_fit(model, options, tmpl, shape_report, best, t_start);
-      json tried = json::array({{{"gender", s.shape.gender}, {"markers_rmse_m", best.report["markers"]["rmse_m"]}}});
+      FitOptions quick = options;
+      quick.correct_head = quick.correct_feet = false;
+      auto rmse_of = [&](const body::BodyTemplate& t, const json& shape_json_report) {
+        FitResult candidate = result;
+        pose_fit(model, quick, t, shape_json_report, candidate, t_start);
+        return candidate.report["markers"]["rmse_m"].get<double>();
+      };
+      double best_rmse = rmse_of(tmpl, shape_report);
+      json tried = json::array({{{"gender", s.shape.gender}, {"markers_rmse_m", best_rmse}}});
       for (const double g : {0.0, 1.0}) {
         if (std::abs(g - s.shape.gender) < 0.1) continue;
         const ShapeFitOutcome sg = fit_shape(*assets, model, result.correspondences, g);
         const json report_g = {{"parameters", shape_json(sg.shape)}, {"fitted", sg.fitted},
                                {"segment_length_rms_before_m", sg.rms_before}, {"segment_length_rms_after_m", sg.rms_after}};
-        FitResult candidate = result;
-        pose_fit(model, options, body::instantiate(*assets, sg.shape), report_g, candidate, t_start);
-        tried.push_back({{"gender", g}, {"markers_rmse_m", candidate.report["markers"]["rmse_m"]}});
-        if (candidate.report["markers"]["rmse_m"].get<double>() < best.report["markers"]["rmse_m"].get<double>()) {
-          best = std::move(candidate);
+        const body::BodyTemplate tg = body::instantiate(*assets, sg.shape);
+        const double rmse = rmse_of(tg, report_g);
+        tried.push_back({{"gender", g}, {"markers_rmse_m", rmse}});
+        if (rmse < best_rmse) {
+          best_rmse = rmse;
+          tmpl = tg;
+          shape_report = report_g;
         }
       }
-      result = std::move(best);
-      result.report["shape"]["gender_tried"] = tried;
-      result.report["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      return result;
+      shape_report["gender_tried"] = tried;
     }
   } else if (assets) {
     shape_report = {{"parameters", shape_json(body::ShapeParameters{})}, {"fitted", json::array()}};

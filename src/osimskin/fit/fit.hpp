@@ -38,6 +38,7 @@ struct FitOptions {
   // samples; bone_containment.hpp); 0 turns it off.
   double bone_weight = 10.0;
   bool correct_head = true;         // fit the template's head and neck to the skull (needs bone_weight > 0)
+  bool correct_feet = true;         // and each foot to its calcaneus, talus and toes
 };
 
 struct FitResult {

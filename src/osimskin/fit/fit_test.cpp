@@ -223,6 +223,34 @@ TEST_P(FitModels, MeetsTheAims) {
       EXPECT_LE(std::abs(r.body.q0[static_cast<Eigen::Index>(k)]), 15.0 * 3.14159265358979 / 180.0) << c.name << " " << n;
     }
   }
+  // The soles lie under the foot bones (fit_part_to_bones on each foot): before the feet were
+  // fitted to their bones, the Hamner and Rajagopal calcanei came 8-12 mm through the skin's sole
+  // (the models in Models/), the registered Hamner's 36 mm.
+  {
+    const osim::BoneMeshes bones = osim::load_bone_meshes(model, test::data(c.model).parent_path(), {}, test::data_dir());
+    for (const char* side : {"_r", "_l"}) {
+      double bone_low = 1e300, skin_low = 1e300;
+      for (const auto& b : bones.meshes) {
+        const std::string& n = model.bodies[static_cast<std::size_t>(b.body)].name;
+        if (n != std::string("calcn") + side && n != std::string("toes") + side) continue;
+        for (Eigen::Index v = 0; v < b.mesh.vertices.rows(); ++v)
+          bone_low = std::min(bone_low, r.body.bind[static_cast<std::size_t>(b.body)].apply(b.mesh.vertices.row(v).transpose()).y());
+      }
+      if (bone_low > 1e299) continue;
+      for (Eigen::Index v = 0; v < r.body.rest_vertices.rows(); ++v) {
+        const int b = r.body.weight_bodies(v, 0);
+        if (b <= 0) continue;
+        const std::string& n = model.bodies[static_cast<std::size_t>(b)].name;
+        if (n == std::string("calcn") + side || n == std::string("toes") + side || n == std::string("talus") + side)
+          skin_low = std::min(skin_low, r.body.rest_vertices(v, 1));
+      }
+      std::cout << "  sole " << side << " skin below bones by " << 1e3 * (bone_low - skin_low) << " mm\n";
+      // Within 3 mm (the heel pad is soft), except the registered Hamner model, whose scaled
+      // feet the correction's bounded scale cannot cover: 36-37 mm through before, 20-27 mm now.
+      const bool registered_hamner = std::string(c.name).rfind("hamner", 0) == 0;
+      EXPECT_LT(skin_low, bone_low + (registered_hamner ? 0.03 : 0.003)) << c.name << side << ": the foot bones come through the sole";
+    }
+  }
   {
     std::string per_mesh;
     const double contained = torso_containment(model, test::data(c.model), r, &per_mesh);
