@@ -12,16 +12,10 @@ namespace {
 
 using test::data;
 using test::run_cli;
+using test::count_lines_starting;
 
 const std::string kModel = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
 const std::string kMotion = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
-
-std::size_t count_lines_starting(const std::filesystem::path& file, const std::string& prefix) {
-  std::ifstream in(file);
-  std::size_t n = 0;
-  for (std::string line; std::getline(in, line);) n += line.rfind(prefix, 0) == 0 ? 1 : 0;
-  return n;
-}
 
 TEST(CliFit, FitWritesTheBodyAndAReportWithTheRequiredFields) {
   const auto dir = test::scratch_dir("cli-fit");

@@ -16,6 +16,7 @@ namespace {
 
 using test::data;
 using test::run_cli;
+using test::count_lines_starting;
 
 const std::string kGait = "opensim-models/Models/Gait2392_Simbody/subject01.osim";
 const std::string kWalk = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
@@ -30,13 +31,6 @@ std::filesystem::path fit_into(const std::filesystem::path& dir, const std::stri
   const auto r = run_cli("-q fit " + quoted(data(model)) + " -o " + quoted(fit));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return fit;
-}
-
-std::size_t count_lines_starting(const std::filesystem::path& file, const std::string& prefix) {
-  std::ifstream in(file);
-  std::size_t n = 0;
-  for (std::string line; std::getline(in, line);) n += line.rfind(prefix, 0) == 0 ? 1 : 0;
-  return n;
 }
 
 TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {

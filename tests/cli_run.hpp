@@ -45,6 +45,14 @@ inline CliResult run_cli(const std::string& arguments) {
   return r;
 }
 
+// The number of lines of a text file that start with `prefix` (OBJ "v " and "f " records).
+inline std::size_t count_lines_starting(const std::filesystem::path& file, const std::string& prefix) {
+  std::ifstream in(file);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) n += line.rfind(prefix, 0) == 0 ? 1 : 0;
+  return n;
+}
+
 // Runs a shell command and returns its standard output (ffprobe and the like, in tests).
 inline std::string capture(const std::string& command) {
   std::string out;
