@@ -206,6 +206,7 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
   // The samples and markers the part owns: those whose nearest skin lies mostly on it.
   std::vector<Eigen::Vector3d> bone_points;
   std::vector<double> bone_margin, bone_weight;
+  std::vector<Eigen::Vector3d> own_markers;
   {
     const SkinProximity skin(vertices, triangles);
     for (std::size_t i = 0; i < cloud.body.size(); ++i) {
@@ -215,14 +216,14 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
       bone_points.push_back(p);
       bone_margin.push_back(cloud.margin[i]);
     }
-  }
-  if (bone_points.size() < 20) return t;
-  std::vector<Eigen::Vector3d> own_markers;
-  for (const auto& m : markers) {
-    const SurfacePoint sp = closest_surface_point(vertices, triangles, m);
-    double w = 0.0;
-    for (int k = 0; k < 3; ++k) w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
-    if (w > 0.5) own_markers.push_back(m);
+    if (bone_points.size() < 20) return t;
+    for (const auto& m : markers) {
+      const SurfacePoint sp = skin.closest_point(m);
+      if (sp.triangle < 0) continue;
+      double w = 0.0;
+      for (int k = 0; k < 3; ++k) w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
+      if (w > 0.5) own_markers.push_back(m);
+    }
   }
   const double w_bone = 8.0 / static_cast<double>(bone_points.size());  // all samples together: 8 markers' worth
   // Parameters: rotation vector, translation, scale; kept near zero.
@@ -267,11 +268,12 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
       add(s + bone_margin[i], v.row(k).transpose(), n, part_weight[static_cast<std::size_t>(k)], w_bone);
     }
     for (const auto& m : own_markers) {
-      const SurfacePoint sp = closest_surface_point(v, triangles, m);
+      const SurfacePoint sp = skin.closest_point(m);
+      if (sp.triangle < 0) continue;
       const Eigen::Vector3d diff = m - sp.point;
       const double dist = diff.norm();
       if (dist < 1e-9) continue;
-      const double sd = signed_distance(v, triangles, m);
+      const double sd = skin.inside(m) ? -dist : dist;
       const Eigen::Vector3d n = diff / dist * (sd < 0 ? -1.0 : 1.0);  // outward
       double w = 0.0;
       for (int k = 0; k < 3; ++k) w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];

@@ -54,6 +54,12 @@ class SkinProximity {
   // The closest point among the triangles around the nearest vertex (its two rings): the
   // surface's closest point wherever the nearest vertex is near it (away from thin folds).
   SurfacePoint closest_point(const Eigen::Vector3d& p) const;
+  // That closest point's distance, negative inside: surface_distance.hpp's signed_distance
+  // without its two passes over every triangle (for points near the skin, such as markers).
+  double signed_surface_distance(const Eigen::Vector3d& p) const {
+    const double d = closest_point(p).distance;
+    return inside(p) ? -d : d;
+  }
 
  private:
   const MatrixX3dR& v_;

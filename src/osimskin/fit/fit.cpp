@@ -677,7 +677,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   for (std::size_t i = 0; i < model.markers.size(); ++i) {
     const auto& mk = model.markers[i];
     const Eigen::Vector3d p = x0[mk.body].apply(mk.location);
-    const double sd = signed_distance(tmpl.vertices, tmpl.triangles, p);
+    const double sd = skin.signed_surface_distance(p);
     if (!result.internal_markers[i].empty()) {
       internal.push_back({{"name", mk.name}, {"why", result.internal_markers[i]}, {"skin_distance_m", sd}});
       continue;
@@ -797,6 +797,7 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
     if (skin_markers >= 8) {
       FitOptions quick = options;
       quick.correct_head = quick.correct_feet = false;
+      quick.bone_weight = 0.0;
       auto rmse_of = [&](const body::BodyTemplate& t, const json& shape_json_report) {
         FitResult candidate = result;
         pose_fit(model, quick, t, shape_json_report, candidate, t_start);
