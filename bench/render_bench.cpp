@@ -3,6 +3,7 @@
 // finished RGBA picture (coordinates, deformation, normals, muscle colours, drawing, read-back,
 // legend). items_per_second is frames per second. On this project's 2-core machine the
 // renderer is Mesa's llvmpipe.
+#include <ctime>
 #include <memory>
 
 #include <benchmark/benchmark.h>
@@ -68,6 +69,12 @@ void render_layout(benchmark::State& state, render::Layout layout, int width, in
     animation.evaluate(k, frame);
     stage.draw(frame, image);
   }
+  const auto process_cpu = [] {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
+  const double cpu_start = process_cpu();
   for (auto _ : state) {
     animation.evaluate(i, frame);
     stage.draw(frame, image);
@@ -75,6 +82,9 @@ void render_layout(benchmark::State& state, render::Layout layout, int width, in
     i = (i + 1) % animation.frames();
   }
   state.SetItemsProcessed(state.iterations());
+  // All threads' CPU time (llvmpipe's rasterizer threads included) per frame: less disturbed
+  // than the wall time when the machine is shared.
+  state.counters["cpu_ms"] = 1e3 * (process_cpu() - cpu_start) / static_cast<double>(state.iterations());
   state.SetLabel(gl->renderer());
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <numbers>
 #include <stdexcept>
@@ -21,6 +22,9 @@ namespace {
 // curve, so a colour handed in comes out as itself where it is fully lit from the front: the
 // muscle colours of the legend are the colours on the skin.
 
+// The lighting runs per pixel, and llvmpipe has no special function unit: pow is a logarithm
+// and an exponential on each channel of each pixel, so the functions here cost less for the
+// same result. The colours are made linear per vertex (they come per vertex).
 constexpr const char* kLightingGlsl = R"(
 uniform vec3 u_eye;
 uniform vec3 u_light_direction[3];  // towards the light, unit
@@ -33,25 +37,43 @@ uniform float u_specular;
 uniform float u_shininess;
 uniform float u_rim;
 
-vec3 to_linear(vec3 c) { return pow(max(c, vec3(0.0)), vec3(2.2)); }
-vec3 to_srgb(vec3 c) { return pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)); }
+// x^(1/2.2) from square and fourth roots, to a tenth of an 8-bit step (fitted minimax).
+vec3 to_srgb(vec3 c) {
+  vec3 x = clamp(c, 0.0, 1.0);
+  vec3 s = sqrt(x);
+  vec3 q = sqrt(s);
+  return 0.033466 * q + 1.240923 * s - 0.415013 * s * q + 0.141052 * x;
+}
 
-vec3 shade(vec3 albedo, vec3 n, vec3 p) {
+// x^n for a specular lobe (n well above 1, so only x near 1 matters): exp(n ln x) with ln x by
+// its series about 1, one exponential where pow takes a logarithm too.
+float lobe(float x, float n) {
+  float d = max(x, 0.0) - 1.0;
+  return exp2(1.442695 * n * d * (1.0 + d * (-0.5 + d * (1.0 / 3.0))));
+}
+
+vec3 shade(vec3 albedo, vec3 n, vec3 p) {  // albedo linear
   vec3 v = normalize(u_eye - p);
-  if (dot(n, v) < 0.0) n = -n;  // two-sided: bone meshes are not all wound outward
+  float ndv = dot(n, v);
+  if (ndv < 0.0) {  // two-sided: bone meshes are not all wound outward
+    n = -n;
+    ndv = -ndv;
+  }
   vec3 colour = albedo * mix(u_ground, u_sky, 0.5 + 0.5 * n.y);
+  float wrap_scale = 1.0 / (1.0 + u_wrap);
   for (int i = 0; i < 3; ++i) {
     vec3 l = u_light_direction[i];
     float ndl = dot(n, l);
-    float wrapped = max((ndl + u_wrap) / (1.0 + u_wrap), 0.0);
+    float wrapped = max((ndl + u_wrap) * wrap_scale, 0.0);
     float band = clamp(1.0 - abs(ndl) * 3.0, 0.0, 1.0) * step(-u_wrap, ndl);
     vec3 tint = mix(vec3(1.0), vec3(1.0, 0.55, 0.45), u_scatter * band);
     colour += albedo * u_light_colour[i] * wrapped * tint;
     vec3 h = normalize(l + v);
-    colour += u_light_colour[i] * u_specular * pow(max(dot(n, h), 0.0), u_shininess) * step(0.0, ndl);
+    colour += u_light_colour[i] * u_specular * lobe(dot(n, h), u_shininess) * step(0.0, ndl);
   }
-  float facing = 1.0 - max(dot(n, v), 0.0);
-  colour += u_rim * u_sky * pow(facing, 4.0) * albedo;
+  float facing = 1.0 - ndv;
+  facing *= facing;
+  colour += u_rim * u_sky * (facing * facing) * albedo;
   return colour;
 }
 )";
@@ -65,14 +87,16 @@ uniform mat3 u_normal_matrix;
 uniform mat4 u_view_projection;
 uniform int u_vertex_colour;
 uniform vec3 u_colour;
+uniform vec4 u_clip_plane;  // what is under the floor is hidden by it
 out vec3 v_world;
 out vec3 v_normal;
-out vec3 v_colour;
+out vec3 v_albedo;          // linear
 void main() {
   vec4 world = u_model * vec4(a_position, 1.0);
+  gl_ClipDistance[0] = dot(u_clip_plane, world);
   v_world = world.xyz;
   v_normal = u_normal_matrix * a_normal;
-  v_colour = u_vertex_colour == 1 ? a_colour : u_colour;
+  v_albedo = pow(max(u_vertex_colour == 1 ? a_colour : u_colour, vec3(0.0)), vec3(2.2));
   gl_Position = u_view_projection * world;
 }
 )";
@@ -80,104 +104,105 @@ void main() {
 constexpr const char* kLitFragmentHead = R"(#version 330 core
 in vec3 v_world;
 in vec3 v_normal;
-in vec3 v_colour;
+in vec3 v_albedo;
 uniform float u_opacity;
 out vec4 o_colour;
 )";
 constexpr const char* kLitFragmentMain = R"(
 void main() {
   vec3 n = normalize(v_normal);
-  o_colour = vec4(to_srgb(shade(to_linear(v_colour), n, v_world)), u_opacity);
+  o_colour = vec4(to_srgb(shade(v_albedo, n, v_world)), u_opacity);
 }
 )";
 
-// The floor is ray-cast per pixel in a full-screen pass (no geometry): an endless plane with no
-// clipping cracks, whose depth is written so the body stands on it.
-constexpr const char* kFloorVertex = R"(#version 330 core
-uniform mat4 u_inverse_view_projection;
-noperspective out vec4 v_near;  // the pixel's ray, as homogeneous points on the near and far
-noperspective out vec4 v_far;   // planes: linear in screen space, so interpolated, not computed
-void main() {
-  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // full-screen triangle
-  vec2 ndc = p * 2.0 - 1.0;
-  v_near = u_inverse_view_projection * vec4(ndc, -1.0, 1.0);
-  v_far = u_inverse_view_projection * vec4(ndc, 1.0, 1.0);
-  gl_Position = vec4(ndc, 0.0, 1.0);
-}
-)";
+// llvmpipe runs every instruction of a shader for every pixel, both sides of a branch included,
+// so the background is three passes that each do only their own work where they are: the sky
+// (colours from the vertices of a coarse screen grid), the floor (a quad under the fade radius
+// with the grid) and the contact shadow (a quad over the occlusion map, multiplied in).
 
-constexpr const char* kFloorFragment = R"(#version 330 core
-noperspective in vec4 v_near;
-noperspective in vec4 v_far;
-uniform mat4 u_view_projection;
-uniform float u_height;
-uniform sampler2D u_shadow;
-uniform vec4 u_shadow_rect;   // x0, z0, 1/width, 1/depth
-uniform vec3 u_floor_colour;  // sRGB
-uniform vec3 u_horizon;       // sRGB, what the floor fades into
-uniform vec2 u_centre;        // x, z of the fade's centre
-uniform float u_fade_radius;
-uniform vec3 u_top;           // sky colour overhead
-uniform vec2 u_texel;         // one occlusion-map texel, in uv
-out vec4 o_colour;
-
-void main() {
-  vec3 a = v_near.xyz / v_near.w;
-  vec3 dir = v_far.xyz / v_far.w - a;
-  float t = (u_height - a.y) / dir.y;
-  if (dir.y >= 0.0 || t < 0.0 || t > 1.0) {  // the sky, shaded by the ray's elevation
-    gl_FragDepth = 1.0;
-    o_colour = vec4(mix(u_horizon, u_top, smoothstep(0.0, 0.6, normalize(dir).y)), 1.0);
-    return;
-  }
-  vec3 world = a + t * dir;
-  vec4 clip = u_view_projection * vec4(world, 1.0);
-  gl_FragDepth = clamp(0.5 * clip.z / clip.w + 0.5, 0.0, 1.0);
-  // Grid lines 1 m apart, antialiased by the pixel's footprint; between them a faint 0.5 m
-  // checker gives scale without a second set of lines (cheaper on a software rasterizer).
-  vec2 xz = world.xz;
-  vec2 footprint = max(fwidth(xz), vec2(1e-6));
-  vec2 dm = abs(fract(xz - 0.5) - 0.5) / footprint;
-  float major = 1.0 - min(min(dm.x, dm.y) / 1.2, 1.0);
-  vec2 cell = floor(xz * 2.0);
-  float checker = mod(cell.x + cell.y, 2.0);
-  vec3 colour = u_floor_colour * (1.0 - 0.16 * major - 0.025 * checker);
-  vec2 uv = (xz - u_shadow_rect.xy) * u_shadow_rect.zw;
-  // The occlusion map covers only the ground around the body: most pixels skip its five reads.
-  if (all(greaterThan(uv, vec2(-0.02))) && all(lessThan(uv, vec2(1.02)))) {
-    vec2 d = 1.5 * u_texel;
-    float occ = 0.28 * texture(u_shadow, uv).r +
-                0.18 * (texture(u_shadow, uv + vec2(d.x, d.y)).r + texture(u_shadow, uv + vec2(-d.x, d.y)).r +
-                        texture(u_shadow, uv + vec2(d.x, -d.y)).r + texture(u_shadow, uv + vec2(-d.x, -d.y)).r);
-    colour *= 1.0 - 0.75 * occ;
-  }
-  float fade = smoothstep(0.45 * u_fade_radius, u_fade_radius, distance(xz, u_centre));
-  o_colour = vec4(mix(colour, u_horizon, fade), 1.0);
-}
-)";
-
-// The sky is shaded by the elevation of each pixel's view ray, so it meets the floor (which fades
-// into the same horizon colour) at the true horizon with no seam.
+// The sky is shaded by the elevation of each view ray, so it meets the floor (which fades into
+// the same horizon colour) at the true horizon with no seam. The gradient is smooth enough that
+// a 16 x 16 grid of vertices carries it to well under one 8-bit step.
+constexpr int kSkyCells = 16;
 constexpr const char* kSkyVertex = R"(#version 330 core
-out vec2 v_ndc;
+uniform mat4 u_inverse_view_projection;
+uniform vec3 u_top;
+uniform vec3 u_horizon;
+out vec3 v_colour;
+const int kCells = 16;  // kSkyCells
+const ivec2 kCorners[6] = ivec2[6](ivec2(0, 0), ivec2(1, 0), ivec2(0, 1), ivec2(0, 1), ivec2(1, 0), ivec2(1, 1));
 void main() {
-  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // full-screen triangle
-  v_ndc = p * 2.0 - 1.0;
-  gl_Position = vec4(v_ndc, 1.0, 1.0);
+  int cell = gl_VertexID / 6;
+  ivec2 g = ivec2(cell % kCells, cell / kCells) + kCorners[gl_VertexID % 6];
+  vec2 ndc = vec2(g) * (2.0 / float(kCells)) - 1.0;
+  vec4 near = u_inverse_view_projection * vec4(ndc, -1.0, 1.0);
+  vec4 far = u_inverse_view_projection * vec4(ndc, 1.0, 1.0);
+  vec3 dir = normalize(far.xyz / far.w - near.xyz / near.w);
+  v_colour = mix(u_horizon, u_top, smoothstep(0.0, 0.6, dir.y));
+  gl_Position = vec4(ndc, 1.0, 1.0);
 }
 )";
 
 constexpr const char* kSkyFragment = R"(#version 330 core
-in vec2 v_ndc;
-uniform mat4 u_inverse_view_projection;
-uniform vec3 u_top;
-uniform vec3 u_horizon;
+in vec3 v_colour;
+out vec4 o_colour;
+void main() { o_colour = vec4(v_colour, 1.0); }
+)";
+
+// A rectangle on the floor plane (x0, z0, x1, z1), as a triangle strip of four vertices.
+constexpr const char* kFloorVertex = R"(#version 330 core
+uniform mat4 u_view_projection;
+uniform vec4 u_rect;
+uniform float u_height;
+out vec2 v_xz;
+void main() {
+  vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1));
+  v_xz = mix(u_rect.xy, u_rect.zw, corner);
+  gl_Position = u_view_projection * vec4(v_xz.x, u_height, v_xz.y, 1.0);
+}
+)";
+
+// The floor, out to the radius where it has faded into the horizon (the sky below the horizon
+// has that colour, so the floor looks endless).
+constexpr const char* kFloorFragment = R"(#version 330 core
+in vec2 v_xz;
+uniform vec3 u_floor_colour;  // sRGB
+uniform vec3 u_horizon;       // sRGB, what the floor fades into
+uniform vec2 u_centre;        // x, z of the fade's centre
+uniform float u_fade_radius;
 out vec4 o_colour;
 void main() {
-  vec4 near = u_inverse_view_projection * vec4(v_ndc, -1.0, 1.0);
-  vec4 far = u_inverse_view_projection * vec4(v_ndc, 1.0, 1.0);
-  vec3 dir = normalize(far.xyz / far.w - near.xyz / near.w);
-  o_colour = vec4(mix(u_horizon, u_top, smoothstep(0.0, 0.6, dir.y)), 1.0);
+  // Grid lines 1 m apart, antialiased by the pixel's footprint; between them a faint 0.5 m
+  // checker gives scale without a second set of lines (cheaper on a software rasterizer).
+  vec2 footprint = max(fwidth(v_xz), vec2(1e-6));
+  vec2 dm = abs(fract(v_xz - 0.5) - 0.5) / footprint;
+  float major = 1.0 - min(min(dm.x, dm.y) / 1.2, 1.0);
+  vec2 cell = floor(v_xz * 2.0);
+  float checker = mod(cell.x + cell.y, 2.0);
+  vec3 colour = u_floor_colour * (1.0 - 0.16 * major - 0.025 * checker);
+  float fade = smoothstep(0.45 * u_fade_radius, u_fade_radius, distance(v_xz, u_centre));
+  o_colour = vec4(mix(colour, u_horizon, fade), 1.0);
+}
+)";
+
+// The contact shadow over the occlusion map's rectangle, blended as a factor into the floor under
+// it (dst * src), blurred by five taps and faded with the floor towards the horizon.
+constexpr const char* kShadowDecalFragment = R"(#version 330 core
+in vec2 v_xz;
+uniform sampler2D u_shadow;
+uniform vec4 u_shadow_rect;   // x0, z0, 1/width, 1/depth
+uniform vec2 u_texel;         // one occlusion-map texel, in uv
+uniform vec2 u_centre;
+uniform float u_fade_radius;
+out vec4 o_colour;
+void main() {
+  vec2 uv = (v_xz - u_shadow_rect.xy) * u_shadow_rect.zw;
+  vec2 d = 1.5 * u_texel;
+  float occ = 0.28 * texture(u_shadow, uv).r +
+              0.18 * (texture(u_shadow, uv + vec2(d.x, d.y)).r + texture(u_shadow, uv + vec2(-d.x, d.y)).r +
+                      texture(u_shadow, uv + vec2(d.x, -d.y)).r + texture(u_shadow, uv + vec2(-d.x, -d.y)).r);
+  float fade = smoothstep(0.45 * u_fade_radius, u_fade_radius, distance(v_xz, u_centre));
+  o_colour = vec4(vec3(1.0 - 0.75 * occ * (1.0 - fade)), 1.0);
 }
 )";
 
@@ -208,9 +233,11 @@ layout(location = 2) in vec3 a_colour;
 uniform mat4 u_view_projection;
 uniform int u_vertex_colour;
 uniform vec3 u_colour;
+uniform vec4 u_clip_plane;
 out vec3 v_colour;
 void main() {
   v_colour = u_vertex_colour == 1 ? a_colour : u_colour;
+  gl_ClipDistance[0] = dot(u_clip_plane, vec4(a_position, 1.0));
   gl_Position = u_view_projection * vec4(a_position, 1.0);
 }
 )";
@@ -220,6 +247,31 @@ in vec3 v_colour;
 uniform float u_alpha;
 out vec4 o_colour;
 void main() { o_colour = vec4(v_colour, u_alpha); }
+)";
+
+// The scene over the background: the multisampled scene (premultiplied by its coverage, clear
+// where it covers nothing) averaged per pixel and blended over the final image, which holds the
+// background. SAMPLES is defined in front.
+constexpr const char* kCompositeVertex = R"(#version 330 core
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));  // full-screen triangle
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+constexpr const char* kCompositeFragment = R"(
+#if SAMPLES > 1
+uniform sampler2DMS u_scene;
+#else
+uniform sampler2D u_scene;
+#endif
+out vec4 o_colour;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  vec4 sum = vec4(0.0);
+  for (int i = 0; i < SAMPLES; ++i) sum += texelFetch(u_scene, p, i);
+  o_colour = sum * (1.0 / float(SAMPLES));
+}
 )";
 
 constexpr float kWireframeAlpha = 0.35f;
@@ -372,6 +424,10 @@ Eigen::Matrix4f ortho(float l, float r, float b, float t, float n, float f) {
   return m;
 }
 
+bool overlap(const std::array<int, 4>& a, const std::array<int, 4>& b) {  // x, y, width, height
+  return a[0] < b[0] + b[2] && b[0] < a[0] + a[2] && a[1] < b[1] + b[3] && b[1] < a[1] + a[3];
+}
+
 struct MaterialParameters {
   float wrap, scatter, specular, shininess, rim;
 };
@@ -389,17 +445,33 @@ MaterialParameters parameters(Material m) {
 
 struct Renderer::Impl {
   int width = 0, height = 0, samples = 1;
-  GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0;
+  // The scene (what stands on the floor) is drawn multisampled over a clear background, into
+  // textures; the background (sky, floor, shadow) straight into the final image at one sample a
+  // pixel (it has no edges to antialias). Compositing the one over the other then touches only
+  // the rectangles the scene covers, where a plain resolve would touch every pixel.
+  GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0;  // textures
   GLuint resolve_fbo = 0, resolve_colour = 0;
+  using Rect = std::array<int, 4>;  // x, y, width, height in OpenGL's pixels (origin bottom left)
+  std::vector<Rect> drawn;          // the views' viewports since begin_frame
+  std::vector<Rect> pending;        // what the scene covers, not yet composited (disjoint)
+  // Where the scene has drawn since the multisampled image was last cleared: the next frame
+  // clears only there (all of it at first), the rest being clear already.
+  std::vector<Rect> dirty;
+  bool dirty_known = false;
   GLuint shadow_fbo = 0, shadow_texture = 0;
   GLuint empty_vao = 0;
-  Program lit, floor, sky, shadow, line;
+  Program lit, floor, shadow_decal, sky, shadow, line, composite;
   std::vector<GpuMesh> meshes;
   std::vector<GpuMesh> skins;
   // Tubes and spheres are built on the CPU into one batch per view: llvmpipe runs instanced
   // draws one instance at a time, which costs far more than the few thousand vertices.
-  std::vector<float> cylinder_p, cylinder_n, sphere_p, sphere_n;
-  std::vector<std::uint32_t> cylinder_t, sphere_t;
+  // Coarser ones for thin tubes and small spheres (muscle lines are a few pixels wide): a
+  // finer one only where a coarser one's outline would stray by more than a quarter pixel.
+  struct UnitMesh {
+    std::vector<float> p, n;
+    std::vector<std::uint32_t> t;
+  };
+  UnitMesh cylinders[3], spheres[3];  // 6, 8, 10 sides; 6x4, 8x6, 12x8
   std::vector<float> batch_p, batch_n, batch_c;  // reused per view
   std::vector<std::uint32_t> batch_t;
   GLuint batch_vao = 0, batch_buffers[4] = {0, 0, 0, 0};
@@ -469,6 +541,53 @@ struct Renderer::Impl {
     m.shadow_index_count = static_cast<GLsizei>(simple.size());
   }
 
+  // Pending rectangles are kept disjoint (overlapping ones merged), so that no pixel is
+  // composited twice.
+  void add_pending(Rect a) {
+    for (bool merged = true; merged;) {
+      merged = false;
+      for (std::size_t k = 0; k < pending.size(); ++k) {
+        const Rect& b = pending[k];
+        if (overlap(a, b)) {
+          const int x0 = std::min(a[0], b[0]), y0 = std::min(a[1], b[1]);
+          const int x1 = std::max(a[0] + a[2], b[0] + b[2]), y1 = std::max(a[1] + a[3], b[1] + b[3]);
+          a = {x0, y0, x1 - x0, y1 - y0};
+          pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+          merged = true;
+          break;
+        }
+      }
+    }
+    pending.push_back(a);
+  }
+
+  // The scene over the background in the final image, where it covers anything.
+  void composite_pending() {
+    if (pending.empty()) return;
+    glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
+    glViewport(0, 0, width, height);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_SCISSOR_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);  // premultiplied over
+    composite.use();
+    composite.set("u_scene", 0);
+    const GLenum target = samples > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D;
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(target, msaa_colour);
+    glBindVertexArray(empty_vao);
+    for (const Rect& a : pending) {
+      glScissor(a[0], a[1], a[2], a[3]);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindVertexArray(0);
+    glBindTexture(target, 0);
+    glDisable(GL_BLEND);
+    glDisable(GL_SCISSOR_TEST);
+    pending.clear();
+  }
+
   void set_lights(const Program& p, const Camera& c) const {
     // Lights follow the camera so every view is lit alike: a warm key from above left in front,
     // a cool fill from the right, a rim from behind above.
@@ -506,20 +625,39 @@ Renderer::Renderer(int width, int height, int samples) : impl_(std::make_unique<
   Impl& r = *impl_;
   r.width = width;
   r.height = height;
-  GLint max_samples = 1;
+  GLint max_samples = 1, max_colour_samples = 1, max_depth_samples = 1;
   glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+  glGetIntegerv(GL_MAX_COLOR_TEXTURE_SAMPLES, &max_colour_samples);
+  glGetIntegerv(GL_MAX_DEPTH_TEXTURE_SAMPLES, &max_depth_samples);
+  max_samples = std::min({max_samples, max_colour_samples, max_depth_samples});
   r.samples = std::clamp(samples, 1, std::max(1, static_cast<int>(max_samples)));
 
   glGenFramebuffers(1, &r.msaa_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, r.msaa_fbo);
-  glGenRenderbuffers(1, &r.msaa_colour);
-  glBindRenderbuffer(GL_RENDERBUFFER, r.msaa_colour);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, r.samples, GL_RGBA8, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r.msaa_colour);
-  glGenRenderbuffers(1, &r.msaa_depth);
-  glBindRenderbuffer(GL_RENDERBUFFER, r.msaa_depth);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, r.samples, GL_DEPTH24_STENCIL8, width, height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r.msaa_depth);
+  glGenTextures(1, &r.msaa_colour);
+  glGenTextures(1, &r.msaa_depth);
+  // Depth alone (no stencil): clearing or writing it needs no read of the stencil beside it.
+  if (r.samples > 1) {
+    glBindTexture(GL_TEXTURE_2D_MULTISAMPLE, r.msaa_colour);
+    glTexImage2DMultisample(GL_TEXTURE_2D_MULTISAMPLE, r.samples, GL_RGBA8, width, height, GL_TRUE);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D_MULTISAMPLE, r.msaa_colour, 0);
+    glBindTexture(GL_TEXTURE_2D_MULTISAMPLE, r.msaa_depth);
+    glTexImage2DMultisample(GL_TEXTURE_2D_MULTISAMPLE, r.samples, GL_DEPTH_COMPONENT24, width, height, GL_TRUE);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D_MULTISAMPLE, r.msaa_depth, 0);
+    glBindTexture(GL_TEXTURE_2D_MULTISAMPLE, 0);
+  } else {
+    glBindTexture(GL_TEXTURE_2D, r.msaa_colour);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r.msaa_colour, 0);
+    glBindTexture(GL_TEXTURE_2D, r.msaa_depth);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, width, height, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, r.msaa_depth, 0);
+    glBindTexture(GL_TEXTURE_2D, 0);
+  }
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
     throw std::runtime_error("renderer: the multisampled framebuffer is incomplete");
   }
@@ -547,14 +685,19 @@ Renderer::Renderer(int width, int height, int samples) : impl_(std::make_unique<
   const std::string lit_fragment = std::string(kLitFragmentHead) + kLightingGlsl + kLitFragmentMain;
   r.lit = Program(kMeshVertex, lit_fragment, "mesh");
   r.floor = Program(kFloorVertex, kFloorFragment, "floor");
+  r.shadow_decal = Program(kFloorVertex, kShadowDecalFragment, "shadow decal");
   r.sky = Program(kSkyVertex, kSkyFragment, "sky");
   r.shadow = Program(kShadowVertex, kShadowFragment, "shadow");
   r.line = Program(kLineVertex, kLineFragment, "line");
+  r.composite = Program(kCompositeVertex, fmt::format("#version 330 core\n#define SAMPLES {}\n", r.samples) + kCompositeFragment, "composite");
 
   glGenVertexArrays(1, &r.empty_vao);
 
-  unit_cylinder(10, r.cylinder_p, r.cylinder_n, r.cylinder_t);
-  unit_sphere(12, 8, r.sphere_p, r.sphere_n, r.sphere_t);
+  const int sides[3] = {6, 8, 10}, slices[3] = {6, 8, 12}, stacks[3] = {4, 6, 8};
+  for (int k = 0; k < 3; ++k) {
+    unit_cylinder(sides[k], r.cylinders[k].p, r.cylinders[k].n, r.cylinders[k].t);
+    unit_sphere(slices[k], stacks[k], r.spheres[k].p, r.spheres[k].n, r.spheres[k].t);
+  }
   glGenVertexArrays(1, &r.batch_vao);
   glGenBuffers(4, r.batch_buffers);
   glBindVertexArray(r.batch_vao);
@@ -583,8 +726,9 @@ Renderer::~Renderer() {
   glDeleteTextures(1, &r.shadow_texture);
   const GLuint fbos[] = {r.msaa_fbo, r.resolve_fbo, r.shadow_fbo};
   glDeleteFramebuffers(3, fbos);
-  const GLuint rbs[] = {r.msaa_colour, r.msaa_depth, r.resolve_colour};
-  glDeleteRenderbuffers(3, rbs);
+  const GLuint textures[] = {r.msaa_colour, r.msaa_depth};
+  glDeleteTextures(2, textures);
+  glDeleteRenderbuffers(1, &r.resolve_colour);
 }
 
 int Renderer::width() const { return impl_->width; }
@@ -642,15 +786,32 @@ void Renderer::update_skin(int skin, std::span<const float> positions, std::span
 }
 
 void Renderer::begin_frame(const Rgb& background) {
-  glBindFramebuffer(GL_FRAMEBUFFER, impl_->msaa_fbo);
-  glViewport(0, 0, impl_->width, impl_->height);
+  Impl& r = *impl_;
   glDisable(GL_SCISSOR_TEST);
-  glClearColor(background[0], background[1], background[2], 1.0f);
-  glClearDepth(1.0);
-  glClearStencil(0);
   glDepthMask(GL_TRUE);
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+  glViewport(0, 0, r.width, r.height);
+  glBindFramebuffer(GL_FRAMEBUFFER, r.resolve_fbo);
+  glClearColor(background[0], background[1], background[2], 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  // Transparent: where the scene covers nothing, the background shows through.
+  glBindFramebuffer(GL_FRAMEBUFFER, r.msaa_fbo);
+  glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+  glClearDepth(1.0);
+  if (!r.dirty_known) {
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    r.dirty_known = true;
+  } else if (!r.dirty.empty()) {
+    glEnable(GL_SCISSOR_TEST);
+    for (const Impl::Rect& a : r.dirty) {
+      glScissor(a[0], a[1], a[2], a[3]);
+      glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    }
+    glDisable(GL_SCISSOR_TEST);
+  }
+  r.dirty.clear();
+  r.drawn.clear();
+  r.pending.clear();
 }
 
 void Renderer::draw(const View& view) {
@@ -670,7 +831,10 @@ void Renderer::draw(const View& view) {
 
   // 1. Contact shadow: occluders seen from above into the occlusion map.
   Eigen::Vector4f shadow_rect(0, 0, 1, 1);
-  if (view.floor) {
+  Eigen::AlignedBox2f shadowed;  // x, z: where the map is not clear, blur included
+  // From below, the floor is not seen (the sky is all round).
+  const bool floor_seen = view.floor && view.camera.eye.y() > view.floor_height;
+  if (floor_seen) {
     Eigen::AlignedBox3f region = view.shadow_region;
     if (region.isEmpty()) {
       region.extend(view.camera.target - Eigen::Vector3f(1.5f, 1.5f, 1.5f));
@@ -700,9 +864,11 @@ void Renderer::draw(const View& view) {
     r.shadow.set("u_view_projection", shadow_vp);
     r.shadow.set("u_floor", view.floor_height);
     r.shadow.set("u_model", Eigen::Matrix4f(Eigen::Matrix4f::Identity()));
+    Eigen::AlignedBox3f occluders;
     for (const SkinDraw& s : view.skins) {
       const GpuMesh& m = skin_mesh(s);
       if (m.shadow_vao == 0) continue;  // never posed
+      occluders.extend(m.bounds);
       glBindVertexArray(m.shadow_vao);
       glDrawElements(GL_TRIANGLES, m.shadow_index_count, GL_UNSIGNED_INT, nullptr);
     }
@@ -710,6 +876,9 @@ void Renderer::draw(const View& view) {
       for (const MeshDraw& d : view.meshes) {
         if (!d.cast_shadow) continue;
         const GpuMesh& m = static_mesh(d);
+        for (int k = 0; k < 8; ++k) {
+          occluders.extend((d.model * m.bounds.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k)).homogeneous()).head<3>());
+        }
         r.shadow.set("u_model", d.model);
         glBindVertexArray(m.shadow_vao);
         glDrawElements(GL_TRIANGLES, m.shadow_index_count, GL_UNSIGNED_INT, nullptr);
@@ -717,57 +886,133 @@ void Renderer::draw(const View& view) {
     }
     glBlendEquation(GL_FUNC_ADD);
     glDisable(GL_BLEND);
-
+    // The decal need cover only the occluders' footprint, widened by the blur's reach (its taps
+    // 1.5 texels out, each bilinear): elsewhere it would multiply the floor by one.
+    if (!occluders.isEmpty()) {
+      const Eigen::Vector2f reach(3.0f * (x1 - x0) / kShadowSize, 3.0f * (z1 - z0) / kShadowSize);
+      const Eigen::Vector2f lo(occluders.min().x(), occluders.min().z()), hi(occluders.max().x(), occluders.max().z());
+      shadowed = Eigen::AlignedBox2f(lo - reach, hi + reach).intersection(Eigen::AlignedBox2f(Eigen::Vector2f(x0, z0), Eigen::Vector2f(x1, z1)));
+    }
   }
 
-  // 2. The view, in its viewport (origin at the image's top left).
-  glBindFramebuffer(GL_FRAMEBUFFER, r.msaa_fbo);
-  const int y = r.height - vp.y - vp.height;
-  glViewport(vp.x, y, vp.width, vp.height);
-  glScissor(vp.x, y, vp.width, vp.height);
+  // 2. The background, in the view's viewport (origin at the image's top left) of the final image.
+  const Impl::Rect viewport{vp.x, r.height - vp.y - vp.height, vp.width, vp.height};
+  glBindFramebuffer(GL_FRAMEBUFFER, r.resolve_fbo);
+  glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+  glScissor(viewport[0], viewport[1], viewport[2], viewport[3]);
   glEnable(GL_SCISSOR_TEST);
-  glClear(GL_DEPTH_BUFFER_BIT);
-
-  if (!view.floor) {  // with a floor, its pass draws the sky too (one full-screen pass, not two)
-    glDisable(GL_DEPTH_TEST);
-    glDepthMask(GL_FALSE);
-    r.sky.use();
-    r.sky.set("u_top", r.sky_top);
-    r.sky.set("u_inverse_view_projection", Eigen::Matrix4f(view_projection.inverse()));
-    r.sky.set("u_horizon", r.horizon);
-    glBindVertexArray(r.empty_vao);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glDepthMask(GL_TRUE);
-  }
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
-
-  if (view.floor) {
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  r.sky.use();
+  r.sky.set("u_top", r.sky_top);
+  r.sky.set("u_inverse_view_projection", Eigen::Matrix4f(view_projection.inverse()));
+  r.sky.set("u_horizon", r.horizon);
+  glBindVertexArray(r.empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 6 * kSkyCells * kSkyCells);
+  if (floor_seen) {
     const Eigen::Vector3f c = view.camera.target;
     const float radius = std::max(6.0f, 2.5f * (view.camera.eye - view.camera.target).norm());
+    const Eigen::Vector2f centre(c.x(), c.z());
     r.floor.use();
     r.floor.set("u_view_projection", view_projection);
-    r.floor.set("u_inverse_view_projection", Eigen::Matrix4f(view_projection.inverse()));
+    r.floor.set("u_rect", Eigen::Vector4f(c.x() - radius, c.z() - radius, c.x() + radius, c.z() + radius));
     r.floor.set("u_height", view.floor_height);
-    r.floor.set("u_shadow_rect", shadow_rect);
     r.floor.set("u_floor_colour", r.floor_colour);
     r.floor.set("u_horizon", r.horizon);
-    r.floor.set("u_centre", Eigen::Vector2f(c.x(), c.z()));
+    r.floor.set("u_centre", centre);
     r.floor.set("u_fade_radius", radius);
-    r.floor.set("u_shadow", 0);
-    r.floor.set("u_top", r.sky_top);
-    r.floor.set("u_texel", Eigen::Vector2f(1.0f / kShadowSize, 1.0f / kShadowSize));
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, r.shadow_texture);
-    glBindVertexArray(r.empty_vao);
-    glDepthFunc(GL_ALWAYS);  // the first thing drawn: every pixel takes its floor or sky depth
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glDepthFunc(GL_LESS);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    // The contact shadow, multiplied into the floor.
+    if (!shadowed.isEmpty()) {
+      r.shadow_decal.use();
+      r.shadow_decal.set("u_view_projection", view_projection);
+      r.shadow_decal.set("u_rect", Eigen::Vector4f(shadowed.min().x(), shadowed.min().y(), shadowed.max().x(), shadowed.max().y()));
+      r.shadow_decal.set("u_height", view.floor_height);
+      r.shadow_decal.set("u_shadow_rect", shadow_rect);
+      r.shadow_decal.set("u_texel", Eigen::Vector2f(1.0f / kShadowSize, 1.0f / kShadowSize));
+      r.shadow_decal.set("u_centre", centre);
+      r.shadow_decal.set("u_fade_radius", radius);
+      r.shadow_decal.set("u_shadow", 0);
+      glActiveTexture(GL_TEXTURE0);
+      glBindTexture(GL_TEXTURE_2D, r.shadow_texture);
+      glEnable(GL_BLEND);
+      glBlendFunc(GL_ZERO, GL_SRC_COLOR);
+      glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+      glDisable(GL_BLEND);
+    }
   }
+  glDepthMask(GL_TRUE);
+
+  // 3. The scene, multisampled, over a clear background. begin_frame cleared it; a view over an
+  // earlier one replaces what that drew here.
+  glBindFramebuffer(GL_FRAMEBUFFER, r.msaa_fbo);
+  if (std::any_of(r.drawn.begin(), r.drawn.end(), [&](const Impl::Rect& d) { return overlap(d, viewport); })) {
+    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  }
+  r.drawn.push_back(viewport);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  // What the scene covers on screen, for compositing: the projected corners of each part's
+  // bounds (all of the viewport where a corner is behind the eye).
+  Eigen::AlignedBox2f covered;
+  bool covers_all = false;
+  const auto cover = [&](const Eigen::AlignedBox3f& box, const Eigen::Matrix4f& model) {
+    if (box.isEmpty() || covers_all) return;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3f corner = box.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k));
+      const Eigen::Vector4f clip = view_projection * (model * corner.homogeneous());
+      if (clip.w() < 1e-6f) {
+        covers_all = true;
+        return;
+      }
+      covered.extend(Eigen::Vector2f(clip.x() / clip.w(), clip.y() / clip.w()));
+    }
+  };
+  const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
+  for (const SkinDraw& s : view.skins) cover(skin_mesh(s).bounds, identity);
+  for (const MeshDraw& d : view.meshes) cover(static_mesh(d).bounds, d.model);
+  {
+    Eigen::AlignedBox3f parts;
+    for (const TubeDraw& t : view.tubes) {
+      const Eigen::Vector3f pad = Eigen::Vector3f::Constant(t.radius);
+      parts.extend(t.a - pad).extend(t.a + pad).extend(t.b - pad).extend(t.b + pad);
+    }
+    for (const SphereDraw& t : view.spheres) {
+      const Eigen::Vector3f pad = Eigen::Vector3f::Constant(t.radius);
+      parts.extend(t.centre - pad).extend(t.centre + pad);
+    }
+    for (const LineDraw& l : view.lines) parts.extend(l.a).extend(l.b);
+    cover(parts, identity);
+  }
+  if (covers_all || !covered.isEmpty()) {
+    Impl::Rect rect = viewport;
+    if (!covers_all) {
+      // Two pixels of margin: lines are a pixel wide and samples lie anywhere in their pixel.
+      const auto px = [](float ndc, int origin, int size) { return static_cast<float>(origin) + (0.5f * ndc + 0.5f) * static_cast<float>(size); };
+      const float fx0 = std::floor(px(covered.min().x(), viewport[0], viewport[2])) - 2.0f;
+      const float fy0 = std::floor(px(covered.min().y(), viewport[1], viewport[3])) - 2.0f;
+      const float fx1 = std::ceil(px(covered.max().x(), viewport[0], viewport[2])) + 2.0f;
+      const float fy1 = std::ceil(px(covered.max().y(), viewport[1], viewport[3])) + 2.0f;
+      // Clamped in floats first: a part far off screen projects to huge coordinates.
+      const auto clamp = [](float v, int lo, int hi) { return static_cast<int>(std::clamp(v, static_cast<float>(lo), static_cast<float>(hi))); };
+      const int x0 = clamp(fx0, viewport[0], viewport[0] + viewport[2]), x1 = clamp(fx1, viewport[0], viewport[0] + viewport[2]);
+      const int y0 = clamp(fy0, viewport[1], viewport[1] + viewport[3]), y1 = clamp(fy1, viewport[1], viewport[1] + viewport[3]);
+      rect = {x0, y0, x1 - x0, y1 - y0};
+    }
+    if (rect[2] > 0 && rect[3] > 0) {
+      r.add_pending(rect);
+      r.dirty.push_back(rect);
+    }
+  }
+  // The floor hides what is under it: a clip plane at its height does what its depth would.
+  const Eigen::Vector4f clip_plane = floor_seen ? Eigen::Vector4f(0.0f, 1.0f, 0.0f, -view.floor_height) : Eigen::Vector4f(0, 0, 0, 1);
+  glEnable(GL_CLIP_DISTANCE0);
 
   // Opaque: bone meshes, tubes, spheres, opaque skins.
   r.lit.use();
   r.lit.set("u_view_projection", view_projection);
+  r.lit.set("u_clip_plane", clip_plane);
   r.set_lights(r.lit, view.camera);
   r.lit.set("u_opacity", 1.0f);
   r.lit.set("u_vertex_colour", 0);
@@ -795,6 +1040,7 @@ void Renderer::draw(const View& view) {
   const auto wireframe = [&](const GpuMesh& m) {
     r.line.use();
     r.line.set("u_view_projection", view_projection);
+    r.line.set("u_clip_plane", clip_plane);
     r.line.set("u_vertex_colour", 0);
     r.line.set("u_colour", kWireframeColour);
     r.line.set("u_alpha", kWireframeAlpha);
@@ -803,7 +1049,7 @@ void Renderer::draw(const View& view) {
     glPolygonOffset(-1.0f, -1.0f);
     glDepthMask(GL_FALSE);
     glEnable(GL_BLEND);
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glDepthFunc(GL_LEQUAL);
     glBindVertexArray(m.vao);
     glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
@@ -828,10 +1074,11 @@ void Renderer::draw(const View& view) {
     r.batch_n.clear();
     r.batch_c.clear();
     r.batch_t.clear();
-    const auto append = [&](const std::vector<float>& p, const std::vector<float>& n, const std::vector<std::uint32_t>& t,
-                            const Eigen::Matrix3f& basis, const Eigen::Vector3f& origin, const Eigen::Matrix3f& normal_basis,
-                            const Rgb& colour) {
+    const auto append = [&](const Impl::UnitMesh& unit, const Eigen::Matrix3f& basis, const Eigen::Vector3f& origin,
+                            const Eigen::Matrix3f& normal_basis, const Rgb& colour) {
       const auto base = static_cast<std::uint32_t>(r.batch_p.size() / 3);
+      const std::vector<float>& p = unit.p;
+      const std::vector<float>& n = unit.n;
       for (std::size_t v = 0; v < p.size(); v += 3) {
         const Eigen::Vector3f w = origin + basis * Eigen::Vector3f(p[v], p[v + 1], p[v + 2]);
         const Eigen::Vector3f m = normal_basis * Eigen::Vector3f(n[v], n[v + 1], n[v + 2]);
@@ -839,7 +1086,17 @@ void Renderer::draw(const View& view) {
         r.batch_n.insert(r.batch_n.end(), {m.x(), m.y(), m.z()});
         r.batch_c.insert(r.batch_c.end(), colour.begin(), colour.end());
       }
-      for (const std::uint32_t i : t) r.batch_t.push_back(base + i);
+      for (const std::uint32_t i : unit.t) r.batch_t.push_back(base + i);
+    };
+    // The radius in pixels at a point, and the coarsest tessellation whose outline is within a
+    // quarter pixel of a circle's there (n sides stray by r (1 - cos(pi / n))).
+    const Eigen::Vector3f forward = (view.camera.target - view.camera.eye).normalized();
+    const float focal = 0.5f * static_cast<float>(vp.height) / std::tan(0.5f * view.camera.fov_y_degrees * std::numbers::pi_v<float> / 180.0f);
+    const auto detail = [&](const Eigen::Vector3f& at, float radius) {
+      const float depth = (at - view.camera.eye).dot(forward);
+      if (depth <= view.camera.near_plane) return 2;
+      const float pixels = radius * focal / depth;
+      return pixels < 1.8f ? 0 : pixels < 3.2f ? 1 : 2;
     };
     for (const TubeDraw& t : view.tubes) {
       const Eigen::Vector3f axis = t.b - t.a;
@@ -852,10 +1109,12 @@ void Renderer::draw(const View& view) {
       Eigen::Matrix3f basis, normal_basis;
       basis << across * t.radius, along * len, third * t.radius;
       normal_basis << across, along, third;
-      append(r.cylinder_p, r.cylinder_n, r.cylinder_t, basis, t.a, normal_basis, t.colour);
+      const int k = std::max(detail(t.a, t.radius), detail(t.b, t.radius));
+      append(r.cylinders[k], basis, t.a, normal_basis, t.colour);
     }
+    const auto tube_indices = static_cast<GLsizei>(r.batch_t.size());
     for (const SphereDraw& s : view.spheres) {
-      append(r.sphere_p, r.sphere_n, r.sphere_t, Eigen::Matrix3f::Identity() * s.radius, s.centre, Eigen::Matrix3f::Identity(),
+      append(r.spheres[detail(s.centre, s.radius)], Eigen::Matrix3f::Identity() * s.radius, s.centre, Eigen::Matrix3f::Identity(),
              s.colour);
     }
     const std::pair<const std::vector<float>*, GLuint> arrays[] = {
@@ -872,7 +1131,12 @@ void Renderer::draw(const View& view) {
     r.lit.set("u_normal_matrix", Eigen::Matrix3f(Eigen::Matrix3f::Identity()));
     r.lit.set("u_vertex_colour", 1);
     r.set_material(r.lit, Material::plastic);
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.batch_t.size()), GL_UNSIGNED_INT, nullptr);
+    glDrawElements(GL_TRIANGLES, tube_indices, GL_UNSIGNED_INT, nullptr);  // open: both sides seen
+    // Spheres are closed and wound outward: the rasterizer need not see their back halves.
+    glEnable(GL_CULL_FACE);
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(r.batch_t.size()) - tube_indices, GL_UNSIGNED_INT,
+                   reinterpret_cast<const void*>(static_cast<std::uintptr_t>(tube_indices) * sizeof(std::uint32_t)));
+    glDisable(GL_CULL_FACE);
     r.set_material(r.lit, Material::skin);
   }
 
@@ -892,6 +1156,7 @@ void Renderer::draw(const View& view) {
     }
     r.line.use();
     r.line.set("u_view_projection", view_projection);
+    r.line.set("u_clip_plane", clip_plane);
     r.line.set("u_vertex_colour", 1);
     r.line.set("u_alpha", 1.0f);
     glBindVertexArray(r.line_vao);
@@ -918,7 +1183,7 @@ void Renderer::draw(const View& view) {
       glDepthFunc(GL_LEQUAL);
       glDepthMask(GL_FALSE);
       glEnable(GL_BLEND);
-      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
       r.lit.set("u_opacity", s.opacity);
       glDrawElements(GL_TRIANGLES, m.index_count, GL_UNSIGNED_INT, nullptr);
       glDisable(GL_BLEND);
@@ -929,6 +1194,7 @@ void Renderer::draw(const View& view) {
     glDisable(GL_CULL_FACE);
   }
   glBindVertexArray(0);
+  glDisable(GL_CLIP_DISTANCE0);
   glDisable(GL_SCISSOR_TEST);
   if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
     throw std::runtime_error(fmt::format("renderer: OpenGL error 0x{:x} while drawing", e));
@@ -937,10 +1203,7 @@ void Renderer::draw(const View& view) {
 
 void Renderer::present(unsigned framebuffer, int width, int height) {
   Impl& r = *impl_;
-  // A multisampled source blits only at its own size: resolve first, then scale.
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, r.msaa_fbo);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r.resolve_fbo);
-  glBlitFramebuffer(0, 0, r.width, r.height, 0, 0, r.width, r.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  r.composite_pending();
   glBindFramebuffer(GL_READ_FRAMEBUFFER, r.resolve_fbo);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
   glBlitFramebuffer(0, 0, r.width, r.height, 0, 0, width, height, GL_COLOR_BUFFER_BIT,
@@ -955,9 +1218,7 @@ void Renderer::read_pixels(std::span<std::uint8_t> rgba) {
   if (rgba.size() != row_bytes * static_cast<std::size_t>(r.height)) {
     throw std::invalid_argument("renderer: read_pixels wants width*height*4 bytes");
   }
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, r.msaa_fbo);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, r.resolve_fbo);
-  glBlitFramebuffer(0, 0, r.width, r.height, 0, 0, r.width, r.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  r.composite_pending();
   glBindFramebuffer(GL_READ_FRAMEBUFFER, r.resolve_fbo);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   r.rows.resize(rgba.size());

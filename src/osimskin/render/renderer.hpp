@@ -1,7 +1,8 @@
-// The scene renderer: OpenGL 3.3 core with shaders, drawing into an offscreen multisampled
-// framebuffer and reading the picture back, so it runs headless (gl_context.hpp) and, later,
-// inside a window. It knows nothing of OpenSim: callers hand it triangle meshes, tubes and
-// spheres in ground coordinates (metres, Y up) and a camera per view.
+// The scene renderer: OpenGL 3.3 core with shaders, drawing offscreen and reading the picture
+// back, so it runs headless (gl_context.hpp) and, later, inside a window. The background (sky,
+// floor, shadow) is drawn at one sample a pixel, the scene multisampled over a clear background
+// and composited over it where it covers anything. It knows nothing of OpenSim: callers hand it
+// triangle meshes, tubes and spheres in ground coordinates (metres, Y up) and a camera per view.
 //
 // Per view: a sky gradient; a floor with a metre/decimetre grid that fades into the sky, and a
 // soft contact shadow (the occluders are rendered from above into an occlusion map whose value
