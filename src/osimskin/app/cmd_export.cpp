@@ -352,9 +352,7 @@ void add_export(CLI::App& app, GlobalOptions& g) {
   cmd->add_flag("--no-colour-fallback", a->no_colour_fallback, "Leave out the COLOR_0 morph targets that generic viewers play");
   cmd->add_option("--page-template", a->page_template, "HTML: the built page template (default: the build's)");
   cmd->add_option("--title", a->title, "HTML: the page title");
-  cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
-  cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
-  cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
+  add_model_reading_options(*cmd, *a);
   cmd->callback([a, bones, &g] {
     a->bones_given = bones->count() > 0;
     run_export(*a, g);

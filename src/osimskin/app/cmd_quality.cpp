@@ -523,9 +523,7 @@ void add_quality(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--deform", a->deform, "lbs, dqs, scape or all (default)")->check(CLI::IsMember({"lbs", "dqs", "scape", "all"}));
   cmd->add_option("--every", a->every, "Measure every N-th frame")->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Write the per-frame figures of every method (JSON)");
-  cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
-  cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
-  cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
+  add_model_reading_options(*cmd, *a);
   cmd->callback([a, &g] { run_quality(*a, g); });
 }
 

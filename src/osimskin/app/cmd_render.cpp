@@ -78,10 +78,7 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
   cmd->add_option("-o,--output", a->out, "Output: .mp4 (H.264), .gif, .png (one frame), or a folder for numbered PNGs")->required();
-  cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
-  cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
-  add_subdivide_flag(*cmd, a->subdivide);
+  add_body_source_options(*cmd, *a);
   cmd->add_option("--layout", a->layout, "skin, side-by-side, overlay, trail, stages or front+side")->capture_default_str();
   cmd->add_option("--camera", a->camera, "front, side, back, top, follow, or AZ,EL[,DIST] (deg, deg, m)")->capture_default_str();
   cmd->add_option("--size", a->size, "Picture size WIDTHxHEIGHT")->capture_default_str();
@@ -94,21 +91,12 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--crf", a->crf, "MP4 quality: x264 constant rate factor (0 lossless .. 51; 18-23 look good)")
       ->check(CLI::Range(0, 51))->capture_default_str();
   cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
-  cmd->add_option("--muscles", a->muscles, "Show only these muscles (comma-separated names, * wildcards)");
-  cmd->add_option("--colour-mode", a->colour_mode, "map (perceptual colour map) or paper (red channel, as BASH)")
-      ->check(CLI::IsMember({"map", "paper"}))->capture_default_str();
-  cmd->add_option("--colour-map", a->colour_map, "heat or yellow-blue")->capture_default_str();
-  cmd->add_option("--scale", a->scale, "force (eq. 5, newtons) or activation")->check(CLI::IsMember({"force", "activation"}))->capture_default_str();
-  cmd->add_option("--max-measure", a->max_measure, "C_maxMeasure: the force shown at full colour, N")->capture_default_str();
-  cmd->add_option("--max-dist", a->max_dist, "C_maxDist: a muscle's area reaches this far from its path, m")->capture_default_str();
-  cmd->add_flag("--falloff", a->falloff, "Fade a muscle's area smoothly with distance instead of a hard edge");
+  add_muscle_colour_options(*cmd, *a);
   cmd->add_flag("--markers", a->markers, "Draw the model's markers");
   cmd->add_flag("--joints", a->joints, "Draw the joint centres");
   cmd->add_flag("--no-legend", a->no_legend, "No colour legend");
   cmd->add_flag("--no-caption", a->no_caption, "No time caption");
-  cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
-  cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
-  cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
+  add_model_reading_options(*cmd, *a);
   cmd->callback([a, &g] { run_render(*a, g); });
 }
 

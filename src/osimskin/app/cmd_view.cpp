@@ -1307,10 +1307,7 @@ void add_view(CLI::App& app, GlobalOptions& g) {
   auto a = std::make_shared<ViewArgs>();
   cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
-  cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
-  cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
-  add_subdivide_flag(*cmd, a->subdivide);
+  add_body_source_options(*cmd, *a);
   cmd->add_option("--layout", a->layout, "skin, overlay or side-by-side (switchable in the window)")->capture_default_str();
   cmd->add_option("--camera", a->camera, "Starting camera: front, side, back, top, or AZ,EL[,DIST]")->capture_default_str();
   cmd->add_flag("--no-follow", a->no_follow, "Do not follow the pelvis (F in the window)");
@@ -1319,14 +1316,7 @@ void add_view(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--frame", a->frame, "Start at this motion row (0-based); with --screenshot, the frame saved");
   cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs or scape")->check(CLI::IsMember({"lbs", "dqs", "scape"}))->capture_default_str();
   cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
-  cmd->add_option("--muscles", a->muscles, "Show only these muscles (comma-separated names, * wildcards)");
-  cmd->add_option("--colour-mode", a->colour_mode, "map (perceptual colour map) or paper (red channel, as BASH)")
-      ->check(CLI::IsMember({"map", "paper"}))->capture_default_str();
-  cmd->add_option("--colour-map", a->colour_map, "heat or yellow-blue")->capture_default_str();
-  cmd->add_option("--scale", a->scale, "force (eq. 5, newtons) or activation")->check(CLI::IsMember({"force", "activation"}))->capture_default_str();
-  cmd->add_option("--max-measure", a->max_measure, "C_maxMeasure: the force shown at full colour, N")->capture_default_str();
-  cmd->add_option("--max-dist", a->max_dist, "C_maxDist: a muscle's area reaches this far from its path, m")->capture_default_str();
-  cmd->add_flag("--falloff", a->falloff, "Fade a muscle's area smoothly with distance instead of a hard edge");
+  add_muscle_colour_options(*cmd, *a);
   cmd->add_flag("--markers", a->markers, "Show the model's markers (K)");
   cmd->add_flag("--joints", a->joints, "Show the joint centres (J)");
   cmd->add_flag("--bones", a->bones, "Show the bones (B)");
@@ -1337,9 +1327,7 @@ void add_view(CLI::App& app, GlobalOptions& g) {
                   "Scripted input: commands separated by ';' (play N, toggle LAYER, key K, camera P, screenshot FILE, "
                   "quit, ...; @FILE reads them from a file)");
   cmd->add_flag("--no-watch", a->no_watch, "Do not reload the input files when they change");
-  cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
-  cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
-  cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
+  add_model_reading_options(*cmd, *a);
   cmd->callback([a, &g] { run_view(*a, g); });
 }
 

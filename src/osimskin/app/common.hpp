@@ -34,6 +34,43 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
 // The --subdivide flag, one wording for every command that deforms the fitted body.
 CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide);
 
+// The options that say where the body and its activity come from (--activations, --fit,
+// --template, --subdivide), one wording for `render` and `view`. Args has members of those
+// names.
+template <typename Args>
+void add_body_source_options(CLI::App& cmd, Args& a) {
+  cmd.add_option("--activations", a.activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
+  cmd.add_option("--fit", a.fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
+  cmd.add_option("--template", a.template_name, "Template for the fit when --fit is not given")
+      ->check(CLI::IsMember({"makehuman", "bash"}));
+  add_subdivide_flag(cmd, a.subdivide);
+}
+
+// How muscle activity colours the skin (muscle/intensity.hpp, muscle/colour.hpp), for `render`
+// and `view`.
+template <typename Args>
+void add_muscle_colour_options(CLI::App& cmd, Args& a) {
+  cmd.add_option("--muscles", a.muscles, "Show only these muscles (comma-separated names, * wildcards)");
+  cmd.add_option("--colour-mode", a.colour_mode, "map (perceptual colour map) or paper (red channel, as BASH)")
+      ->check(CLI::IsMember({"map", "paper"}))
+      ->capture_default_str();
+  cmd.add_option("--colour-map", a.colour_map, "heat or yellow-blue")->capture_default_str();
+  cmd.add_option("--scale", a.scale, "force (eq. 5, newtons) or activation")
+      ->check(CLI::IsMember({"force", "activation"}))
+      ->capture_default_str();
+  cmd.add_option("--max-measure", a.max_measure, "C_maxMeasure: the force shown at full colour, N")->capture_default_str();
+  cmd.add_option("--max-dist", a.max_dist, "C_maxDist: a muscle's area reaches this far from its path, m")->capture_default_str();
+  cmd.add_flag("--falloff", a.falloff, "Fade a muscle's area smoothly with distance instead of a hard edge");
+}
+
+// --scale-set, --degrees and --radians: how the model and the motion are read.
+template <typename Args>
+void add_model_reading_options(CLI::App& cmd, Args& a) {
+  cmd.add_option("--scale-set", a.scale_set, "Apply an OpenSim ScaleSet to the model first");
+  cmd.add_flag("--degrees", a.degrees, "The motion's angles are degrees, whatever its header says");
+  cmd.add_flag("--radians", a.radians, "The motion's angles are radians, whatever its header says");
+}
+
 }  // namespace osimskin::app
 
 namespace osimskin::app {
