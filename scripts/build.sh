@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Configures and builds osimskin in ./build (Release). Extra arguments go to cmake.
-# OSIMSKIN_WERROR=ON (set by CI) turns warnings into errors.
+# OSIMSKIN_WERROR=ON (set by CI) turns warnings into errors; unset, an existing build keeps its
+# setting (so the demo after a CI run in the same clone does not rebuild everything).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=${OSIMSKIN_JOBS:-$(nproc 2>/dev/null || echo 2)}
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DOSIMSKIN_WERROR="${OSIMSKIN_WERROR:-OFF}" "$@" >/dev/null
+werror=()
+[ -n "${OSIMSKIN_WERROR:-}" ] && werror=(-DOSIMSKIN_WERROR="$OSIMSKIN_WERROR")
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${werror[@]}" "$@" >/dev/null
 cmake --build build -j "$jobs"
