@@ -363,11 +363,7 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
 void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients,
                                       Eigen::Ref<const MatrixX3dR> anchor_positions, Eigen::Ref<MatrixX3dR> out) {
   if (!impl_) throw std::logic_error("DeformationGradientSolver::solve before precompute");
-  if (impl_->position_weight.empty()) {
-    solve(gradients, anchor_positions, Eigen::Ref<const MatrixX3dR>(out), out);  // targets unread
-  } else {
-    solve(gradients, anchor_positions, impl_->rest, out);
-  }
+  solve(gradients, anchor_positions, impl_->rest, out);  // rest is empty (and unread) without soft positions
 }
 
 void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients,
