@@ -158,17 +158,19 @@ void check_exclusive_parts(const AreaOptions& area_options, std::size_t min_chec
             << "; without an exclusive part (" << without.size() << "): " << list << "\n";
   // Not a small minority: with the paper's 8 cm areas the thigh, hip and calf are covered by
   // several muscles everywhere (the three calf muscles have no skin of their own), so only about a
-  // quarter of the muscles can be checked this way. min_checked guards that count.
+  // fifth of the muscles can be checked this way (18-22 at 8 cm, depending on the fitted skin's
+  // shape: 22 before the skin was refined onto the markers, 18 since). min_checked guards that
+  // count.
   EXPECT_GE(checked, min_checked) << list;
   EXPECT_GE(correlated, checked * 3 / 4);
 }
 
-TEST(MuscleIntensityWalk, ExclusivePartsShowExactlyTheirMuscle) { check_exclusive_parts({}, 20); }
+TEST(MuscleIntensityWalk, ExclusivePartsShowExactlyTheirMuscle) { check_exclusive_parts({}, 16); }
 
 TEST(MuscleIntensityWalk, ExclusivePartsShowExactlyTheirMuscleWithFalloff) {
   AreaOptions o;
   o.falloff = true;
-  check_exclusive_parts(o, 20);
+  check_exclusive_parts(o, 16);
 }
 
 // Half the paper's C_maxDist: more muscles have skin of their own.

@@ -18,6 +18,8 @@ struct FitArgs {
   std::filesystem::path model, scale_set, body_map, out, report, obj;
   std::string template_name = "makehuman";
   bool no_shape = false;
+  bool no_refine = false;
+  int holdout = 0;
 };
 
 // The rest skin (object "skin"), then one-vertex objects: "marker:<name>" (the model's marker at
@@ -49,6 +51,8 @@ void run_fit(const FitArgs& a, const GlobalOptions& g) {
   fit::FitOptions options;
   options.template_name = a.template_name;
   options.fit_shape = !a.no_shape;
+  options.refine_skin = !a.no_refine;
+  options.holdout_folds = a.holdout;
   options.data_dir = resolve_data_dir(g.data_dir);
   if (!a.body_map.empty()) options.body_map_file = a.body_map;
   const fit::FitResult result = fit::fit_body(model, options);
@@ -71,6 +75,18 @@ void run_fit(const FitArgs& a, const GlobalOptions& g) {
                      1e3 * r["markers"]["rmse_m"].get<double>(), 1e3 * r["markers"]["max_m"].get<double>(),
                      1e3 * r["markers"]["skin_distance_min_m"].get<double>(), 1e3 * r["markers"]["skin_distance_max_m"].get<double>(),
                      r["markers"]["count"].get<int>()));
+  if (r.contains("skin_refinement")) {
+    const auto& sr = r["skin_refinement"];
+    say(g, fmt::format("  skin refined: moved up to {:.1f} mm (RMS {:.1f} mm), bone samples inside {:.1f} % -> {:.1f} %",
+                       1e3 * sr["max_displacement_m"].get<double>(), 1e3 * sr["rms_displacement_m"].get<double>(),
+                       100.0 * sr["bones_inside_before"].get<double>(), 100.0 * sr["bones_inside_after"].get<double>()));
+    if (sr.contains("holdout")) {
+      const auto& h = sr["holdout"];
+      say(g, fmt::format("  held-out markers ({} folds): RMS skin distance {:.1f} mm, {:.1f} .. {:.1f} mm", h["folds"].get<int>(),
+                         1e3 * h["rmse_m"].get<double>(), 1e3 * h["skin_distance_min_m"].get<double>(),
+                         1e3 * h["skin_distance_max_m"].get<double>()));
+    }
+  }
   std::string joints;
   for (const auto& j : r["joint_centers"]) joints += fmt::format(" {} {:.1f}", j["name"].get<std::string>(), 1e3 * j["distance_m"].get<double>());
   say(g, "  joint centres (mm):" + joints);
@@ -90,6 +106,9 @@ void add_fit(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
   cmd->add_option("--body-map", a->body_map, "JSON overrides of the body mapping: {\"bodies\": {\"<body>\": [\"<bone>\", ...]}}");
   cmd->add_flag("--no-shape", a->no_shape, "Keep the template's default shape (no shape-target fit)");
+  cmd->add_flag("--no-refine", a->no_refine, "Keep the shaped and scaled template's skin (no smooth refinement onto the markers and over the bones)");
+  cmd->add_option("--holdout", a->holdout, "Also report where the markers end up when the skin is refined without them (K folds)")
+      ->check(CLI::Range(2, 50));
   cmd->add_option("--report", a->report, "Write the fit report (JSON)");
   cmd->add_option("--obj", a->obj, "Write the fitted skin in its rest pose as OBJ, with the model's markers, the skin markers and the joint centres as point objects");
   cmd->callback([a, &g] { run_fit(*a, g); });

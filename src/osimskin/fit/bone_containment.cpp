@@ -17,7 +17,10 @@ namespace osimskin::fit {
 namespace {
 double margin_of(std::string name) {
   for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (const char* w : {"skull", "jaw", "mandib", "head", "cranium"}) {
+  // Bones close under the skin: the skull and jaw (thin scalp and face), the shin, kneecap,
+  // ankle and foot, the forearm and the collarbone.
+  for (const char* w : {"skull", "jaw", "mandib", "head", "cranium", "patella", "tibia", "fibula", "talus", "calcn", "foot",
+                        "toe", "ulna", "radius", "clavic"}) {
     if (name.find(w) != std::string::npos) return 0.004;
   }
   return 0.01;

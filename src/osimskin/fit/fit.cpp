@@ -18,6 +18,8 @@
 #include "osimskin/fit/bone_containment.hpp"
 #include "osimskin/fit/internal_markers.hpp"
 #include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/fit/hip_joints.hpp"
+#include "osimskin/fit/skin_refinement.hpp"
 #include "osimskin/fit/trunk_height.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
@@ -46,7 +48,8 @@ struct PointTarget {
 // Damped Gauss-Newton (Levenberg-Marquardt) over the free coordinates: locked coordinates held,
 // coupled ones following their couplers (folded into the Jacobian), clamped ones kept in range.
 // The fit's pose matching; the same objective as OpenSim's IK with markers at fixed targets.
-Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarget>& targets, Eigen::VectorXd q) {
+Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarget>& targets, Eigen::VectorXd q,
+                           const Eigen::VectorXd* prior = nullptr, double prior_weight = 0.0) {
   const std::size_t dof = model.dof();
   std::vector<int> column_of(dof, -1);
   std::vector<int> free;
@@ -57,7 +60,17 @@ Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarg
     free.push_back(static_cast<int>(c));
   }
   const auto n = static_cast<Eigen::Index>(free.size());
-  const auto m = static_cast<Eigen::Index>(3 * targets.size());
+  // The prior's rows: the free rotational coordinates below the root joint.
+  std::vector<Eigen::Index> prior_cols;
+  if (prior != nullptr && prior_weight > 0.0) {
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const auto& coord = model.coordinates[static_cast<std::size_t>(free[k])];
+      if (coord.motion_type == osim::MotionType::rotational && model.joints[coord.joint].parent_body != 0) prior_cols.push_back(k);
+    }
+  }
+  const double prior_sqrt = std::sqrt(prior_weight);
+  const auto m_points = static_cast<Eigen::Index>(3 * targets.size());
+  const auto m = m_points + static_cast<Eigen::Index>(prior_cols.size());
   osim::JacobianWorkspace ws(model);
   Eigen::MatrixXd jac(m, n), jb(3, n);
   Eigen::VectorXd r(m);
@@ -74,6 +87,10 @@ Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarg
       const auto& pt = targets[t];
       out.segment<3>(static_cast<Eigen::Index>(3 * t)) = std::sqrt(pt.weight) * (x[pt.body].apply(pt.in_body) - pt.target);
     }
+    for (std::size_t i = 0; i < prior_cols.size(); ++i) {
+      const int c = free[static_cast<std::size_t>(prior_cols[i])];
+      out[m_points + static_cast<Eigen::Index>(i)] = prior_sqrt * (v[c] - (*prior)[c]);
+    }
     return out.squaredNorm();
   };
   clamp(q);
@@ -87,13 +104,27 @@ Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarg
       osim::point_jacobian(ws, pt.body, x[pt.body].apply(pt.in_body), column_of, jb);
       jac.middleRows<3>(static_cast<Eigen::Index>(3 * t)) = std::sqrt(pt.weight) * jb;
     }
+    for (std::size_t i = 0; i < prior_cols.size(); ++i) {
+      jac.row(m_points + static_cast<Eigen::Index>(i)).setZero();
+      jac(m_points + static_cast<Eigen::Index>(i), prior_cols[i]) = prior_sqrt;
+    }
     const Eigen::MatrixXd jtj = jac.transpose() * jac;
     const Eigen::VectorXd g = jac.transpose() * r;
     bool improved = false;
     for (int tries = 0; tries < 12 && !improved; ++tries) {
       Eigen::MatrixXd a = jtj;
       a.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
-      const Eigen::VectorXd step = a.ldlt().solve(-g);
+      Eigen::VectorXd step = a.ldlt().solve(-g);
+      // No step turns a joint by more than 0.3 rad (or moves one by more than 0.1 m): the pose
+      // moves continuously from where it starts, so that what the targets leave almost free (a
+      // straight leg's roll about itself) stays near its start instead of jumping to a far,
+      // mirrored minimum (the leg turned half a turn, the knee bent backwards).
+      double over = 1.0;
+      for (Eigen::Index k = 0; k < n; ++k) {
+        const bool translation = model.coordinates[static_cast<std::size_t>(free[k])].motion_type == osim::MotionType::translational;
+        over = std::max(over, std::abs(step[k]) / (translation ? 0.1 : 0.3));
+      }
+      step /= over;
       Eigen::VectorXd trial = q;
       for (Eigen::Index k = 0; k < n; ++k) trial[free[k]] += step[k];
       clamp(trial);
@@ -482,6 +513,20 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   merge_weights_per_body(tmpl, result.map, wb, wv);
   const Eigen::VectorXd q_default = osim::default_coordinates(model);
   result.scaling = compute_segment_scaling(model, result.correspondences, q_default);
+  if (options.place_hips && result.scaling.origin.size() > 1) {
+    // The hip joints to the model's width before the pelvis is scaled (hip_joints.hpp); the
+    // root's scale along y is the median limb scale.
+    int root = 0;
+    for (std::size_t b = 1; b < model.bodies.size() && root == 0; ++b) {
+      if (model.joints[model.bodies[b].joint].parent_body == 0) root = static_cast<int>(b);
+    }
+    result.hip_placement =
+        place_hip_joints(tmpl, result.correspondences, model, q_default, result.scaling.scale3[static_cast<std::size_t>(root)].y());
+    if (result.hip_placement.applied) {
+      update_template_points(result.correspondences, tmpl);
+      result.scaling = compute_segment_scaling(model, result.correspondences, q_default);
+    }
+  }
   apply_segment_scaling(tmpl, result.map, result.scaling, wb, wv);
   update_template_points(result.correspondences, tmpl);
   result.trunk_stretch = stretch_trunk_to_model(tmpl, result.map, result.correspondences, model, q_default);
@@ -495,13 +540,13 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     const bool soft = c.name.rfind("lumbar", 0) == 0 || c.name.rfind("neck", 0) == 0 || c.name.rfind("mtp", 0) == 0;
     targets.push_back({c.name, c.body, c.body_point, c.template_point, options.joint_weight * (soft ? 0.1 : 1.0)});
   }
-  Eigen::VectorXd q1 = solve_pose(model, targets, q_default);
+  Eigen::VectorXd q1 = solve_pose(model, targets, q_default, &q_default, options.pose_prior_weight);
   bool reposed = false;
   for (int round = 0; round < 3; ++round) {
     if (!repose_unreachable_segments(tmpl, result.map, result.correspondences, model, q1, wb, wv)) break;
     reposed = true;
     for (std::size_t i = 0; i < targets.size(); ++i) targets[i].target = result.correspondences[i].template_point;
-    q1 = solve_pose(model, targets, q1);
+    q1 = solve_pose(model, targets, q1, &q_default, options.pose_prior_weight);
   }
   // The markers are carried onto the skin at their closest points, and the pose is solved
   // again; repeated, this is an iterative-closest-point fit of the markers to the skin, which
@@ -654,7 +699,83 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     if (moved) q0 = icp(q0, 3);
     report["foot_correction"] = feet;
   }
+  // The skin itself, moved smoothly onto the markers and over the bones (skin_refinement.hpp).
+  if (options.refine_skin && (!model.markers.empty() || options.bone_weight > 0.0)) {
+    std::vector<int> bodies;
+    for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+      // The hands are left out: the template's hand rests in its own pose (fingers spread), not
+      // in the model's.
+      if (result.map.roles[b].role != Role::hand) bodies.push_back(static_cast<int>(b));
+    }
+    BoneCloud all = options.bone_weight > 0.0 ? load_bone_cloud(model, bodies, options.data_dir, 400, 1.0) : BoneCloud{};
+    const auto x = osim::body_transforms(model, q0);
+    // Nor the skull and jaw: the head's part was fitted to them as a whole (above), and the face's
+    // thin, touching features (lips, eyelids) fold into each other under a displacement that
+    // differs across them.
+    {
+      std::vector<bool> in_head(tmpl.bones.size(), false);
+      for (int b : head_bones(tmpl)) in_head[static_cast<std::size_t>(b)] = true;
+      std::vector<double> head_weight(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
+      for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
+        for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
+          if (in_head[static_cast<std::size_t>(tmpl.weights.bones[k])]) head_weight[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
+        }
+      }
+      const SkinProximity near(tmpl.vertices, tmpl.triangles);
+      BoneCloud kept;
+      for (std::size_t i = 0; i < all.body.size(); ++i) {
+        const int v = near.nearest_vertex(x[static_cast<std::size_t>(all.body[i])].apply(all.local[i]));
+        if (v >= 0 && head_weight[static_cast<std::size_t>(v)] > 0.5) continue;
+        kept.body.push_back(all.body[i]);
+        kept.local.push_back(all.local[i]);
+        kept.margin.push_back(all.margin[i]);
+        kept.weight.push_back(all.weight[i]);
+      }
+      all = std::move(kept);
+    }
+    std::vector<Eigen::Vector3d> marker_points;
+    for (std::size_t i = 0; i < model.markers.size(); ++i) {
+      const auto& mk = model.markers[i];
+      if (result.internal_markers[i].empty()) marker_points.push_back(x[mk.body].apply(mk.location));
+    }
+    // Held out: the skin refined without every k-th marker, and where those markers end up.
+    json holdout = nullptr;
+    if (options.holdout_folds > 1 && marker_points.size() >= static_cast<std::size_t>(options.holdout_folds)) {
+      double sum2 = 0.0, lo = 1e300, hi = -1e300;
+      for (int k = 0; k < options.holdout_folds; ++k) {
+        std::vector<Eigen::Vector3d> train, test;
+        for (std::size_t i = 0; i < marker_points.size(); ++i) {
+          (static_cast<int>(i % static_cast<std::size_t>(options.holdout_folds)) == k ? test : train).push_back(marker_points[i]);
+        }
+        MatrixX3dR v = tmpl.vertices;
+        refine_skin(v, tmpl.triangles, train, all, x, options.skin_refinement);
+        const SkinProximity skin(v, tmpl.triangles);
+        for (const auto& p : test) {
+          const double sd = skin.signed_surface_distance(p);
+          sum2 += sd * sd;
+          lo = std::min(lo, sd);
+          hi = std::max(hi, sd);
+        }
+      }
+      holdout = {{"folds", options.holdout_folds}, {"rmse_m", std::sqrt(sum2 / static_cast<double>(marker_points.size()))},
+                 {"skin_distance_min_m", lo}, {"skin_distance_max_m", hi}};
+    }
+    const auto t_refine = std::chrono::steady_clock::now();
+    const SkinRefinementResult r = refine_skin(tmpl.vertices, tmpl.triangles, marker_points, all, x, options.skin_refinement);
+    report["skin_refinement"] = {{"max_displacement_m", r.max_displacement}, {"rms_displacement_m", r.rms_displacement},
+                                 {"rounds", r.rounds}, {"marker_constraints", r.marker_constraints},
+                                 {"bone_constraints", r.bone_constraints}, {"bone_samples", all.body.size()},
+                                 {"bones_inside_before", r.bones_inside_before}, {"bones_inside_after", r.bones_inside_after},
+                                 {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count()}};
+    if (!holdout.is_null()) report["skin_refinement"]["holdout"] = holdout;
+  }
   const SkinProximity skin(tmpl.vertices, tmpl.triangles);
+  // The virtual markers on the final skin.
+  for (std::size_t i = 0; i < model.markers.size(); ++i) {
+    if (!result.internal_markers[i].empty()) continue;
+    const auto& mk = model.markers[i];
+    result.virtual_markers[i].second = skin.closest_point(osim::body_transforms(model, q0)[mk.body].apply(mk.location)).point;
+  }
   report["bone_samples"] = bones.body.size();
   const auto x0 = osim::body_transforms(model, q0);
 
@@ -716,6 +837,10 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
   report["template"] = tmpl.name;
   report["trunk_bone_inside_share"] = bone_inside_share(bones, skin, x0);
   report["reposed_segments"] = reposed;
+  report["hip_placement"] = {{"applied", result.hip_placement.applied},
+                             {"template_width_m", result.hip_placement.template_width},
+                             {"target_width_m", result.hip_placement.target_width},
+                             {"moved_m", result.hip_placement.moved}};
   report["trunk_stretch"] = {{"applied", result.trunk_stretch.applied}, {"ratio", result.trunk_stretch.ratio},
                              {"template_hips_to_shoulders_m", result.trunk_stretch.template_length},
                              {"model_hips_to_shoulders_m", result.trunk_stretch.model_length}};
@@ -797,6 +922,7 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
     if (skin_markers >= 8) {
       FitOptions quick = options;
       quick.correct_head = quick.correct_feet = false;
+      quick.refine_skin = false;
       quick.bone_weight = 0.0;
       auto rmse_of = [&](const body::BodyTemplate& t, const json& shape_json_report) {
         FitResult candidate = result;

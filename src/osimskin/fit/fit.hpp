@@ -20,6 +20,8 @@
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/correspondences.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/fit/hip_joints.hpp"
+#include "osimskin/fit/skin_refinement.hpp"
 #include "osimskin/fit/trunk_height.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/osim/model.hpp"
@@ -34,11 +36,23 @@ struct FitOptions {
   std::filesystem::path cache_dir;  // compiled template cache (empty: the default)
   double joint_weight = 10.0;       // IK weight of a joint-centre correspondence
   double marker_weight = 1.0;       // IK weight of a marker
+  // Pose matching's pull of each joint's rotational coordinates towards the model's default
+  // pose, per rad^2 (the root joint's are free): it settles what the targets leave nearly free,
+  // a straight leg's roll about itself, at the default instead of wherever a small mismatch
+  // of the template's leg with the model's hinge knee drives it (tens of degrees).
+  double pose_prior_weight = 0.01;
   // IK weight of the trunk's and head's bone meshes lying under the skin (shared by each body's
   // samples; bone_containment.hpp); 0 turns it off.
   double bone_weight = 10.0;
   bool correct_head = true;         // fit the template's head and neck to the skull (needs bone_weight > 0)
   bool correct_feet = true;         // and each foot to its calcaneus, talus and toes
+  bool refine_skin = true;          // move the skin onto the markers and over the bones (skin_refinement.hpp)
+  SkinRefinementOptions skin_refinement;
+  // With K > 1, the report also says where the markers end up when the skin is refined without
+  // them (K folds, every K-th marker held out; skin_refinement.holdout): the honest measure of
+  // the refined shape, since the refinement fits the skin to the markers it is given.
+  int holdout_folds = 0;
+  bool place_hips = true;           // move the template's hip joints to the model's width (hip_joints.hpp)
 };
 
 struct FitResult {
@@ -51,6 +65,7 @@ struct FitResult {
   // Per model marker: empty for a skin marker, else why it is internal (internal_markers.hpp);
   // an internal marker is not matched to the skin and its virtual marker is meaningless.
   std::vector<std::string> internal_markers;
+  HipPlacement hip_placement;  // hip joints moved to the model's width (hip_joints.hpp)
   TrunkStretch trunk_stretch;  // hips to shoulders matched to the model (trunk_height.hpp)
   nlohmann::json report;
 };

@@ -1,0 +1,144 @@
+#include "osimskin/fit/skin_refinement.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Geometry>
+
+#include "osimskin/core/cotangent_laplacian.hpp"
+
+namespace osimskin::fit {
+
+struct SkinRefiner::Impl {
+  Eigen::SparseMatrix<double> fixed;  // mu (l^4 L^T M^-1 L + M)
+  MatrixX3dR rest;
+  MatrixX3iR triangles;
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> llt;
+  bool analysed = false;
+};
+
+SkinRefiner::SkinRefiner(const MatrixX3dR& rest, const MatrixX3iR& triangles, double reach, double stiffness)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->rest = rest;
+  impl_->triangles = triangles;
+  const Eigen::SparseMatrix<double> l = cotangent_laplacian(rest, triangles);
+  const Eigen::VectorXd m = barycentric_vertex_areas(rest, triangles);
+  const double mean_area = m.size() > 0 ? std::max(m.mean(), 1e-12) : 1.0;
+  Eigen::VectorXd m_inv(m.size());
+  for (Eigen::Index i = 0; i < m.size(); ++i) m_inv[i] = 1.0 / std::max(m[i], 1e-3 * mean_area);
+  const Eigen::SparseMatrix<double> bilaplacian = l.transpose() * m_inv.asDiagonal() * l;
+  Eigen::SparseMatrix<double> mass(m.size(), m.size());
+  mass.reserve(Eigen::VectorXi::Constant(m.size(), 1));
+  for (Eigen::Index i = 0; i < m.size(); ++i) mass.insert(i, i) = std::max(m[i], 1e-3 * mean_area);
+  const double l4 = reach * reach * reach * reach;
+  impl_->fixed = stiffness * (l4 * bilaplacian + mass);
+  impl_->fixed.makeCompressed();
+}
+
+SkinRefiner::~SkinRefiner() = default;
+
+MatrixX3dR SkinRefiner::solve(const std::vector<SkinConstraint>& constraints) {
+  const Eigen::Index n = impl_->rest.rows();
+  MatrixX3dR d = MatrixX3dR::Zero(n, 3);
+  if (constraints.empty() || n == 0) return d;
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(constraints.size() * 9);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
+  for (const auto& c : constraints) {
+    if (c.triangle < 0 || c.triangle >= impl_->triangles.rows()) continue;
+    Eigen::Vector3d at = Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a) at += c.barycentric[a] * impl_->rest.row(impl_->triangles(c.triangle, a)).transpose();
+    const Eigen::Vector3d r = c.target - at;  // what the displacement must add there
+    for (int a = 0; a < 3; ++a) {
+      const int i = impl_->triangles(c.triangle, a);
+      rhs.row(i) += c.weight * c.barycentric[a] * r.transpose();
+      for (int b = 0; b < 3; ++b) {
+        entries.emplace_back(i, impl_->triangles(c.triangle, b), c.weight * c.barycentric[a] * c.barycentric[b]);
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> a(n, n);
+  a.setFromTriplets(entries.begin(), entries.end());
+  a += impl_->fixed;
+  // The constraints touch only pairs of a triangle's corners, which the bi-Laplacian already
+  // couples: the pattern is that of `fixed`, analysed once.
+  if (!impl_->analysed) {
+    impl_->llt.analyzePattern(a);
+    impl_->analysed = true;
+  }
+  impl_->llt.factorize(a);
+  if (impl_->llt.info() != Eigen::Success) throw std::runtime_error("skin refinement: the sparse Cholesky factorization failed");
+  const Eigen::MatrixXd x = impl_->llt.solve(rhs);
+  d = x;
+  return d;
+}
+
+SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<Eigen::Vector3d>& markers,
+                                 const BoneCloud& bones, const std::vector<RigidTransform>& x, const SkinRefinementOptions& options) {
+  SkinRefinementResult out;
+  if (vertices.rows() == 0 || (markers.empty() && bones.empty())) return out;
+  const MatrixX3dR rest = vertices;
+  std::vector<Eigen::Vector3d> bone_points(bones.body.size());
+  for (std::size_t i = 0; i < bones.body.size(); ++i) bone_points[i] = x[static_cast<std::size_t>(bones.body[i])].apply(bones.local[i]);
+  {
+    const SkinProximity skin(vertices, triangles);
+    std::size_t in = 0;
+    for (const auto& p : bone_points) in += skin.inside(p);
+    out.bones_inside_before = bone_points.empty() ? 1.0 : static_cast<double>(in) / static_cast<double>(bone_points.size());
+  }
+  SkinRefiner refiner(rest, triangles, options.reach, options.stiffness);
+  std::vector<bool> marker_active(markers.size(), false), bone_active(bone_points.size(), false);
+  MatrixX3dR d = MatrixX3dR::Zero(rest.rows(), 3);
+  for (int round = 0; round < options.rounds; ++round) {
+    const SkinProximity skin(vertices, triangles);
+    std::vector<SkinConstraint> cs;
+    bool violated = false;
+    auto face_normal = [&](int f) {
+      const Eigen::Vector3d a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)), c = vertices.row(triangles(f, 2));
+      return Eigen::Vector3d((b - a).cross(c - a).normalized());
+    };
+    for (std::size_t i = 0; i < markers.size(); ++i) {
+      const SurfacePoint sp = skin.closest_point(markers[i]);
+      if (sp.triangle < 0) continue;
+      const double s = skin.inside(markers[i]) ? -sp.distance : sp.distance;
+      const double band = std::clamp(s, options.inside_band, options.outside_band);
+      const bool off = std::abs(s - band) > 1e-4;
+      if (!off && !marker_active[i]) continue;
+      violated |= std::abs(s - band) > 1e-3;
+      marker_active[i] = true;
+      cs.push_back({sp.triangle, sp.barycentric, sp.point + (s - band) * face_normal(sp.triangle), options.marker_weight});
+    }
+    for (std::size_t i = 0; i < bone_points.size(); ++i) {
+      Eigen::Vector3d n;
+      const double s = skin.signed_distance(bone_points[i], &n);
+      const double need = -bones.margin[i];
+      if (s <= need && !bone_active[i]) continue;
+      const SurfacePoint sp = skin.closest_point(bone_points[i]);
+      if (sp.triangle < 0) continue;
+      violated |= s > need + 1e-3;
+      bone_active[i] = true;
+      cs.push_back({sp.triangle, sp.barycentric, sp.point + std::max(0.0, s - need) * n, options.bone_weight});
+    }
+    out.rounds = round + 1;
+    if (!violated && round > 0) break;
+    // The targets are on the displaced skin; the solve is for the whole displacement from rest.
+    d = refiner.solve(cs);
+    vertices = rest + d;
+    out.marker_constraints = static_cast<std::size_t>(std::count(marker_active.begin(), marker_active.end(), true));
+    out.bone_constraints = static_cast<std::size_t>(std::count(bone_active.begin(), bone_active.end(), true));
+  }
+  const Eigen::VectorXd len = d.rowwise().norm();
+  out.max_displacement = len.size() ? len.maxCoeff() : 0.0;
+  out.rms_displacement = len.size() ? std::sqrt(len.squaredNorm() / static_cast<double>(len.size())) : 0.0;
+  {
+    const SkinProximity skin(vertices, triangles);
+    std::size_t in = 0;
+    for (const auto& p : bone_points) in += skin.inside(p);
+    out.bones_inside_after = bone_points.empty() ? 1.0 : static_cast<double>(in) / static_cast<double>(bone_points.size());
+  }
+  return out;
+}
+
+}  // namespace osimskin::fit

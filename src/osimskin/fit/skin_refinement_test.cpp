@@ -1,0 +1,83 @@
+// The skin refinement (skin_refinement.hpp) on spheres: no constraint moves nothing, one pull moves
+// the skin there and fades with distance, a bone sample outside ends under the skin by its
+// margin, markers inside or far outside end in their band.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "osimskin/deform/synthetic_body.hpp"
+#include "osimskin/fit/skin_refinement.hpp"
+#include "osimskin/fit/surface_distance.hpp"
+
+namespace osimskin::fit {
+namespace {
+
+deform::SimpleMesh ball() { return deform::icosphere(4, 0.1); }  // 5120 triangles, radius 10 cm
+
+TEST(SkinRefiner, NoConstraintsMoveNothing) {
+  const auto m = ball();
+  SkinRefiner r(m.vertices, m.triangles, 0.03, 10.0);
+  EXPECT_EQ(r.solve({}).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(SkinRefiner, OnePullMovesTheSkinThereAndFadesAway) {
+  const auto m = ball();
+  // The triangle nearest the +X pole, pulled 1 cm outward at its centroid.
+  Eigen::Index f = 0;
+  double best = -1.0;
+  for (Eigen::Index t = 0; t < m.triangles.rows(); ++t) {
+    double x = 0.0;
+    for (int k = 0; k < 3; ++k) x += m.vertices(m.triangles(t, k), 0);
+    if (x > best) best = x, f = t;
+  }
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) c += m.vertices.row(m.triangles(f, k)).transpose() / 3.0;
+  SkinConstraint pull{static_cast<int>(f), Eigen::Vector3d::Constant(1.0 / 3.0), c + 0.01 * c.normalized(), 1.0};
+  SkinRefiner r(m.vertices, m.triangles, 0.03, 10.0);
+  const MatrixX3dR d = r.solve({pull});
+  Eigen::Vector3d at = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) at += d.row(m.triangles(f, k)).transpose() / 3.0;
+  EXPECT_NEAR(at.x(), 0.01, 0.002) << "the pull is met to within 20 %";
+  // The far side (the -X pole, 20 cm away across the ball) hardly moves; a point 3 cm away moves
+  // less than where it is pulled, and smoothly (no spike: more than a twentieth).
+  for (Eigen::Index v = 0; v < m.vertices.rows(); ++v) {
+    const double dist = (m.vertices.row(v).transpose() - c).norm();
+    const double move = d.row(v).norm();
+    if (dist > 0.15) {
+      EXPECT_LT(move, 0.001) << v;
+    }
+    if (dist > 0.025 && dist < 0.035) {
+      EXPECT_LT(move, 0.8 * at.norm()) << v;
+      EXPECT_GT(move, 0.05 * at.norm()) << v;
+    }
+  }
+}
+
+TEST(SkinRefinement, BonesEndUnderTheSkinAndMarkersInTheirBand) {
+  auto m = ball();
+  BoneCloud bones;
+  // A bone sample 1 cm outside the +Y pole, with a margin of 4 mm; it sits on body 0 at identity.
+  bones.body = {0};
+  bones.local = {Eigen::Vector3d(0.0, 0.11, 0.0)};
+  bones.margin = {0.004};
+  bones.weight = {1.0};
+  // A marker 1 cm inside at +Z, one 3 cm outside at -Z, one in the band at +X (5 mm out).
+  const std::vector<Eigen::Vector3d> markers = {Eigen::Vector3d(0, 0, 0.09), Eigen::Vector3d(0, 0, -0.13),
+                                                Eigen::Vector3d(0.105, 0, 0)};
+  SkinRefinementOptions o;
+  o.rounds = 10;
+  const SkinRefinementResult res = refine_skin(m.vertices, m.triangles, markers, bones, {RigidTransform{}}, o);
+  EXPECT_EQ(res.bones_inside_before, 0.0);
+  EXPECT_EQ(res.bones_inside_after, 1.0);
+  EXPECT_LE(signed_distance(m.vertices, m.triangles, bones.local[0]), -0.003) << "the bone lies its margin under the skin, nearly";
+  for (const auto& p : markers) {
+    const double s = signed_distance(m.vertices, m.triangles, p);
+    EXPECT_GE(s, o.inside_band - 0.002) << p.transpose();
+    EXPECT_LE(s, o.outside_band + 0.002) << p.transpose();
+  }
+  EXPECT_GT(res.max_displacement, 0.01);
+  EXPECT_LT(res.max_displacement, 0.03);
+}
+
+}  // namespace
+}  // namespace osimskin::fit
