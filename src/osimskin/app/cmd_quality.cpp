@@ -150,7 +150,7 @@ bool superficial_bone(std::string name) {
   for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   for (const char* w : {"tibia", "fibula", "patella", "skull", "jaw", "mandib", "foot", "calcn", "talus", "toe", "phalan",
                         "hand", "carp", "metac", "ulna", "radius", "clavic", "scapula", "lunate", "capitate", "hamate",
-                        "pisiform", "scaphoid", "trapez", "triquetr", "thumb", "finger", "indexm", "middle", "ring", "little"}) {
+                        "pisiform", "scaphoid", "trapez", "triquetr", "thumb", "finger", "index", "middle", "ring", "little"}) {
     if (name.find(w) != std::string::npos) return true;
   }
   return false;
