@@ -770,14 +770,14 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     if (!holdout.is_null()) report["skin_refinement"]["holdout"] = holdout;
   }
   const SkinProximity skin(tmpl.vertices, tmpl.triangles);
+  report["bone_samples"] = bones.body.size();
+  const auto x0 = osim::body_transforms(model, q0);
   // The virtual markers on the final skin.
   for (std::size_t i = 0; i < model.markers.size(); ++i) {
     if (!result.internal_markers[i].empty()) continue;
     const auto& mk = model.markers[i];
-    result.virtual_markers[i].second = skin.closest_point(osim::body_transforms(model, q0)[mk.body].apply(mk.location)).point;
+    result.virtual_markers[i].second = skin.closest_point(x0[mk.body].apply(mk.location)).point;
   }
-  report["bone_samples"] = bones.body.size();
-  const auto x0 = osim::body_transforms(model, q0);
 
   // The fitted body.
   FittedBody& fb = result.body;
