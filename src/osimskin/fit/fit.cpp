@@ -484,6 +484,19 @@ bool repose_unreachable_segments(body::BodyTemplate& tmpl, const BodyMap& map, s
   return true;
 }
 
+// Per template vertex, the summed skin weight of the bones in `part` (template bone indices).
+std::vector<double> part_weight_per_vertex(const body::BodyTemplate& tmpl, const std::vector<int>& part) {
+  std::vector<bool> in_part(tmpl.bones.size(), false);
+  for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
+  std::vector<double> w(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
+  for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
+    for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
+      if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])]) w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
+    }
+  }
+  return w;
+}
+
 // The template's head and neck bones (role head, face bones by inheritance from theirs).
 std::vector<int> head_bones(const body::BodyTemplate& tmpl) {
   std::vector<int> out;
@@ -606,12 +619,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     if (part.empty()) return std::nullopt;
     std::vector<bool> in_part(tmpl.bones.size(), false);
     for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
-    std::vector<double> w(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
-    for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
-      for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
-        if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])]) w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
-      }
-    }
+    const std::vector<double> w = part_weight_per_vertex(tmpl, part);
     Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
     int roots = 0;
     for (int b : part) {
@@ -713,14 +721,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
     // thin, touching features (lips, eyelids) fold into each other under a displacement that
     // differs across them.
     {
-      std::vector<bool> in_head(tmpl.bones.size(), false);
-      for (int b : head_bones(tmpl)) in_head[static_cast<std::size_t>(b)] = true;
-      std::vector<double> head_weight(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
-      for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
-        for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
-          if (in_head[static_cast<std::size_t>(tmpl.weights.bones[k])]) head_weight[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
-        }
-      }
+      const std::vector<double> head_weight = part_weight_per_vertex(tmpl, head_bones(tmpl));
       const SkinProximity near(tmpl.vertices, tmpl.triangles);
       BoneCloud kept;
       for (std::size_t i = 0; i < all.body.size(); ++i) {
