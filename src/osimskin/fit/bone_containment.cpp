@@ -20,7 +20,7 @@ double margin_of(std::string name) {
   // Bones close under the skin: the skull and jaw (thin scalp and face), the shin, kneecap,
   // ankle and foot, the forearm and the collarbone.
   for (const char* w : {"skull", "jaw", "mandib", "head", "cranium", "patella", "tibia", "fibula", "talus", "calcn", "foot",
-                        "toe", "ulna", "radius", "clavic"}) {
+                        "toe", "ulna", "radius", "clavic", "sacrum"}) {
     if (name.find(w) != std::string::npos) return 0.004;
   }
   return 0.01;

@@ -38,7 +38,8 @@ struct BoneCloud {
 // The bone meshes of `bodies` (mesh files looked up as the renderer does; missing or unreadable
 // meshes are skipped), at most `per_body` samples per body, spread over its meshes by their
 // vertex counts. Margins: 4 mm under the skin for the bones close under it (skull and jaw, where
-// face and scalp are thin; shin, kneecap, ankle and foot; forearm; collarbone), 1 cm elsewhere
+// face and scalp are thin; shin, kneecap, ankle and foot; forearm; collarbone; the sacrum's back,
+// where the skin of the buttocks' cleft lies on it), 1 cm elsewhere
 // (spinous processes, ribs, vertebrae under the back's muscles, pelvis, femur, humerus). `body_weight` is
 // shared by each body's samples.
 BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies, const std::filesystem::path& data_dir,

@@ -378,8 +378,8 @@ TEST(FitTrunk, HipsToShouldersMatchTheModel) {
 // The hip joints moved to the model's width (hip_joints.hpp) instead of the pelvis squeezed to it:
 // the template's thighs no longer press into each other at the bind pose. gait2392: 99
 // intersecting triangle pairs among the thighs' and pelvis's triangles with the squeezed pelvis,
-// none with the hips placed, 16 once the skin is refined (skin_refinement.hpp pushes the
-// buttocks' cleft out over the sacrum, and its two sides touch).
+// none with the hips placed, 8 once the skin is refined (skin_refinement.hpp pushes the
+// buttocks' cleft out over the sacrum, and its two sides touch: 16 with the sacrum 1 cm deep).
 TEST(FitHips, ThighsStayApartAtTheBindPose) {
   const osim::Model model = osim::read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
   auto thigh_pairs = [&](const FitResult& r) {
