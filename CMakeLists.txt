@@ -63,6 +63,26 @@ target_compile_definitions(osimskin PRIVATE
   OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   OSIMSKIN_VERSION="${PROJECT_VERSION}")
 
+# Cached fits are keyed by a hash of every source a fit's result depends on (fit, body templates,
+# the model reading and kinematics under it, the core and io layers, deform's geometry tests), so
+# that a changed source, and only that, invalidates them.
+set(OSIMSKIN_FIT_HASH_SOURCES ${OSIMSKIN_LIB_SOURCES})
+list(FILTER OSIMSKIN_FIT_HASH_SOURCES INCLUDE REGEX "/(fit|body|osim|core|io|deform)/")
+file(GLOB_RECURSE OSIMSKIN_FIT_HASH_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/fit/*.hpp
+  ${PROJECT_SOURCE_DIR}/src/osimskin/body/*.hpp)
+list(APPEND OSIMSKIN_FIT_HASH_SOURCES ${OSIMSKIN_FIT_HASH_HEADERS})
+list(SORT OSIMSKIN_FIT_HASH_SOURCES)
+string(REPLACE ";" "\n" OSIMSKIN_FIT_HASH_LIST "${OSIMSKIN_FIT_HASH_SOURCES}")
+file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/fit_hash_sources.txt CONTENT "${OSIMSKIN_FIT_HASH_LIST}\n")
+add_custom_command(
+  OUTPUT ${PROJECT_BINARY_DIR}/generated/osimskin/fit_sources_hash.hpp
+  COMMAND ${CMAKE_COMMAND} -DLIST=${PROJECT_BINARY_DIR}/generated/fit_hash_sources.txt
+          -DOUT=${PROJECT_BINARY_DIR}/generated/osimskin/fit_sources_hash.hpp -P ${PROJECT_SOURCE_DIR}/cmake/hash_sources.cmake
+  DEPENDS ${OSIMSKIN_FIT_HASH_SOURCES} ${PROJECT_SOURCE_DIR}/cmake/hash_sources.cmake
+  COMMENT "Hashing the fit's sources")
+target_sources(osimskin PRIVATE ${PROJECT_BINARY_DIR}/generated/osimskin/fit_sources_hash.hpp)
+target_include_directories(osimskin PRIVATE ${PROJECT_BINARY_DIR}/generated)
+
 # SuiteSparse CHOLMOD (sparse Cholesky) and UMFPACK (sparse LU) for deform/'s eq. 4 solve.
 # Debian's libsuitesparse-dev ships neither CMake nor pkg-config files: find them by hand.
 find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)

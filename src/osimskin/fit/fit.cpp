@@ -1,4 +1,5 @@
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit_sources_hash.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -882,7 +883,7 @@ body::BodyTemplate load_template(const FitOptions& options) {
   throw InputError("", "", "unknown template \"" + options.template_name + "\" (expected makehuman or bash)");
 }
 
-const char* fit_code_stamp() { return __DATE__ " " __TIME__; }
+const char* fit_code_stamp() { return OSIMSKIN_FIT_SOURCES_HASH; }
 
 FitResult fit_body(const osim::Model& model, const FitOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();

@@ -435,3 +435,19 @@ TEST(FitRefinement, HeldOutMarkersComeCloser) {
 
 }  // namespace
 }  // namespace osimskin::fit
+
+namespace osimskin::fit {
+namespace {
+
+// Cached fits are keyed by the build's hash of the fit's sources (cmake/hash_sources.cmake): a
+// SHA-256 in hex, the same on every call (before, the compile time of fit.cpp alone, which other
+// fit sources' changes did not reach).
+TEST(FitCache, KeyIsAHashOfTheSources) {
+  const std::string stamp = fit_code_stamp();
+  ASSERT_EQ(stamp.size(), 64u);
+  EXPECT_EQ(stamp.find_first_not_of("0123456789abcdef"), std::string::npos) << stamp;
+  EXPECT_EQ(stamp, std::string(fit_code_stamp()));
+}
+
+}  // namespace
+}  // namespace osimskin::fit
