@@ -26,7 +26,7 @@
 #include "osimskin/deform/linear_blend_skinning.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
-#include "osimskin/deform/self_intersection.hpp"
+#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/deform/subdivide.hpp"
 #include "osimskin/deform/synthetic_body.hpp"
 #include "osimskin/io/mesh.hpp"

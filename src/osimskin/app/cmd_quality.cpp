@@ -240,7 +240,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   SelfIntersections rest_self;
   {
     std::vector<std::pair<int, int>> rest_pairs;
-    deform::count_self_intersections(body.rest_vertices, body.triangles, &rest_pairs);
+    count_self_intersections(body.rest_vertices, body.triangles, &rest_pairs);
     rest_self = count_skin_self_intersections(model, tri_body, rest_pairs);
   }
   const int nb = static_cast<int>(model.bodies.size());
@@ -391,7 +391,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
           deep_in += flags[i];
         }
       }
-      deform::count_self_intersections(skin, body.triangles, &pairs);
+      count_self_intersections(skin, body.triangles, &pairs);
       const SelfIntersections self_found = count_skin_self_intersections(model, tri_body, pairs);
       const std::size_t self = self_found.count;
       for (const auto& [where, n] : self_found.by_regions) self_by_regions[where] = std::max(self_by_regions[where], n);

@@ -7,5 +7,5 @@
 #include "osimskin/deform/cross_section.hpp"
 #include "osimskin/deform/inside_mesh.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
-#include "osimskin/deform/self_intersection.hpp"
+#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/deform/sole_height.hpp"

@@ -20,7 +20,7 @@
 #include "osimskin/deform/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/deform/scape_model.hpp"
-#include "osimskin/deform/self_intersection.hpp"
+#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/deform/sole_height.hpp"
 #include "osimskin/deform/synthetic_body.hpp"
 

@@ -13,7 +13,7 @@
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/inside_mesh.hpp"
-#include "osimskin/deform/self_intersection.hpp"
+#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/fit/internal_markers.hpp"
@@ -384,7 +384,7 @@ TEST(FitHips, ThighsStayApartAtTheBindPose) {
   const osim::Model model = osim::read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
   auto thigh_pairs = [&](const FitResult& r) {
     std::vector<std::pair<int, int>> pairs;
-    deform::count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
+    count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
     auto is_thigh_or_pelvis = [&](int f) {
       const std::string& n = model.bodies[static_cast<std::size_t>(r.body.weight_bodies(r.body.triangles(f, 0), 0))].name;
       return n == "femur_r" || n == "femur_l" || n == "pelvis";

@@ -17,16 +17,16 @@
 
 #include <Eigen/Core>
 
-#include "osimskin/deform/types.hpp"
 
-namespace osimskin::deform {
+namespace osimskin {
 
 // Whether two triangles (given by their corners) intersect.
 bool triangles_intersect(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
                          const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3d& q2);
 
 // The number of intersecting non-adjacent pairs; with `pairs`, also the pairs (f < g), sorted.
-std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
+std::size_t count_self_intersections(Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> vertices,
+                                     Eigen::Ref<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>> triangles,
                                      std::vector<std::pair<int, int>>* pairs = nullptr);
 
-}  // namespace osimskin::deform
+}  // namespace osimskin

@@ -1,4 +1,4 @@
-#include "osimskin/deform/self_intersection.hpp"
+#include "osimskin/core/self_intersection.hpp"
 
 #include <algorithm>
 #include <array>
@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
-namespace osimskin::deform {
+namespace osimskin {
 
 namespace {
 
@@ -104,7 +104,8 @@ bool triangles_intersect(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, c
   return !(a1 < b0 || b1 < a0);
 }
 
-std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
+std::size_t count_self_intersections(Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> vertices,
+                                     Eigen::Ref<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>> triangles,
                                      std::vector<std::pair<int, int>>* pairs) {
   const Eigen::Index nv = vertices.rows(), nf = triangles.rows();
   for (Eigen::Index f = 0; f < nf; ++f)
@@ -198,4 +199,4 @@ std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dR> vertices, Eige
   return count;
 }
 
-}  // namespace osimskin::deform
+}  // namespace osimskin
