@@ -20,9 +20,12 @@ double margin_of(std::string name) {
   // Bones close under the skin: the skull and jaw (thin scalp and face), the shin, kneecap,
   // ankle and foot, the forearm and the collarbone.
   for (const char* w : {"skull", "jaw", "mandib", "head", "cranium", "patella", "tibia", "fibula", "talus", "calcn", "foot",
-                        "toe", "ulna", "radius", "clavic", "sacrum"}) {
+                        "toe", "ulna", "radius", "clavic"}) {
     if (name.find(w) != std::string::npos) return 0.004;
   }
+  // The sacrum's back lies at the floor of the buttocks' cleft: held deeper, the floor is pushed
+  // out through the cleft's sides (4 mm: 10-11 crossing pairs at rest).
+  if (name.find("sacrum") != std::string::npos) return 0.001;
   return 0.01;
 }
 }  // namespace

@@ -716,7 +716,9 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
       // in the model's.
       if (result.map.roles[b].role != Role::hand) bodies.push_back(static_cast<int>(b));
     }
-    BoneCloud all = options.bone_weight > 0.0 ? load_bone_cloud(model, bodies, options.data_dir, 400, 1.0) : BoneCloud{};
+    // 2000 samples a body: with 400 the thoracic spine's processes and the upper ribs stood out
+    // between the samples (gait2392: 86 of the spine's 5434 vertices outside at rest).
+    BoneCloud all = options.bone_weight > 0.0 ? load_bone_cloud(model, bodies, options.data_dir, 2000, 1.0) : BoneCloud{};
     const auto x = osim::body_transforms(model, q0);
     // Nor the skull and jaw: the head's part was fitted to them as a whole (above), and the face's
     // thin, touching features (lips, eyelids) fold into each other under a displacement that
@@ -735,6 +737,29 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
       }
       all = std::move(kept);
     }
+    // The digits' groups, for the untangling: both hands one group, each foot one (its toes
+    // touch at rest, and the foot's skin was fitted to its bones above).
+    SkinRefinementOptions refinement = options.skin_refinement;
+    {
+      std::vector<int> vertex_group(static_cast<std::size_t>(tmpl.vertices.rows()), -1);
+      for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+        const Role r = result.map.roles[b].role;
+        if (r != Role::hand && r != Role::toes && r != Role::calcn && r != Role::talus) continue;
+        const int group = r == Role::hand ? 0 : (result.map.roles[b].side == Side::left ? 2 : 1);
+        const std::vector<double> w = part_weight_per_vertex(tmpl, result.map.bones_of_body[b]);
+        for (std::size_t v = 0; v < w.size(); ++v) {
+          if (w[v] > 0.5) vertex_group[v] = group;
+        }
+      }
+      refinement.triangle_digits.assign(static_cast<std::size_t>(tmpl.triangles.rows()), -1);
+      for (Eigen::Index f = 0; f < tmpl.triangles.rows(); ++f) {
+        const int g = vertex_group[static_cast<std::size_t>(tmpl.triangles(f, 0))];
+        if (g >= 0 && g == vertex_group[static_cast<std::size_t>(tmpl.triangles(f, 1))] &&
+            g == vertex_group[static_cast<std::size_t>(tmpl.triangles(f, 2))]) {
+          refinement.triangle_digits[static_cast<std::size_t>(f)] = g;
+        }
+      }
+    }
     std::vector<Eigen::Vector3d> marker_points;
     for (std::size_t i = 0; i < model.markers.size(); ++i) {
       const auto& mk = model.markers[i];
@@ -750,7 +775,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
           (static_cast<int>(i % static_cast<std::size_t>(options.holdout_folds)) == k ? test : train).push_back(marker_points[i]);
         }
         MatrixX3dR v = tmpl.vertices;
-        refine_skin(v, tmpl.triangles, train, all, x, options.skin_refinement);
+        refine_skin(v, tmpl.triangles, train, all, x, refinement);
         const SkinProximity skin(v, tmpl.triangles);
         for (const auto& p : test) {
           const double sd = skin.signed_surface_distance(p);
@@ -763,11 +788,13 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
                  {"skin_distance_min_m", lo}, {"skin_distance_max_m", hi}};
     }
     const auto t_refine = std::chrono::steady_clock::now();
-    const SkinRefinementResult r = refine_skin(tmpl.vertices, tmpl.triangles, marker_points, all, x, options.skin_refinement);
+    const SkinRefinementResult r = refine_skin(tmpl.vertices, tmpl.triangles, marker_points, all, x, refinement);
     report["skin_refinement"] = {{"max_displacement_m", r.max_displacement}, {"rms_displacement_m", r.rms_displacement},
                                  {"rounds", r.rounds}, {"marker_constraints", r.marker_constraints},
                                  {"bone_constraints", r.bone_constraints}, {"bone_samples", all.body.size()},
                                  {"bones_inside_before", r.bones_inside_before}, {"bones_inside_after", r.bones_inside_after},
+                                 {"intersecting_pairs_made", r.intersecting_pairs_made}, {"intersecting_pairs_left", r.intersecting_pairs_left},
+                                 {"untangle_passes", r.untangle_passes},
                                  {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count()}};
     if (!holdout.is_null()) report["skin_refinement"]["holdout"] = holdout;
   }

@@ -378,8 +378,9 @@ TEST(FitTrunk, HipsToShouldersMatchTheModel) {
 // The hip joints moved to the model's width (hip_joints.hpp) instead of the pelvis squeezed to it:
 // the template's thighs no longer press into each other at the bind pose. gait2392: 99
 // intersecting triangle pairs among the thighs' and pelvis's triangles with the squeezed pelvis,
-// none with the hips placed, 8 once the skin is refined (skin_refinement.hpp pushes the
-// buttocks' cleft out over the sacrum, and its two sides touch: 16 with the sacrum 1 cm deep).
+// none with the hips placed, and none once the skin is refined: the refinement pushed the
+// buttocks' cleft out over the sacrum until its two sides touched (8 pairs), and now fades its
+// displacement where it makes such pairs (skin_refinement.hpp).
 TEST(FitHips, ThighsStayApartAtTheBindPose) {
   const osim::Model model = osim::read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
   auto thigh_pairs = [&](const FitResult& r) {
@@ -402,13 +403,32 @@ TEST(FitHips, ThighsStayApartAtTheBindPose) {
   EXPECT_GT(r.hip_placement.moved, 0.005) << "MakeHuman's hips are wider than the model's";
   std::cout << "thigh and pelvis pairs: squeezed " << thigh_pairs(before) << ", hips placed " << thigh_pairs(r) << "\n";
   EXPECT_GE(thigh_pairs(before), 20u) << "the squeezed pelvis pressed the thighs together";
-  EXPECT_LE(thigh_pairs(r), 25u);
-  EXPECT_LT(4 * thigh_pairs(r), thigh_pairs(before));
+  EXPECT_EQ(thigh_pairs(r), 0u);
   // The pelvis keeps its shape: scaled alike on every axis.
   if (r.report["scales_xyz"].contains("pelvis")) {
     const auto& xyz = r.report["scales_xyz"]["pelvis"];
     EXPECT_NEAR(xyz[2].get<double>(), xyz[1].get<double>(), 0.02);
   }
+}
+
+// The refinement's displacement may make the skin pass through itself where two of its sheets lie
+// close (the buttocks' cleft over the sacrum, the front of the neck under the chin): measured
+// 8-15 pairs on these models, every one faded out again, while at least 99 % of the bone samples
+// stay inside (99.2-99.9 % measured).
+TEST(FitRefinement, MakesNoSelfIntersections) {
+  std::size_t made = 0;
+  for (const char* file : {"opensim-models/Models/Gait2392_Simbody/subject01.osim", "opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim",
+                           "opensim-models/Models/Rajagopal/Rajagopal2016.osim"}) {
+    const osim::Model model = osim::read_model(test::data(file));
+    const FitResult r = fit_body(model, options());
+    const auto& s = r.report["skin_refinement"];
+    std::cout << file << ": pairs made " << s["intersecting_pairs_made"] << ", left " << s["intersecting_pairs_left"]
+              << ", bone samples inside " << s["bones_inside_after"] << "\n";
+    EXPECT_EQ(s["intersecting_pairs_left"].get<std::size_t>(), 0u) << file;
+    EXPECT_GE(s["bones_inside_after"].get<double>(), 0.99) << file;
+    made += s["intersecting_pairs_made"].get<std::size_t>();
+  }
+  EXPECT_GT(made, 0u) << "the case the untangling is for";
 }
 
 // The refinement fits the skin to the markers it is given; the honest measure is where markers it

@@ -1,5 +1,9 @@
 #include "osimskin/fit/skin_refinement.hpp"
 
+#include <set>
+
+#include "osimskin/core/self_intersection.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -75,6 +79,78 @@ MatrixX3dR SkinRefiner::solve(const std::vector<SkinConstraint>& constraints) {
   return d;
 }
 
+namespace {
+
+// Where the displaced skin passes through itself and the rest skin did not, the displacement is
+// faded out around the pairs (halved on their triangles, less over the next rings) until no new
+// pair is left: the rest skin there is free of them, so this ends, at worst on the rest skin.
+void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, const std::vector<int>& digits, MatrixX3dR& d,
+                           MatrixX3dR& vertices, SkinRefinementResult& out) {
+  const auto within_digits = [&](const std::pair<int, int>& pr) {
+    if (digits.size() != static_cast<std::size_t>(triangles.rows())) return false;
+    const int a = digits[static_cast<std::size_t>(pr.first)], b = digits[static_cast<std::size_t>(pr.second)];
+    return a >= 0 && a == b;
+  };
+  constexpr int kRings = 2, kMaxPasses = 12;
+  std::vector<std::pair<int, int>> rest_pairs, pairs;
+  count_self_intersections(rest, triangles, &rest_pairs);
+  std::set<std::pair<int, int>> old(rest_pairs.begin(), rest_pairs.end());
+  // Vertex neighbours, for the rings.
+  const auto nv = static_cast<std::size_t>(rest.rows());
+  std::vector<std::vector<int>> next(nv);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      next[static_cast<std::size_t>(triangles(f, k))].push_back(triangles(f, (k + 1) % 3));
+      next[static_cast<std::size_t>(triangles(f, (k + 1) % 3))].push_back(triangles(f, k));
+    }
+  }
+  std::vector<int> ring(nv);
+  for (int pass = 0; pass <= kMaxPasses; ++pass) {
+    count_self_intersections(vertices, triangles, &pairs);
+    std::vector<int> seeds;
+    std::size_t fresh = 0;
+    for (const auto& pr : pairs) {
+      if (old.count(pr) || within_digits(pr)) continue;
+      ++fresh;
+      for (int f : {pr.first, pr.second}) {
+        for (int k = 0; k < 3; ++k) seeds.push_back(triangles(f, k));
+      }
+    }
+    if (pass == 0) out.intersecting_pairs_made = fresh;
+    out.intersecting_pairs_left = fresh;
+    out.untangle_passes = pass;
+    if (fresh == 0 || pass == kMaxPasses) break;
+    std::fill(ring.begin(), ring.end(), -1);
+    std::vector<int> frontier;
+    for (int v : seeds) {
+      if (ring[static_cast<std::size_t>(v)] < 0) {
+        ring[static_cast<std::size_t>(v)] = 0;
+        frontier.push_back(v);
+      }
+    }
+    for (int r = 1; r <= kRings; ++r) {
+      std::vector<int> grown;
+      for (int v : frontier) {
+        for (int u : next[static_cast<std::size_t>(v)]) {
+          if (ring[static_cast<std::size_t>(u)] < 0) {
+            ring[static_cast<std::size_t>(u)] = r;
+            grown.push_back(u);
+          }
+        }
+      }
+      frontier = std::move(grown);
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (ring[v] < 0) continue;
+      const double keep = 0.5 + 0.5 * static_cast<double>(ring[v]) / static_cast<double>(kRings + 1);
+      d.row(static_cast<Eigen::Index>(v)) *= keep;
+    }
+    vertices = rest + d;
+  }
+}
+
+}  // namespace
+
 SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<Eigen::Vector3d>& markers,
                                  const BoneCloud& bones, const std::vector<RigidTransform>& x, const SkinRefinementOptions& options) {
   SkinRefinementResult out;
@@ -129,6 +205,7 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
     out.marker_constraints = static_cast<std::size_t>(std::count(marker_active.begin(), marker_active.end(), true));
     out.bone_constraints = static_cast<std::size_t>(std::count(bone_active.begin(), bone_active.end(), true));
   }
+  if (options.untangle) untangle_displacement(rest, triangles, options.triangle_digits, d, vertices, out);
   const Eigen::VectorXd len = d.rowwise().norm();
   out.max_displacement = len.size() ? len.maxCoeff() : 0.0;
   out.rms_displacement = len.size() ? std::sqrt(len.squaredNorm() / static_cast<double>(len.size())) : 0.0;

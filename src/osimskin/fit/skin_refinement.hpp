@@ -25,6 +25,13 @@
 // is satisfied, so the set only grows and the rounds settle. A SkinRefiner factorizes the
 // matrix's fixed part once (precompute); each round adds the constraints' rank-one terms and
 // refactorizes (CHOLMOD through Eigen, the pattern analysed once).
+//
+// Where two sheets of the skin lie close (the buttocks' cleft over the sacrum, the front of the
+// neck under the chin), a displacement that differs across them makes the skin pass through
+// itself. Such new pairs of intersecting triangles (core/self_intersection.hpp; pairs within
+// one group of triangle_digits left, as digits touch anyway) are found after the solve, and the
+// displacement is faded around them: halved on their corners, by less over the next two rings,
+// again until no new pair is left (the rest skin had none there, so this ends).
 
 #pragma once
 
@@ -71,6 +78,10 @@ struct SkinRefinementOptions {
   double marker_weight = 3.0;   // per marker: a few markers against a region's many bone samples
   double bone_weight = 1.0;     // per bone sample
   int rounds = 6;
+  bool untangle = true;         // fade the displacement where it makes the skin pass through itself
+  // Per triangle, the group of digits it belongs to (the hands, one foot's toes) or -1: pairs
+  // within one group are left (digits touch their neighbours), as the quality measure does.
+  std::vector<int> triangle_digits;
 };
 
 struct SkinRefinementResult {
@@ -81,6 +92,9 @@ struct SkinRefinementResult {
   std::size_t bone_constraints = 0;
   double bones_inside_before = 1.0;  // share of the bone samples inside the skin
   double bones_inside_after = 1.0;
+  std::size_t intersecting_pairs_made = 0;  // self-intersecting triangle pairs the refinement made
+  std::size_t intersecting_pairs_left = 0;   // left after untangling
+  int untangle_passes = 0;
 };
 
 // Refines `vertices` in place. markers: skin markers in ground (the same frame as the skin);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/deform/synthetic_body.hpp"
 #include "osimskin/fit/skin_refinement.hpp"
 #include "osimskin/fit/surface_distance.hpp"
@@ -77,6 +78,43 @@ TEST(SkinRefinement, BonesEndUnderTheSkinAndMarkersInTheirBand) {
   }
   EXPECT_GT(res.max_displacement, 0.01);
   EXPECT_LT(res.max_displacement, 0.03);
+}
+
+// Two balls 3 mm apart, a patch of bone samples 5 mm under the first one's skin that wants 2 cm
+// over it:
+// pushed out that far, the first ball passes into the second; untangled, the displacement fades
+// where it would, and the skin keeps no crossing pair.
+TEST(SkinRefinement, FadesTheDisplacementWhereItWouldCrossTheSkin) {
+  const deform::SimpleMesh two = deform::concatenate(ball(), deform::icosphere(4, 0.1, Eigen::Vector3d(0.203, 0, 0)));
+  BoneCloud bones;
+  for (int i = -3; i <= 3; ++i) {
+    for (int k = -3; k <= 3; ++k) {
+      bones.body.push_back(0);
+      bones.local.emplace_back(0.095, 0.004 * i, 0.004 * k);
+      bones.margin.push_back(0.02);
+      bones.weight.push_back(1.0);
+    }
+  }
+  ASSERT_EQ(count_self_intersections(two.vertices, two.triangles), 0u);
+  SkinRefinementOptions tangled;
+  tangled.untangle = false;
+  MatrixX3dR a = two.vertices;
+  const SkinRefinementResult ra = refine_skin(a, two.triangles, {}, bones, {RigidTransform{}}, tangled);
+  EXPECT_GT(count_self_intersections(a, two.triangles), 0u) << "the case: the first ball pushed into the second; max "
+                                                            << ra.max_displacement;
+  EXPECT_EQ(ra.intersecting_pairs_made, 0u) << "not looked for";
+  MatrixX3dR b = two.vertices;
+  const SkinRefinementResult rb = refine_skin(b, two.triangles, {}, bones, {RigidTransform{}}, SkinRefinementOptions{});
+  EXPECT_GT(rb.intersecting_pairs_made, 0u);
+  EXPECT_EQ(rb.intersecting_pairs_left, 0u);
+  EXPECT_GE(rb.untangle_passes, 1);
+  EXPECT_EQ(count_self_intersections(b, two.triangles), 0u);
+  // Away from the gap the displacement is the same.
+  for (Eigen::Index v = 0; v < b.rows(); ++v) {
+    if (two.vertices(v, 0) < 0.0) {
+      EXPECT_NEAR((b.row(v) - a.row(v)).norm(), 0.0, 1e-12) << v;
+    }
+  }
 }
 
 }  // namespace
