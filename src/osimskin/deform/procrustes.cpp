@@ -30,6 +30,12 @@ bool is_foot_body(std::string_view name) {
   return false;
 }
 
+bool is_hand_body(std::string_view name) {
+  std::string lower(name);
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return lower.find("hand") != std::string::npos;
+}
+
 std::vector<double> foot_emphasis_weights(const std::vector<std::string>& body_names, double foot_weight) {
   std::vector<double> out(body_names.size(), 1.0);
   for (std::size_t b = 0; b < body_names.size(); ++b)

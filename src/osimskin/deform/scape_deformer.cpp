@@ -97,17 +97,22 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
                                                 body.weight_bodies(v, k), s.n_bodies));
   s.rest = body.rest_vertices;
   std::vector<double> position_weights;
-  if (options.position_weight > 0.0 || options.foot_position_weight > 0.0 ||
-      (options.root_body >= 0 && options.root_position_weight > 0.0)) {
+  {
+    // Soft positions only where some body is held (a skin with neither feet nor hands nor a held
+    // root is placed by the rigid registration).
     std::vector<double> per_body(s.n_bodies, 0.0);
     for (std::size_t b = 0; b < per_body.size(); ++b) {
-      const bool foot = b < body.body_names.size() && is_foot_body(body.body_names[b]);
-      per_body[b] = foot ? options.foot_position_weight
-                         : static_cast<int>(b) == options.root_body ? options.root_position_weight : options.position_weight;
+      const bool named = b < body.body_names.size();
+      per_body[b] = named && is_foot_body(body.body_names[b])   ? options.foot_position_weight
+                    : named && is_hand_body(body.body_names[b]) ? options.hand_position_weight
+                    : static_cast<int>(b) == options.root_body  ? options.root_position_weight
+                                                                : options.position_weight;
     }
-    position_weights.resize(static_cast<std::size_t>(s.n_vertices));
-    vertex_weights_from_bodies(body.weight_bodies, body.weight_values, per_body, position_weights);
-    s.soft_positions = true;
+    if (std::any_of(per_body.begin(), per_body.end(), [](double w) { return w > 0.0; })) {
+      position_weights.resize(static_cast<std::size_t>(s.n_vertices));
+      vertex_weights_from_bodies(body.weight_bodies, body.weight_values, per_body, position_weights);
+      s.soft_positions = true;
+    }
   }
   s.solve.precompute(body.rest_vertices, body.triangles, options.solver, {}, position_weights);
   s.gradients.assign(static_cast<std::size_t>(s.n_triangles), Eigen::Matrix3d::Identity());

@@ -26,7 +26,9 @@
 // Hamner run (every 20th frame): sole error 14 mm -> 0.5 mm; deep bones inside 53% with the feet
 // alone, 88% with the pelvis held too (LBS: 93%), for a whole-body volume change of 4.6% against
 // 3.5% (gait2392 walk: 59% -> 88% inside, volume 0.8% -> 2.0%). Holding the torso too adds 3
-// points of containment on the run for another half point of volume; not the default. With no
+// points of containment on the run for another half point of volume; not the default. The hands
+// are held like the feet (weight 10): the arms otherwise hang free off the torso in the solve and
+// drifted off their bones (run: deep bones 93.4 % -> 99.1 %, since the fit's refinement). With no
 // soft positions, the Procrustes registration weighted per vertex by
 // sum_k w_k * body_weight[b_k] (foot bodies foot_weight) runs as before.
 //
@@ -64,13 +66,17 @@ struct ScapeDeformerOptions {
   bool register_rigidly = true;  // false: leave the eq. 4 result where its anchors put it
   // Soft positions (deformation_gradient_solve.hpp): every vertex pulled towards its skinned
   // position with lambda_v = sum_k w_k lambda[b_k], lambda = foot_position_weight on the foot
-  // bodies, root_position_weight on root_body (scape_options_for: the model's first body under
+  // bodies, hand_position_weight on the hands, root_position_weight on root_body (scape_options_for: the model's first body under
   // ground, the pelvis of every gait and full-body model; -1: none) and position_weight
   // elsewhere. With any positive, the solve itself
   // places the skin and the rigid registration is skipped (it would move the feet off their
   // skinned places again).
   double position_weight = 0.0;
   double foot_position_weight = 10.0;
+  // The hands too (is_hand_body): they end the arms' chains as the feet end the legs', and with
+  // the arms free the solve carried the forearms off their bones (Hamner run: ulna 0 % inside in
+  // some frames, deep bones 93.4 % -> 99.1 % held, forearm candy wrapper 0.54 -> 0.86).
+  double hand_position_weight = 10.0;
   double root_position_weight = 1.0;
   int root_body = -1;
 };

@@ -417,6 +417,49 @@ TEST(ScapeDeformer, BlendedRotationsKeepVolumeBetterThanLbsWithWideBlends) {
   EXPECT_LT(std::abs(scape_loss), 0.7 * lbs_loss);
 }
 
+// An arm (torso, humerus, ulna, hand; the elbow bent 100 degrees, the shoulder 40) held at the
+// torso as the pelvis is: with the hand free the solve carries the forearm off its skinned place
+// (on the Hamner run the ulna's bone ended outside the skin); held, the hand stays where skinning
+// put it and the forearm with it.
+TEST(ScapeDeformer, HandWeightsKeepTheForearmOnItsBones) {
+  TubeChainSpec spec;
+  spec.segments = 4;
+  spec.ring_vertices = 24;
+  spec.rings_per_segment = 12;
+  spec.blend = 0.5;
+  spec.body_names = {"ground", "torso", "humerus_r", "ulna_r", "hand_r"};
+  const fit::FittedBody body = tube_chain(spec);
+  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitY(), 0.7),
+                                            axis_angle_rotation(Eigen::Vector3d::UnitZ(), 1.75), Eigen::Matrix3d::Identity()};
+  std::vector<RigidTransform> bones(5);
+  bone_transforms(tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
+  MatrixX3dR lbs(body.rest_vertices.rows(), 3);
+  linear_blend_skinning(body, bones, lbs);
+  ScapeDeformerOptions free_hand;
+  free_hand.root_body = 1;
+  free_hand.hand_position_weight = 0.0;
+  ScapeDeformerOptions held_hand = free_hand;
+  held_hand.hand_position_weight = 10.0;
+  EXPECT_EQ(ScapeDeformerOptions{}.hand_position_weight, 10.0) << "held by default";
+  MatrixX3dR a(lbs.rows(), 3), b(lbs.rows(), 3);
+  ScapeDeformer(body, nullptr, free_hand).deform(lbs, bones, a);
+  ScapeDeformer(body, nullptr, held_hand).deform(lbs, bones, b);
+  auto shift = [&](const MatrixX3dR& out, int part) {
+    double sum = 0.0;
+    int n = 0;
+    for (Eigen::Index v = 0; v < out.rows(); ++v) {
+      if (body.weight_bodies(v, 0) == part && body.weight_values(v, 0) == 1.0f) {
+        sum += (out.row(v) - lbs.row(v)).norm();
+        ++n;
+      }
+    }
+    return sum / n;
+  };
+  EXPECT_LT(shift(b, 4), 0.25 * shift(a, 4)) << "the hand";
+  EXPECT_LT(shift(b, 3), shift(a, 3)) << "the forearm";
+  EXPECT_LT(shift(b, 4), 0.002);
+}
+
 TEST(ScapeDeformer, FootWeightsKeepTheFootWhereSkinningPutIt) {
   // A leg: femur, tibia, foot, the knee bent 90 degrees. The solve moves the parts relative to
   // each other; the registration decides which part stays where skinning put it.
