@@ -19,6 +19,7 @@
 
 #include "../tests/test_data.hpp"
 
+#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
@@ -26,9 +27,9 @@
 #include "osimskin/deform/linear_blend_skinning.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
-#include "osimskin/core/self_intersection.hpp"
 #include "osimskin/deform/subdivide.hpp"
 #include "osimskin/deform/synthetic_body.hpp"
+#include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/io/mesh.hpp"
 
 namespace {
@@ -126,6 +127,27 @@ void BM_DualQuaternionSkinning(benchmark::State& state) {
   for (auto _ : state) {
     bone_dual_quaternions(s.bones[f], q);
     dual_quaternion_skinning(s.body, q, out);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+    f = (f + 1) % kFrames;
+  }
+  set_counters(state);
+}
+
+// DQS then the volume correction at the chain's 13 joints (volume_correction.hpp): two Newton
+// steps, each re-measuring the joints' cone volumes and the skin's normals.
+void BM_DualQuaternionSkinning_KeepVolume(benchmark::State& state) {
+  const Scene& s = scene();
+  std::vector<SkinJoint> joints;
+  for (int j = 1; j < s.spec.segments; ++j) joints.push_back({j, j + 1, Eigen::Vector3d(j * s.spec.segment_length, 0, 0)});
+  VolumeCorrection correction(s.body, joints);
+  MatrixX3dR out(s.body.rest_vertices.rows(), 3);
+  std::vector<DualQuaternion> q(s.body.bind.size());
+  std::size_t f = 0;
+  for (auto _ : state) {
+    bone_dual_quaternions(s.bones[f], q);
+    dual_quaternion_skinning(s.body, q, out);
+    correction.apply(s.bones[f], out);
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
     f = (f + 1) % kFrames;
@@ -368,6 +390,7 @@ BENCHMARK(BM_LinearBlendSkinning)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LinearBlendSkinning_WithNormals)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DualQuaternionSkinning)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DualQuaternionSkinning_WithNormals)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DualQuaternionSkinning_KeepVolume)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Scape_Blended_Cholmod)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Scape_Blended_Umfpack)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Scape_BlendedKabsch_Cholmod)->Unit(benchmark::kMillisecond);

@@ -99,6 +99,30 @@ TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
   EXPECT_TRUE(frame["region_volume_change_worst"]["body"].is_string());
 }
 
+// --volume (deform/volume_correction.hpp) on the Hamner run, DQS, every 60th frame: by default the
+// joints' volume is held and the whole body stays within the 2 % (0.44 % measured), free
+// it is DQS as Kavan et al. (2.65 % measured, over the aim); the deep bones stay inside either way.
+TEST(CliQuality, VolumeKeptAtTheJointsByDefault) {
+  const auto dir = test::scratch_dir("cli-quality-volume");
+  const auto fit = fit_into(dir, kHamner);
+  auto summary = [&](const std::string& volume) {
+    const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
+                           " --deform dqs --every 60" + volume);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out)["summary"]["dqs"];
+  };
+  const auto kept = summary(""), free = summary(" --volume free");
+  EXPECT_EQ(kept["deform"], "dqs, volume kept");
+  EXPECT_EQ(free["deform"], "dqs");
+  EXPECT_LT(kept["volume_change_max"].get<double>(), 0.02);
+  EXPECT_GT(free["volume_change_max"].get<double>(), 0.02);
+  EXPECT_GE(kept["bone_containment_min"].get<double>(), 0.99);
+  EXPECT_GE(free["bone_containment_min"].get<double>(), 0.99);
+  const auto bad = run_cli("quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) + " --volume some");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--volume"), std::string::npos) << bad.err;
+}
+
 TEST(CliQuality, LbsCollapsesMoreThanDqsOnTheHamnerRun) {
   const auto dir = test::scratch_dir("cli-quality-joints-hamner");
   const auto fit = fit_into(dir, kHamner);

@@ -16,10 +16,7 @@
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
-#include "osimskin/deform/bone_transforms.hpp"
-#include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/scape_deformer.hpp"
+#include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/export/gltf_export.hpp"
 #include "osimskin/export/web_page.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
@@ -62,7 +59,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
   const double* q = motion.frame(static_cast<std::size_t>(a.frame));
   fit::MatrixX3dR skin;
-  const std::string method = deform_frame(model, body, q, a.deform, skin);
+  const std::string method = deform_frame(model, body, q, a.deform, skin, a.volume);
   write_skin_obj(a.out, skin, body.triangles,
                  fmt::format("osimskin: {} at t = {:.4f} s (frame {}), {} skinning, metres, OpenSim axes", model.name,
                              motion.time[static_cast<std::size_t>(a.frame)], a.frame, method));
@@ -222,16 +219,15 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   scene.x_gb.resize(k_count * nb);
   for (const double t : times) scene.times.push_back(t - t0);
   Eigen::VectorXd q;
-  const auto inverse_bind = deform::inverse_bind(body.bind);
-  std::vector<RigidTransform> bones(nb);
-  std::vector<deform::DualQuaternion> dq(nb);
-  std::optional<deform::ScapeDeformer> scape;
-  fit::MatrixX3dR lbs(static_cast<Eigen::Index>(nv), 3), skin(static_cast<Eigen::Index>(nv), 3);
+  // A skinned file carries the bind pose and the bones (a viewer skins by LBS); a baked one the
+  // skin of every sample, deformed here.
+  std::optional<deform::SkinDeformer> deformer;
+  fit::MatrixX3dR skin(static_cast<Eigen::Index>(nv), 3);
   if (baked) {
     scene.baked.resize(k_count * nv * 3);
-    if (a.deform == "scape") scape.emplace(body, nullptr, deform::scape_options_for(model));
+    deformer.emplace(model, body, deform::parse_method(a.deform), deform::parse_volume_mode(a.volume));
   }
-  scene.deform = !baked ? std::string("lbs") : a.deform == "scape" ? std::string("scape (") + scape->source_name() + ")" : a.deform;
+  scene.deform = baked ? deformer->description() : std::string("lbs");
   {
     Progress progress(baked ? "deform " + a.deform : std::string("poses"), k_count, !g.quiet && !g.json);
     for (std::size_t k = 0; k < k_count; ++k) {
@@ -239,14 +235,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
       const std::span<RigidTransform> x(&scene.x_gb[k * nb], nb);
       osim::body_transforms(model, q.data(), x);
       if (baked) {
-        deform::bone_transforms(x, inverse_bind, bones);
-        if (a.deform == "dqs") {
-          deform::bone_dual_quaternions(bones, dq);
-          deform::dual_quaternion_skinning(body, dq, skin);
-        } else {
-          deform::linear_blend_skinning(body, bones, a.deform == "lbs" ? skin : lbs);
-          if (a.deform == "scape") scape->deform(lbs, bones, skin);
-        }
+        deformer->deform(q.data(), skin);
         for (std::size_t i = 0; i < nv * 3; ++i) scene.baked[k * nv * 3 + i] = static_cast<float>(skin.data()[i]);
       }
       progress.update(k + 1);
@@ -335,6 +324,7 @@ void add_export(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
   add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs (default) or scape (OBJ and baked glTF)")->check(CLI::IsMember({"lbs", "dqs", "scape"}));
+  add_volume_option(*cmd, a->volume);
   auto* bones = cmd->add_option("--bones", a->bones, "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
                     ->expected(0, 1);
   cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC states, Moco...)");

@@ -23,6 +23,7 @@
 #include "osimskin/deform/linear_blend_skinning.hpp"
 #include "osimskin/deform/quality.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
+#include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
 #include "osimskin/osim/kinematics.hpp"
@@ -34,6 +35,7 @@ namespace {
 struct QualityArgs {
   std::filesystem::path model, motion, scale_set, fit, out;
   std::string deform = "all";
+  std::string volume = "auto";
   std::string template_name = "makehuman";
   int every = 10;
   bool degrees = false, radians = false, subdivide = false;
@@ -232,7 +234,6 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   const BoneCloud bones = load_bones(model, a.model, g);
   const std::vector<std::string> methods =
       a.deform == "all" ? std::vector<std::string>{"lbs", "dqs", "scape"} : std::vector<std::string>{a.deform};
-  const auto inv = deform::inverse_bind(body.bind);
   const double rest_volume = deform::signed_volume(body.rest_vertices, body.triangles);
   const deform::SoleReference soles = deform::sole_reference(body);
   const std::vector<int> tri_body = deform::triangle_dominant_body(body);
@@ -295,10 +296,10 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
 
   const auto nv = body.rest_vertices.rows();
   fit::MatrixX3dR lbs(nv, 3), skin(nv, 3), bone_points(bones.local.rows(), 3);
-  std::vector<RigidTransform> m(model.bodies.size());
-  std::vector<deform::DualQuaternion> dq(model.bodies.size());
-  deform::ScapeDeformer scape(body, nullptr, deform::scape_options_for(model));
+  deform::SkinDeformer reference(model, body, deform::Method::lbs, deform::VolumeMode::free);
   deform::InsideMeshTester inside;
+  const deform::VolumeMode volume_mode = deform::parse_volume_mode(a.volume);
+  nlohmann::json described = nlohmann::json::object();
   std::vector<std::uint8_t> flags(static_cast<std::size_t>(bones.local.rows()));
   std::vector<std::pair<int, int>> pairs;
   // Stance: frames where LBS's lowest sole point is within 1 cm of its lowest over the motion.
@@ -314,19 +315,13 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     std::vector<double> region_max(regions.size(), 0.0), joint_min(sites.size(), std::numeric_limits<double>::infinity()),
         candy_min(forearms.size(), std::numeric_limits<double>::infinity());
     std::vector<std::size_t> joint_unmeasured(sites.size(), 0);
+    deform::SkinDeformer deformer(model, body, deform::parse_method(method), volume_mode);
+    described[method] = deformer.description();
     Progress progress("quality " + method, frames.size(), !g.quiet && !g.json);
     for (std::size_t k = 0; k < frames.size(); ++k) {
       const double* q = motion.frame(frames[k]);
-      deform::bone_transforms(model, q, inv, m);
-      deform::linear_blend_skinning(body, m, lbs);
-      if (method == "lbs") {
-        skin = lbs;
-      } else if (method == "dqs") {
-        deform::bone_dual_quaternions(m, dq);
-        deform::dual_quaternion_skinning(body, dq, skin);
-      } else {
-        scape.deform(lbs, m, skin);
-      }
+      reference.deform(q, lbs);
+      deformer.deform(q, skin);
       const double volume_change = std::abs(deform::signed_volume(skin, body.triangles) / rest_volume - 1.0);
       const auto x = osim::body_transforms(model, Eigen::Map<const Eigen::VectorXd>(q, static_cast<Eigen::Index>(model.dof())));
       const std::vector<double> vr = deform::region_volumes(skin, body.triangles, tri_body, nb);
@@ -429,7 +424,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     summary[method] = {{"volume_change_max", vol_max}, {"bone_containment_min", deep_min},
                        {"superficial_bone_containment_min", sup_min}, {"self_intersections_max", self_max},
                        {"foot_sole_error_max_m", sole_max}, {"stance_frames", stance}, {"frames", frames.size()}};
-    if (method == "scape") summary[method]["source"] = scape.source_name();
+    summary[method]["deform"] = described[method];
     summary[method]["self_intersections_max_by_regions"] = self_by_regions;
     nlohmann::json per_mesh = nlohmann::json::object();
     for (std::size_t i = 0; i < mesh_min.size(); ++i) per_mesh[bones.mesh_names[i]] = mesh_min[i];
@@ -521,6 +516,7 @@ void add_quality(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
   add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--deform", a->deform, "lbs, dqs, scape or all (default)")->check(CLI::IsMember({"lbs", "dqs", "scape", "all"}));
+  add_volume_option(*cmd, a->volume);
   cmd->add_option("--every", a->every, "Measure every N-th frame")->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Write the per-frame figures of every method (JSON)");
   add_model_reading_options(*cmd, *a);

@@ -113,6 +113,15 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
   return fine;
 }
 
+CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume) {
+  return cmd
+      .add_option("--volume", volume,
+                  "Hold the skin's volume at the joints (deform/volume_correction.hpp): keep, free, or auto (default: "
+                  "keep with dqs and scape, free with lbs, the paper's baseline)")
+      ->check(CLI::IsMember({"auto", "keep", "free"}))
+      ->capture_default_str();
+}
+
 CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
   return cmd.add_flag("--subdivide", subdivide,
                       "Smooth the fitted skin by one level of Loop subdivision (4x the triangles, weights carried along) "
@@ -122,10 +131,7 @@ CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
 }  // namespace osimskin::app
 
 #include "osimskin/core/atomic_file.hpp"
-#include "osimskin/deform/bone_transforms.hpp"
-#include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/scape_deformer.hpp"
+#include "osimskin/deform/skin_deformer.hpp"
 
 namespace osimskin::app {
 
@@ -139,25 +145,11 @@ void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v,
 }
 
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out) {
-  std::vector<RigidTransform> bones(model.bodies.size());
-  deform::bone_transforms(model, q, deform::inverse_bind(body.bind), bones);
+                         fit::MatrixX3dR& out, const std::string& volume) {
+  deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume));
   out.resize(body.rest_vertices.rows(), 3);
-  if (method == "lbs") {
-    deform::linear_blend_skinning(body, bones, out);
-    return method;
-  }
-  if (method == "dqs") {
-    std::vector<deform::DualQuaternion> dq(bones.size());
-    deform::bone_dual_quaternions(bones, dq);
-    deform::dual_quaternion_skinning(body, dq, out);
-    return method;
-  }
-  fit::MatrixX3dR lbs(body.rest_vertices.rows(), 3);
-  deform::linear_blend_skinning(body, bones, lbs);
-  deform::ScapeDeformer scape(body, nullptr, deform::scape_options_for(model));
-  scape.deform(lbs, bones, out);
-  return std::string("scape (") + scape.source_name() + ")";
+  deformer.deform(q, out);
+  return deformer.description();
 }
 
 }  // namespace osimskin::app

@@ -34,6 +34,9 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
 // The --subdivide flag, one wording for every command that deforms the fitted body.
 CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide);
 
+// The --volume option (deform/skin_deformer.hpp VolumeMode), for every command that deforms.
+CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume);
+
 // The options that say where the body and its activity come from (--activations, --fit,
 // --template, --subdivide), one wording for `render` and `view`. Args has members of those
 // names.
@@ -79,10 +82,10 @@ namespace osimskin::app {
 void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& vertices, const fit::MatrixX3iR& triangles,
                     const std::string& comment);
 
-// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape"; returns the method as
-// run (for scape, with the source of its deformation gradients).
+// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape" and the --volume mode
+// ("auto", "keep", "free"); returns the method as run (deform::SkinDeformer::description).
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out);
+                         fit::MatrixX3dR& out, const std::string& volume = "auto");
 
 }  // namespace osimskin::app
 

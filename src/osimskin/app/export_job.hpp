@@ -12,6 +12,7 @@ struct ExportArgs {
   std::filesystem::path model, motion, scale_set, fit, out, bones, activations, page_template;
   bool bones_given = false;
   std::string deform = "dqs";
+  std::string volume = "auto";
   std::string template_name = "makehuman";
   std::string form;  // skinned | baked; default by output type
   std::string compress;  // none | meshopt; default by form

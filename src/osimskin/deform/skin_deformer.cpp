@@ -7,6 +7,7 @@
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
+#include "osimskin/deform/skin_joints.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::deform {
@@ -27,6 +28,17 @@ const char* method_name(Method m) {
   return "?";
 }
 
+VolumeMode parse_volume_mode(std::string_view name) {
+  if (name == "auto") return VolumeMode::automatic;
+  if (name == "keep") return VolumeMode::keep;
+  if (name == "free") return VolumeMode::free;
+  throw InputError("", "--volume", fmt::format("'{}' is not a volume mode: expected auto, keep or free", name));
+}
+
+bool keeps_volume(Method method, VolumeMode mode) {
+  return mode == VolumeMode::keep || (mode == VolumeMode::automatic && method != Method::lbs);
+}
+
 struct SkinDeformer::Impl {
   const osim::Model& model;
   const fit::FittedBody& body;
@@ -35,10 +47,12 @@ struct SkinDeformer::Impl {
   std::vector<DualQuaternion> dq;
   MatrixX3dR lbs;
   std::optional<ScapeDeformer> scape;
+  std::optional<VolumeCorrection> volume;
+  VolumeCorrectionStats no_stats;
 };
 
-SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method)
-    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt}) {
+SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method, VolumeMode volume)
+    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt, std::nullopt, {}}) {
   if (body.bind.size() != model.bodies.size()) {
     throw std::invalid_argument("SkinDeformer: the fitted body has a bind transform per body of another model");
   }
@@ -48,6 +62,10 @@ SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body
   if (method == Method::scape) {
     impl_->lbs.resize(body.rest_vertices.rows(), 3);
     impl_->scape.emplace(body, nullptr, scape_options_for(model));
+  }
+  if (keeps_volume(method, volume)) {
+    const std::vector<SkinJoint> joints = skin_joints(model, body);
+    impl_->volume.emplace(body, joints);
   }
 }
 
@@ -70,13 +88,22 @@ void SkinDeformer::deform(const double* q, Eigen::Ref<MatrixX3dR> out) {
       s.scape->deform(s.lbs, s.bones, out);
       break;
   }
+  if (s.volume) s.volume->apply(s.bones, out);
 }
 
 std::span<const RigidTransform> SkinDeformer::x_gb() const { return impl_->x_gb; }
 
+std::span<const RigidTransform> SkinDeformer::bones() const { return impl_->bones; }
+
+const VolumeCorrectionStats& SkinDeformer::volume_stats() const {
+  return impl_->volume ? impl_->volume->last_stats() : impl_->no_stats;
+}
+
 std::string SkinDeformer::description() const {
-  if (impl_->method == Method::scape) return std::string("scape (") + impl_->scape->source_name() + ")";
-  return method_name(impl_->method);
+  std::string out = impl_->method == Method::scape ? std::string("scape (") + impl_->scape->source_name() + ")"
+                                                    : std::string(method_name(impl_->method));
+  if (impl_->volume) out += ", volume kept";
+  return out;
 }
 
 Method SkinDeformer::method() const { return impl_->method; }

@@ -4,6 +4,8 @@
 //   lbs    linear blend skinning (linear_blend_skinning.hpp)
 //   dqs    dual quaternion skinning (dual_quaternion_skinning.hpp)
 //   scape  SCAPE space from the linear-blend-skinned skin (scape_deformer.hpp)
+// then, by default for dqs and scape, the volume correction at the joints (volume_correction.hpp);
+// lbs is left as the paper ran it, the baseline.
 #pragma once
 
 #include <memory>
@@ -14,6 +16,7 @@
 
 #include "osimskin/core/rigid_transform.hpp"
 #include "osimskin/deform/types.hpp"
+#include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::deform {
@@ -24,9 +27,16 @@ enum class Method { lbs, dqs, scape };
 Method parse_method(std::string_view name);
 const char* method_name(Method m);
 
+// Whether the skin's volume is held at the joints: automatic = for dqs and scape, not for lbs.
+enum class VolumeMode { automatic, keep, free };
+// "auto", "keep", "free"; InputError (where "--volume") otherwise.
+VolumeMode parse_volume_mode(std::string_view name);
+bool keeps_volume(Method method, VolumeMode mode);
+
 class SkinDeformer {
  public:
-  SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method);
+  SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method,
+               VolumeMode volume = VolumeMode::automatic);
   ~SkinDeformer();
   SkinDeformer(SkinDeformer&&) noexcept;
   SkinDeformer& operator=(SkinDeformer&&) noexcept;
@@ -35,7 +45,11 @@ class SkinDeformer {
   // (V x 3, sized by the caller). The bodies' transforms in ground are left in x_gb().
   void deform(const double* q, Eigen::Ref<MatrixX3dR> out);
   std::span<const RigidTransform> x_gb() const;
-  // The method as run, e.g. "dqs" or "scape (blended)".
+  // The bone transforms M_B of the last frame (bone_transforms.hpp).
+  std::span<const RigidTransform> bones() const;
+  // The volume correction of the last frame (zeros when it does not run).
+  const VolumeCorrectionStats& volume_stats() const;
+  // The method as run, e.g. "dqs, volume kept" or "scape (blended rotations)".
   std::string description() const;
   Method method() const;
 

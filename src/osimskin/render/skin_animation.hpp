@@ -23,6 +23,7 @@ namespace osimskin::render {
 
 struct AnimationOptions {
   deform::Method method = deform::Method::dqs;
+  deform::VolumeMode volume = deform::VolumeMode::automatic;
   muscle::AreaOptions areas;
   muscle::IntensityOptions intensity;
   muscle::ColourOptions colours;
