@@ -27,10 +27,13 @@
 #include "osimskin/deform/linear_blend_skinning.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
+#include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/deform/subdivide.hpp"
 #include "osimskin/deform/synthetic_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
+#include "osimskin/fit/fit.hpp"
 #include "osimskin/io/mesh.hpp"
+#include "osimskin/osim/motion.hpp"
 
 namespace {
 
@@ -386,6 +389,45 @@ void BM_LoopSubdivide(benchmark::State& state) {
   set_counters(state);
 }
 
+// The whole per-frame deformation (forward kinematics, bone transforms, the method, the volume
+// correction when it runs) on the MakeHuman template fitted to the Hamner model, over the
+// Hamner run: what `render` and `view` pay a frame. Arg: 0 lbs, 1 dqs, 2 dqs + volume,
+// 3 scape + volume.
+struct Fitted {
+  osim::Model model;
+  fit::FittedBody body;
+  osim::Motion motion;
+};
+const Fitted& hamner() {
+  static const Fitted f = [] {
+    Fitted k;
+    k.model = osim::read_model(data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
+    fit::FitOptions o;
+    o.data_dir = osimskin::test::data_dir();
+    o.cache_dir = std::filesystem::temp_directory_path() / "osimskin-bench-cache";
+    k.body = fit::fit_body(k.model, o).body;
+    k.motion = osim::read_motion(k.model, data("opensim-models/Pipelines/Hamner/outputReference/ResultsIK/subject02_running_ik.mot"));
+    return k;
+  }();
+  return f;
+}
+void BM_SkinDeformer_Hamner(benchmark::State& state) {
+  const Fitted& f = hamner();
+  const Method methods[] = {Method::lbs, Method::dqs, Method::dqs, Method::scape};
+  const VolumeMode volumes[] = {VolumeMode::free, VolumeMode::free, VolumeMode::keep, VolumeMode::keep};
+  SkinDeformer deformer(f.model, f.body, methods[state.range(0)], volumes[state.range(0)]);
+  MatrixX3dR out(f.body.rest_vertices.rows(), 3);
+  std::size_t frame = 0;
+  for (auto _ : state) {
+    deformer.deform(f.motion.frame(frame), out);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+    frame = (frame + 7) % f.motion.frames();
+  }
+  state.SetLabel(deformer.description());
+  state.counters["vertices"] = static_cast<double>(f.body.rest_vertices.rows());
+}
+
 BENCHMARK(BM_LinearBlendSkinning)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LinearBlendSkinning_WithNormals)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DualQuaternionSkinning)->Unit(benchmark::kMicrosecond);
@@ -404,5 +446,6 @@ BENCHMARK(BM_InsideTest_50kPoints)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SelfIntersections)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RegionVolumes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoopSubdivide)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SkinDeformer_Hamner)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -111,26 +111,38 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
   rhs_.resize(m);
   lu_ = Eigen::PartialPivLU<Eigen::MatrixXd>(m);
   for (Eigen::Index j = 0; j < m; ++j) centres_[static_cast<std::size_t>(j)] = joints_[static_cast<std::size_t>(j)].rest_centre;
-  measure(rest);
+  std::vector<char> touches(static_cast<std::size_t>(triangles.rows()), 0);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const int v = triangles(f, c);
+      if (vertex_start_[static_cast<std::size_t>(v) + 1] > vertex_start_[static_cast<std::size_t>(v)]) touches[static_cast<std::size_t>(f)] = 1;
+    }
+    if (touches[static_cast<std::size_t>(f)]) normal_triangles_.push_back(static_cast<int>(f));
+  }
+  total_.resize(m);
+  held_.assign(static_cast<std::size_t>(m), 0);
+  measure(rest, false);
   rest_volume_ = volume_;
   rest_whole_volume_ = signed_volume(rest, triangles_);
 }
 
-// volume_ (the joints' cone volumes about centres_), normals_ (unit, area-weighted) and
-// jacobian_ (d volume_ / d a) at skin.
-void VolumeCorrection::measure(Eigen::Ref<const MatrixX3dR> skin) {
-  normals_.setZero();
-  for (Eigen::Index f = 0; f < triangles_.rows(); ++f) {
-    const int a = triangles_(f, 0), b = triangles_(f, 1), c = triangles_(f, 2);
-    const Eigen::Vector3d n = (row(skin, b) - row(skin, a)).cross(row(skin, c) - row(skin, a));
-    for (int v : {a, b, c}) normals_.row(v) += n.transpose();
-  }
-  for (int v : moving_vertices_) {
-    const double len = normals_.row(v).norm();
-    if (len > 0.0) normals_.row(v) /= len;
+// volume_: the joints' cone volumes about centres_ at skin; with the jacobian, also normals_
+// (unit, area-weighted, at the moving vertices) and jacobian_ (d volume_ / d a).
+void VolumeCorrection::measure(Eigen::Ref<const MatrixX3dR> skin, bool with_jacobian) {
+  if (with_jacobian) {
+    for (int v : moving_vertices_) normals_.row(v).setZero();
+    for (int f : normal_triangles_) {
+      const int a = triangles_(f, 0), b = triangles_(f, 1), c = triangles_(f, 2);
+      const Eigen::Vector3d n = (row(skin, b) - row(skin, a)).cross(row(skin, c) - row(skin, a));
+      for (int v : {a, b, c}) normals_.row(v) += n.transpose();
+    }
+    for (int v : moving_vertices_) {
+      const double len = normals_.row(v).norm();
+      if (len > 0.0) normals_.row(v) /= len;
+    }
+    jacobian_.setZero();
   }
   volume_.setZero();
-  jacobian_.setZero();
   const auto m = static_cast<Eigen::Index>(joints_.size());
   for (Eigen::Index j = 0; j < m; ++j) {
     const Eigen::Vector3d& centre = centres_[static_cast<std::size_t>(j)];
@@ -140,11 +152,14 @@ void VolumeCorrection::measure(Eigen::Ref<const MatrixX3dR> skin) {
       const Eigen::Vector3d p[3] = {row(skin, corner[0]) - centre, row(skin, corner[1]) - centre,
                                     row(skin, corner[2]) - centre};
       volume_(j) += wt.s * p[0].dot(p[1].cross(p[2])) / 6.0;
+      if (!with_jacobian) continue;
       for (int c = 0; c < 3; ++c) {
         const int v = corner[c];
+        const int first = vertex_start_[static_cast<std::size_t>(v)], last = vertex_start_[static_cast<std::size_t>(v) + 1];
+        if (first == last) continue;
         const Eigen::Vector3d gradient = p[(c + 1) % 3].cross(p[(c + 2) % 3]) / 6.0;
         const double along_normal = wt.s * normals_.row(v).dot(gradient.transpose());
-        for (int i = vertex_start_[static_cast<std::size_t>(v)]; i < vertex_start_[static_cast<std::size_t>(v) + 1]; ++i) {
+        for (int i = first; i < last; ++i) {
           const Influence& in = vertex_influence_[static_cast<std::size_t>(i)];
           jacobian_(j, in.joint) += in.s * along_normal;
         }
@@ -173,23 +188,31 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
   }
   for (int v : moving_vertices_) start_.row(v) = skin.row(v);
   const auto m = static_cast<Eigen::Index>(joints_.size());
-  for (int step = 0; step < options_.newton_steps; ++step) {
-    measure(skin);
-    step_ = rest_volume_ - volume_;
-    // A joint whose influence cannot change its volume (a degenerate zone) is held.
-    for (Eigen::Index j = 0; j < m; ++j) {
-      if (!(jacobian_(j, j) > 1e-12)) {
-        jacobian_.row(j).setZero();
-        jacobian_.col(j).setZero();
-        jacobian_(j, j) = 1.0;
-        step_(j) = 0.0;
-      }
+  // Newton's method with the Jacobian and the normals of the skin as the method left it (a
+  // chord method: the later steps only re-measure the volumes), each joint's total bounded.
+  measure(skin, true);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    held_[static_cast<std::size_t>(j)] = !(jacobian_(j, j) > 1e-12);
+    if (held_[static_cast<std::size_t>(j)]) {  // a zone whose displacement cannot change its volume
+      jacobian_.row(j).setZero();
+      jacobian_.col(j).setZero();
+      jacobian_(j, j) = 1.0;
     }
-    rhs_ = step_;
-    lu_.compute(jacobian_);
+  }
+  lu_.compute(jacobian_);
+  total_.setZero();
+  for (int step = 0; step < options_.newton_steps; ++step) {
+    if (step > 0) measure(skin, false);
+    rhs_ = rest_volume_ - volume_;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      if (held_[static_cast<std::size_t>(j)]) rhs_(j) = 0.0;
+    }
     step_.noalias() = lu_.solve(rhs_);
     for (Eigen::Index j = 0; j < m; ++j) {
-      step_(j) = std::isfinite(step_(j)) ? std::clamp(step_(j), -options_.max_displacement, options_.max_displacement) : 0.0;
+      const double want = std::isfinite(step_(j)) ? total_(j) + step_(j) : total_(j);
+      const double bounded = std::clamp(want, -options_.max_displacement, options_.max_displacement);
+      step_(j) = bounded - total_(j);
+      total_(j) = bounded;
     }
     for (int v : moving_vertices_) {
       double d = 0.0;

@@ -17,7 +17,9 @@
 // triangles only turn about c_j), so V_j(t) - V_j(rest) is the volume the blending made or lost.
 // The correction moves vertex i by sum_j a_j s_ij n_i (n_i its unit area-weighted normal) and
 // solves for the joints' a by Newton's method on the m x m system J a = V(rest) - V(t),
-// J_jk = sum_i s_ik n_i . dV_j/dv_i (joints overlap where three bodies blend). Rohmer et al.
+// J_jk = sum_i s_ik n_i . dV_j/dv_i (joints overlap where three bodies blend), J and the normals
+// taken once at the skin as the method left it (the chord method; the later steps re-measure
+// only the volumes). Rohmer et al.
 // shape the displacement by a user-drawn profile; here the profile is the influence itself, so
 // the skin stays where one body alone carries it. A last scalar step, with the displacement
 // field max_j s_ij, gives the whole skin its rest volume exactly (what the cone volumes of
@@ -48,13 +50,15 @@ struct SkinJoint {
 };
 
 struct VolumeCorrectionOptions {
-  int newton_steps = 2;              // joint solves per frame (each re-measures the volumes)
+  int newton_steps = 3;              // joint solves per frame (each re-measures the volumes)
   bool whole_skin = false;           // the last scalar step on the whole skin's volume
-  // m, a bound on each joint's a. At a joint flexed past 90 degrees (elbow, knee) the crease's
-  // skin folds into itself, the cone volume counts a loss there, and the full correction swelled
-  // the joint (Hamner run, elbow at 100 degrees: a = 9 mm, the forearm's region 15 % over its
-  // rest volume); 4 mm still meets the whole-body aim (run: DQS 2.7 % -> 0.4 %).
-  double max_displacement = 0.004;
+  // m, a bound on each joint's a (over all the steps). At a joint flexed past 90 degrees
+  // (elbow, knee) the crease's skin folds into itself, the cone volume counts a loss there, and
+  // the full correction swelled the joint (Hamner run, elbow at 100 degrees: a = 12 mm, the
+  // forearm's region 15 % over its rest volume, a swollen elbow to look at); 8 mm leaves it
+  // looking fuller, not swollen, and meets the whole-body aim (run: SCAPE 4.6 % -> 1.6 %; 4 mm:
+  // 2.6 %).
+  double max_displacement = 0.008;
   double min_influence = 1e-3;       // s_ij below this is left out
 };
 
@@ -90,7 +94,7 @@ class VolumeCorrection {
     int triangle;
     double s;
   };
-  void measure(Eigen::Ref<const MatrixX3dR> skin);
+  void measure(Eigen::Ref<const MatrixX3dR> skin, bool with_jacobian);
 
   MatrixX3iR triangles_;
   std::vector<SkinJoint> joints_;
@@ -100,13 +104,15 @@ class VolumeCorrection {
   std::vector<int> joint_start_;              // m + 1, CSR into joint_triangles_
   std::vector<WeightedTriangle> joint_triangles_;
   std::vector<int> moving_vertices_;          // vertices with some influence
+  std::vector<int> normal_triangles_;         // the triangles around them
   std::vector<double> whole_field_;           // V, max_j s_ij
   Eigen::VectorXd rest_volume_;               // m
   double rest_whole_volume_ = 0.0;
   // Per-frame buffers.
   MatrixX3dR normals_, gradient_;
   std::vector<Eigen::Vector3d> centres_;
-  Eigen::VectorXd volume_, step_, rhs_;
+  Eigen::VectorXd volume_, step_, rhs_, total_;
+  std::vector<char> held_;
   Eigen::MatrixXd jacobian_;
   Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
   MatrixX3dR start_;

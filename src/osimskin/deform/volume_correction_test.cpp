@@ -71,7 +71,7 @@ TEST(VolumeCorrection, LeavesTheRestPoseAndRigidMotionsAlone) {
 TEST(VolumeCorrection, RestoresWhatLinearBlendSkinningLosesAtABentJoint) {
   const Chain c = chain(2);
   VolumeCorrectionOptions unbounded;
-  unbounded.max_displacement = 0.03;  // the 4 mm default binds on this 5 cm tube past 90 degrees
+  unbounded.max_displacement = 0.03;  // the 8 mm default binds on this 5 cm tube past 90 degrees
   VolumeCorrection correction(c.body, c.joints, unbounded);
   VolumeCorrection bounded(c.body, c.joints);
   const double rest = volume(c.body.rest_vertices, c.body.triangles);
@@ -96,11 +96,11 @@ TEST(VolumeCorrection, RestoresWhatLinearBlendSkinningLosesAtABentJoint) {
     }
     EXPECT_GT(correction.last_stats().largest_displacement, 0.0);
     EXPECT_LT(correction.last_stats().largest_displacement, 0.5 * c.spec.radius);
-    // The default bound: no vertex moves more than 4 mm a Newton step (influence <= 1), and
-    // the loss still shrinks.
+    // The default bound: no vertex moves more than 8 mm (one joint, influence <= 1), and the
+    // loss still shrinks.
     MatrixX3dR b = lbs;
     bounded.apply(bones, b);
-    EXPECT_LE(bounded.last_stats().largest_displacement, 2 * 0.004 + 1e-12);
+    EXPECT_LE(bounded.last_stats().largest_displacement, 0.008 + 1e-12);
     EXPECT_LT(std::abs(volume(b, c.body.triangles) / rest - 1.0), lost);
   }
 }
