@@ -54,7 +54,7 @@ struct VolumeCorrectionOptions {
   bool whole_skin = false;           // the last scalar step on the whole skin's volume
   // m, a bound on each joint's a (over all the steps). At a joint flexed past 90 degrees
   // (elbow, knee) the crease's skin folds into itself, the cone volume counts a loss there, and
-  // the full correction swelled the joint (Hamner run, elbow at 100 degrees: a = 12 mm, the
+  // the full correction swelled the joint (Hamner run, elbow at 100 degrees: a = 11 mm, the
   // forearm's region 15 % over its rest volume, a swollen elbow to look at); 8 mm leaves it
   // looking fuller, not swollen, and meets the whole-body aim (run: SCAPE 4.6 % -> 1.6 %; 4 mm:
   // 2.6 %).
