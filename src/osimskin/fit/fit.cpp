@@ -728,8 +728,12 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
       const SkinProximity near(tmpl.vertices, tmpl.triangles);
       BoneCloud kept;
       for (std::size_t i = 0; i < all.body.size(); ++i) {
-        const int v = near.nearest_vertex(x[static_cast<std::size_t>(all.body[i])].apply(all.local[i]));
-        if (v >= 0 && head_weight[static_cast<std::size_t>(v)] > 0.5) continue;
+        // Only the trunk's and the head's bones lie under the head's skin (the neck).
+        const Role role = result.map.roles[static_cast<std::size_t>(all.body[i])].role;
+        if (role == Role::trunk || role == Role::head || role == Role::none) {
+          const int v = near.nearest_vertex(x[static_cast<std::size_t>(all.body[i])].apply(all.local[i]));
+          if (v >= 0 && head_weight[static_cast<std::size_t>(v)] > 0.5) continue;
+        }
         kept.body.push_back(all.body[i]);
         kept.local.push_back(all.local[i]);
         kept.margin.push_back(all.margin[i]);
