@@ -1,6 +1,5 @@
 #include "osimskin/fit/skin_refinement.hpp"
 
-#include <set>
 
 #include "osimskin/core/self_intersection.hpp"
 
@@ -92,9 +91,14 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
     return a >= 0 && a == b;
   };
   constexpr int kRings = 2, kMaxPasses = 12;
-  std::vector<std::pair<int, int>> rest_pairs, pairs;
-  count_self_intersections(rest, triangles, &rest_pairs);
-  std::set<std::pair<int, int>> old(rest_pairs.begin(), rest_pairs.end());
+  std::vector<std::pair<int, int>> pairs;
+  // A pair is new when its two triangles do not intersect on the rest skin (tested pair by pair:
+  // cheaper than all of the rest skin's pairs).
+  const auto at_rest = [&](const std::pair<int, int>& pr) {
+    auto corner = [&](int f, int k) { return Eigen::Vector3d(rest.row(triangles(f, k)).transpose()); };
+    return triangles_intersect(corner(pr.first, 0), corner(pr.first, 1), corner(pr.first, 2), corner(pr.second, 0),
+                               corner(pr.second, 1), corner(pr.second, 2));
+  };
   // Vertex neighbours, for the rings.
   const auto nv = static_cast<std::size_t>(rest.rows());
   std::vector<std::vector<int>> next(nv);
@@ -110,7 +114,7 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
     std::vector<int> seeds;
     std::size_t fresh = 0;
     for (const auto& pr : pairs) {
-      if (old.count(pr) || within_digits(pr)) continue;
+      if (within_digits(pr) || at_rest(pr)) continue;
       ++fresh;
       for (int f : {pr.first, pr.second}) {
         for (int k = 0; k < 3; ++k) seeds.push_back(triangles(f, k));
