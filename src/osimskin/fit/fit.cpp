@@ -799,6 +799,7 @@ void pose_fit(const osim::Model& model, const FitOptions& options, body::BodyTem
                                  {"bones_inside_before", r.bones_inside_before}, {"bones_inside_after", r.bones_inside_after},
                                  {"intersecting_pairs_made", r.intersecting_pairs_made}, {"intersecting_pairs_left", r.intersecting_pairs_left},
                                  {"untangle_passes", r.untangle_passes},
+                                 {"crossing_pairs_drawn_apart", r.crossing_pairs_before}, {"crossing_pairs_left", r.crossing_pairs_after},
                                  {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count()}};
     if (!holdout.is_null()) report["skin_refinement"]["holdout"] = holdout;
   }

@@ -412,9 +412,9 @@ TEST(FitHips, ThighsStayApartAtTheBindPose) {
 }
 
 // The refinement's displacement may make the skin pass through itself where two of its sheets lie
-// close (the buttocks' cleft over the sacrum, the front of the neck under the chin): measured
-// 8-15 pairs on these models, every one faded out again, while at least 99 % of the bone samples
-// stay inside (99.2-99.9 % measured).
+// close (the buttocks' cleft over the sacrum): measured 8-15 pairs on these models, every one
+// faded out again, while at least 99 % of the bone samples stay inside (99.2-99.9 % measured);
+// the template itself, posed, brings the chin into the front of the neck (6-10 pairs), drawn apart.
 TEST(FitRefinement, MakesNoSelfIntersections) {
   std::size_t made = 0;
   for (const char* file : {"opensim-models/Models/Gait2392_Simbody/subject01.osim", "opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim",
@@ -425,8 +425,24 @@ TEST(FitRefinement, MakesNoSelfIntersections) {
     std::cout << file << ": pairs made " << s["intersecting_pairs_made"] << ", left " << s["intersecting_pairs_left"]
               << ", bone samples inside " << s["bones_inside_after"] << "\n";
     EXPECT_EQ(s["intersecting_pairs_left"].get<std::size_t>(), 0u) << file;
+    EXPECT_EQ(s["crossing_pairs_left"].get<std::size_t>(), 0u) << file;
     EXPECT_GE(s["bones_inside_after"].get<double>(), 0.99) << file;
-    made += s["intersecting_pairs_made"].get<std::size_t>();
+    made += s["intersecting_pairs_made"].get<std::size_t>() + s["crossing_pairs_drawn_apart"].get<std::size_t>();
+    // The whole bind-pose skin: no crossing pair but between the digits of one hand or foot.
+    std::vector<std::pair<int, int>> pairs;
+    count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
+    const std::vector<int> region = dominant_body(r.body);
+    auto group = [&](int f) {
+      const std::string& n = model.bodies[static_cast<std::size_t>(region[static_cast<std::size_t>(r.body.triangles(f, 0))])].name;
+      if (n.find("hand") != std::string::npos) return std::string("hands");
+      for (const char* foot : {"calcn", "toes", "talus"}) {
+        if (n.find(foot) != std::string::npos) return std::string("foot") + n.back();
+      }
+      return std::string();
+    };
+    std::size_t crossing = 0;
+    for (const auto& [f, g] : pairs) crossing += group(f).empty() || group(f) != group(g);
+    EXPECT_EQ(crossing, 0u) << file;
   }
   EXPECT_GT(made, 0u) << "the case the untangling is for";
 }

@@ -153,6 +153,61 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
   }
 }
 
+// Sheets of the skin that already crossed before the refinement (the chin into the front of the
+// neck, as the template is posed) are drawn apart: the corners of the crossing triangles move
+// inward along their normals by half a millimetre a pass (their first ring by half that), which
+// separates two sheets facing each other, until none crosses (at most 20 passes, 1 cm).
+void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<int>& digits, MatrixX3dR& vertices,
+                              SkinRefinementResult& out) {
+  constexpr int kMaxPasses = 20;
+  constexpr double kStep = 0.0005;
+  const auto nv = static_cast<std::size_t>(vertices.rows());
+  std::vector<std::vector<int>> next(nv);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      next[static_cast<std::size_t>(triangles(f, k))].push_back(triangles(f, (k + 1) % 3));
+      next[static_cast<std::size_t>(triangles(f, (k + 1) % 3))].push_back(triangles(f, k));
+    }
+  }
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<double> amount(nv);
+  MatrixX3dR normals(vertices.rows(), 3);
+  for (int pass = 0; pass <= kMaxPasses; ++pass) {
+    count_self_intersections(vertices, triangles, &pairs);
+    std::size_t crossing = 0;
+    std::fill(amount.begin(), amount.end(), 0.0);
+    for (const auto& pr : pairs) {
+      if (digits.size() == static_cast<std::size_t>(triangles.rows()) && digits[static_cast<std::size_t>(pr.first)] >= 0 &&
+          digits[static_cast<std::size_t>(pr.first)] == digits[static_cast<std::size_t>(pr.second)]) {
+        continue;
+      }
+      ++crossing;
+      for (int f : {pr.first, pr.second}) {
+        for (int k = 0; k < 3; ++k) {
+          const int v = triangles(f, k);
+          amount[static_cast<std::size_t>(v)] = 1.0;
+          for (int u : next[static_cast<std::size_t>(v)]) amount[static_cast<std::size_t>(u)] = std::max(amount[static_cast<std::size_t>(u)], 0.5);
+        }
+      }
+    }
+    if (pass == 0) out.crossing_pairs_before = crossing;
+    out.crossing_pairs_after = crossing;
+    if (crossing == 0 || pass == kMaxPasses) break;
+    normals.setZero();
+    for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+      const Eigen::RowVector3d n = (vertices.row(triangles(f, 1)) - vertices.row(triangles(f, 0)))
+                                       .cross(vertices.row(triangles(f, 2)) - vertices.row(triangles(f, 0)));
+      for (int k = 0; k < 3; ++k) normals.row(triangles(f, k)) += n;
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      const double len = normals.row(static_cast<Eigen::Index>(v)).norm();
+      if (amount[v] > 0.0 && len > 0.0) {
+        vertices.row(static_cast<Eigen::Index>(v)) -= (kStep * amount[v] / len) * normals.row(static_cast<Eigen::Index>(v));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<Eigen::Vector3d>& markers,
@@ -209,7 +264,11 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
     out.marker_constraints = static_cast<std::size_t>(std::count(marker_active.begin(), marker_active.end(), true));
     out.bone_constraints = static_cast<std::size_t>(std::count(bone_active.begin(), bone_active.end(), true));
   }
-  if (options.untangle) untangle_displacement(rest, triangles, options.triangle_digits, d, vertices, out);
+  if (options.untangle) {
+    untangle_displacement(rest, triangles, options.triangle_digits, d, vertices, out);
+    separate_crossing_sheets(triangles, options.triangle_digits, vertices, out);
+    d = vertices - rest;
+  }
   const Eigen::VectorXd len = d.rowwise().norm();
   out.max_displacement = len.size() ? len.maxCoeff() : 0.0;
   out.rms_displacement = len.size() ? std::sqrt(len.squaredNorm() / static_cast<double>(len.size())) : 0.0;

@@ -31,7 +31,9 @@
 // itself. Such new pairs of intersecting triangles (core/self_intersection.hpp; pairs within
 // one group of triangle_digits left, as digits touch anyway) are found after the solve, and the
 // displacement is faded around them: halved on their corners, by less over the next two rings,
-// again until no new pair is left (the rest skin had none there, so this ends).
+// again until no new pair is left (the rest skin had none there, so this ends). Pairs the
+// template itself brought (the chin into the front of the neck, as it is posed) are then drawn
+// apart: their corners move inward along their normals, half a millimetre a pass.
 
 #pragma once
 
@@ -95,6 +97,8 @@ struct SkinRefinementResult {
   std::size_t intersecting_pairs_made = 0;  // self-intersecting triangle pairs the refinement made
   std::size_t intersecting_pairs_left = 0;   // left after untangling
   int untangle_passes = 0;
+  std::size_t crossing_pairs_before = 0;  // crossing pairs after the untangling, the template's own
+  std::size_t crossing_pairs_after = 0;   // left once the sheets are drawn apart
 };
 
 // Refines `vertices` in place. markers: skin markers in ground (the same frame as the skin);
