@@ -80,16 +80,31 @@ MatrixX3dR SkinRefiner::solve(const std::vector<SkinConstraint>& constraints) {
 
 namespace {
 
+// Each vertex's neighbours along the triangles' edges (repeats kept; they do no harm to a ring).
+std::vector<std::vector<int>> vertex_neighbours(const MatrixX3iR& triangles, std::size_t vertex_count) {
+  std::vector<std::vector<int>> next(vertex_count);
+  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      next[static_cast<std::size_t>(triangles(f, k))].push_back(triangles(f, (k + 1) % 3));
+      next[static_cast<std::size_t>(triangles(f, (k + 1) % 3))].push_back(triangles(f, k));
+    }
+  }
+  return next;
+}
+
+// Whether both triangles of a pair lie in one group of digits (SkinRefinementOptions).
+bool within_one_group(const std::vector<int>& digits, const std::pair<int, int>& pair) {
+  if (static_cast<std::size_t>(std::max(pair.first, pair.second)) >= digits.size()) return false;
+  const int a = digits[static_cast<std::size_t>(pair.first)], b = digits[static_cast<std::size_t>(pair.second)];
+  return a >= 0 && a == b;
+}
+
 // Where the displaced skin passes through itself and the rest skin did not, the displacement is
 // faded out around the pairs (halved on their triangles, less over the next rings) until no new
 // pair is left: the rest skin there is free of them, so this ends, at worst on the rest skin.
 void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, const std::vector<int>& digits, MatrixX3dR& d,
                            MatrixX3dR& vertices, SkinRefinementResult& out) {
-  const auto within_digits = [&](const std::pair<int, int>& pr) {
-    if (digits.size() != static_cast<std::size_t>(triangles.rows())) return false;
-    const int a = digits[static_cast<std::size_t>(pr.first)], b = digits[static_cast<std::size_t>(pr.second)];
-    return a >= 0 && a == b;
-  };
+  const auto within_digits = [&](const std::pair<int, int>& pr) { return within_one_group(digits, pr); };
   constexpr int kRings = 2, kMaxPasses = 12;
   std::vector<std::pair<int, int>> pairs;
   // A pair is new when its two triangles do not intersect on the rest skin (tested pair by pair:
@@ -99,15 +114,8 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
     return triangles_intersect(corner(pr.first, 0), corner(pr.first, 1), corner(pr.first, 2), corner(pr.second, 0),
                                corner(pr.second, 1), corner(pr.second, 2));
   };
-  // Vertex neighbours, for the rings.
   const auto nv = static_cast<std::size_t>(rest.rows());
-  std::vector<std::vector<int>> next(nv);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      next[static_cast<std::size_t>(triangles(f, k))].push_back(triangles(f, (k + 1) % 3));
-      next[static_cast<std::size_t>(triangles(f, (k + 1) % 3))].push_back(triangles(f, k));
-    }
-  }
+  const std::vector<std::vector<int>> next = vertex_neighbours(triangles, nv);
   std::vector<int> ring(nv);
   for (int pass = 0; pass <= kMaxPasses; ++pass) {
     count_self_intersections(vertices, triangles, &pairs);
@@ -162,13 +170,7 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<int
   constexpr int kMaxPasses = 20;
   constexpr double kStep = 0.0005;
   const auto nv = static_cast<std::size_t>(vertices.rows());
-  std::vector<std::vector<int>> next(nv);
-  for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      next[static_cast<std::size_t>(triangles(f, k))].push_back(triangles(f, (k + 1) % 3));
-      next[static_cast<std::size_t>(triangles(f, (k + 1) % 3))].push_back(triangles(f, k));
-    }
-  }
+  const std::vector<std::vector<int>> next = vertex_neighbours(triangles, nv);
   std::vector<std::pair<int, int>> pairs;
   std::vector<double> amount(nv);
   MatrixX3dR normals(vertices.rows(), 3);
@@ -177,10 +179,7 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<int
     std::size_t crossing = 0;
     std::fill(amount.begin(), amount.end(), 0.0);
     for (const auto& pr : pairs) {
-      if (digits.size() == static_cast<std::size_t>(triangles.rows()) && digits[static_cast<std::size_t>(pr.first)] >= 0 &&
-          digits[static_cast<std::size_t>(pr.first)] == digits[static_cast<std::size_t>(pr.second)]) {
-        continue;
-      }
+      if (within_one_group(digits, pr)) continue;
       ++crossing;
       for (int f : {pr.first, pr.second}) {
         for (int k = 0; k < 3; ++k) {
