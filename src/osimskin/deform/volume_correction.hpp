@@ -19,11 +19,10 @@
 // solves for the joints' a by Newton's method on the m x m system J a = V(rest) - V(t),
 // J_jk = sum_i s_ik n_i . dV_j/dv_i (joints overlap where three bodies blend), J and the normals
 // taken once at the skin as the method left it (the chord method; the later steps re-measure
-// only the volumes). Rohmer et al.
-// shape the displacement by a user-drawn profile; here the profile is the influence itself, so
-// the skin stays where one body alone carries it. A last scalar step, with the displacement
-// field max_j s_ij, gives the whole skin its rest volume exactly (what the cone volumes of
-// overlapping joints leave over).
+// only the volumes). Rohmer et al. shape the displacement by a user-drawn profile; here the
+// profile is the influence itself, so the skin stays where one body alone carries it. An
+// optional last scalar step (whole_skin), with the displacement field max_j s_ij, gives the whole
+// skin its rest volume exactly (what the cone volumes of overlapping joints leave over).
 //
 // Shapes: rest skin V x 3, triangles F x 3 (outward winding, closed for the whole-skin step),
 // bodies / weights V x 4 (fit::FittedBody); bones one rigid transform per body (M_B(t) of
