@@ -216,12 +216,6 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
   const MatrixX3dR rest = vertices;
   std::vector<Eigen::Vector3d> bone_points(bones.body.size());
   for (std::size_t i = 0; i < bones.body.size(); ++i) bone_points[i] = x[static_cast<std::size_t>(bones.body[i])].apply(bones.local[i]);
-  {
-    const SkinProximity skin(vertices, triangles);
-    std::size_t in = 0;
-    for (const auto& p : bone_points) in += skin.inside(p);
-    out.bones_inside_before = bone_points.empty() ? 1.0 : static_cast<double>(in) / static_cast<double>(bone_points.size());
-  }
   SkinRefiner refiner(rest, triangles, options.reach, options.stiffness);
   std::vector<bool> marker_active(markers.size(), false), bone_active(bone_points.size(), false);
   MatrixX3dR d = MatrixX3dR::Zero(rest.rows(), 3);
@@ -244,9 +238,11 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
       marker_active[i] = true;
       cs.push_back({sp.triangle, sp.barycentric, sp.point + (s - band) * face_normal(sp.triangle), options.marker_weight});
     }
+    std::size_t inside = 0;  // round 0 measures every sample on the unrefined skin
     for (std::size_t i = 0; i < bone_points.size(); ++i) {
       Eigen::Vector3d n;
       const double s = skin.signed_distance(bone_points[i], &n);
+      inside += std::signbit(s);  // negative, -0 included, exactly when inside
       const double need = -bones.margin[i];
       if (s <= need && !bone_active[i]) continue;
       const SurfacePoint sp = skin.closest_point(bone_points[i]);
@@ -255,6 +251,7 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
       bone_active[i] = true;
       cs.push_back({sp.triangle, sp.barycentric, sp.point + std::max(0.0, s - need) * n, options.bone_weight});
     }
+    if (round == 0 && !bone_points.empty()) out.bones_inside_before = static_cast<double>(inside) / static_cast<double>(bone_points.size());
     out.rounds = round + 1;
     if (!violated && round > 0) break;
     // The targets are on the displaced skin; the solve is for the whole displacement from rest.
