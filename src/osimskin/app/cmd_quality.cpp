@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <span>
 
 #include <fmt/format.h>
 
@@ -18,11 +19,7 @@
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
-#include "osimskin/deform/bone_transforms.hpp"
-#include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/deform/linear_blend_skinning.hpp"
 #include "osimskin/deform/quality.hpp"
-#include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
@@ -323,7 +320,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       reference.deform(q, lbs);
       deformer.deform(q, skin);
       const double volume_change = std::abs(deform::signed_volume(skin, body.triangles) / rest_volume - 1.0);
-      const auto x = osim::body_transforms(model, Eigen::Map<const Eigen::VectorXd>(q, static_cast<Eigen::Index>(model.dof())));
+      const std::span<const RigidTransform> x = deformer.x_gb();  // the frame's bodies in ground, as deformed
       const std::vector<double> vr = deform::region_volumes(skin, body.triangles, tri_body, nb);
       nlohmann::json region_change = nlohmann::json::object();
       std::size_t worst_region = 0;
