@@ -233,10 +233,12 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
     for (std::size_t k = 0; k < k_count; ++k) {
       coordinates_at(model, motion, times[k], q);
       const std::span<RigidTransform> x(&scene.x_gb[k * nb], nb);
-      osim::body_transforms(model, q.data(), x);
       if (baked) {
-        deformer->deform(q.data(), skin);
+        deformer->deform(q.data(), skin);  // the kinematics too
+        std::copy(deformer->x_gb().begin(), deformer->x_gb().end(), x.begin());
         for (std::size_t i = 0; i < nv * 3; ++i) scene.baked[k * nv * 3 + i] = static_cast<float>(skin.data()[i]);
+      } else {
+        osim::body_transforms(model, q.data(), x);
       }
       progress.update(k + 1);
     }

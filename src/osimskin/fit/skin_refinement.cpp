@@ -102,8 +102,8 @@ bool within_one_group(const std::vector<int>& digits, const std::pair<int, int>&
 // Where the displaced skin passes through itself and the rest skin did not, the displacement is
 // faded out around the pairs (halved on their triangles, less over the next rings) until no new
 // pair is left: the rest skin there is free of them, so this ends, at worst on the rest skin.
-void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, const std::vector<int>& digits, MatrixX3dR& d,
-                           MatrixX3dR& vertices, SkinRefinementResult& out) {
+void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, const std::vector<std::vector<int>>& next,
+                           const std::vector<int>& digits, MatrixX3dR& d, MatrixX3dR& vertices, SkinRefinementResult& out) {
   const auto within_digits = [&](const std::pair<int, int>& pr) { return within_one_group(digits, pr); };
   constexpr int kRings = 2, kMaxPasses = 12;
   std::vector<std::pair<int, int>> pairs;
@@ -115,7 +115,6 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
                                corner(pr.second, 1), corner(pr.second, 2));
   };
   const auto nv = static_cast<std::size_t>(rest.rows());
-  const std::vector<std::vector<int>> next = vertex_neighbours(triangles, nv);
   std::vector<int> ring(nv);
   for (int pass = 0; pass <= kMaxPasses; ++pass) {
     count_self_intersections(vertices, triangles, &pairs);
@@ -165,12 +164,11 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
 // neck, as the template is posed) are drawn apart: the corners of the crossing triangles move
 // inward along their normals by half a millimetre a pass (their first ring by half that), which
 // separates two sheets facing each other, until none crosses (at most 20 passes, 1 cm).
-void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<int>& digits, MatrixX3dR& vertices,
-                              SkinRefinementResult& out) {
+void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std::vector<int>>& next,
+                              const std::vector<int>& digits, MatrixX3dR& vertices, SkinRefinementResult& out) {
   constexpr int kMaxPasses = 20;
   constexpr double kStep = 0.0005;
   const auto nv = static_cast<std::size_t>(vertices.rows());
-  const std::vector<std::vector<int>> next = vertex_neighbours(triangles, nv);
   std::vector<std::pair<int, int>> pairs;
   std::vector<double> amount(nv);
   MatrixX3dR normals(vertices.rows(), 3);
@@ -261,8 +259,9 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
     out.bone_constraints = static_cast<std::size_t>(std::count(bone_active.begin(), bone_active.end(), true));
   }
   if (options.untangle) {
-    untangle_displacement(rest, triangles, options.triangle_digits, d, vertices, out);
-    separate_crossing_sheets(triangles, options.triangle_digits, vertices, out);
+    const std::vector<std::vector<int>> next = vertex_neighbours(triangles, static_cast<std::size_t>(rest.rows()));
+    untangle_displacement(rest, triangles, next, options.triangle_digits, d, vertices, out);
+    separate_crossing_sheets(triangles, next, options.triangle_digits, vertices, out);
     d = vertices - rest;
   }
   const Eigen::VectorXd len = d.rowwise().norm();
