@@ -104,99 +104,195 @@ bool triangles_intersect(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, c
   return !(a1 < b0 || b1 < a0);
 }
 
-std::size_t count_self_intersections(Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> vertices,
-                                     Eigen::Ref<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>> triangles,
-                                     std::vector<std::pair<int, int>>* pairs) {
+void SelfIntersectionTree::build(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Ref<const MatrixX3iRowMajor> triangles) {
   const Eigen::Index nv = vertices.rows(), nf = triangles.rows();
   for (Eigen::Index f = 0; f < nf; ++f)
     for (int c = 0; c < 3; ++c)
       if (triangles(f, c) < 0 || triangles(f, c) >= nv)
         throw std::invalid_argument(fmt::format("count_self_intersections: triangle {} names vertex {}, but there are "
                                                 "{} vertices", f, triangles(f, c), nv));
-  if (pairs) pairs->clear();
-  if (nf < 2) return 0;
-
-  auto corner = [&](Eigen::Index f, int c) -> Eigen::Vector3d { return vertices.row(triangles(f, c)).transpose(); };
-  std::vector<Eigen::AlignedBox3d> boxes(static_cast<std::size_t>(nf));
+  triangles_ = triangles;
+  vertex_count_ = nv;
+  boxes_.resize(static_cast<std::size_t>(nf));
   std::vector<Eigen::Vector3d> centres(static_cast<std::size_t>(nf));
   for (Eigen::Index f = 0; f < nf; ++f) {
-    Eigen::AlignedBox3d b(corner(f, 0));
-    b.extend(corner(f, 1));
-    b.extend(corner(f, 2));
-    boxes[static_cast<std::size_t>(f)] = b;
-    centres[static_cast<std::size_t>(f)] = b.center();
+    boxes_[static_cast<std::size_t>(f)] = triangle_box(vertices, f);
+    centres[static_cast<std::size_t>(f)] = boxes_[static_cast<std::size_t>(f)].center();
   }
-
-  // Median-split BVH over triangle indices; leaves hold up to 4 triangles.
-  struct Node {
-    Eigen::AlignedBox3d box;
-    int left = -1, right = -1;  // children, -1 for a leaf
-    int begin = 0, end = 0;     // leaf range in `order`
-  };
-  std::vector<int> order(static_cast<std::size_t>(nf));
-  std::iota(order.begin(), order.end(), 0);
-  std::vector<Node> nodes;
-  nodes.reserve(static_cast<std::size_t>(nf / 2 + 1) * 2);
+  // Median-split over triangle indices; leaves hold up to 4 triangles. Children always come
+  // after their parent in nodes_, so refit() can run backwards.
+  order_.resize(static_cast<std::size_t>(nf));
+  std::iota(order_.begin(), order_.end(), 0);
+  nodes_.clear();
+  if (nf == 0) return;
+  nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1) * 2);
   struct Task { int node, begin, end; };
   std::vector<Task> tasks;
-  nodes.push_back({});
+  nodes_.push_back({});
   tasks.push_back({0, 0, static_cast<int>(nf)});
   while (!tasks.empty()) {
     const Task t = tasks.back();
     tasks.pop_back();
     Eigen::AlignedBox3d box;
-    for (int i = t.begin; i < t.end; ++i) box.extend(boxes[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])]);
-    nodes[static_cast<std::size_t>(t.node)].box = box;
-    if (t.end - t.begin <= 4) {
-      nodes[static_cast<std::size_t>(t.node)].begin = t.begin;
-      nodes[static_cast<std::size_t>(t.node)].end = t.end;
-      continue;
-    }
+    for (int i = t.begin; i < t.end; ++i) box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
+    Node& node = nodes_[static_cast<std::size_t>(t.node)];
+    node.box = box;
+    node.begin = t.begin;
+    node.end = t.end;
+    if (t.end - t.begin <= 4) continue;
     int axis = 0;
     box.diagonal().maxCoeff(&axis);
     const int mid = (t.begin + t.end) / 2;
-    std::nth_element(order.begin() + t.begin, order.begin() + mid, order.begin() + t.end, [&](int a, int b) {
+    std::nth_element(order_.begin() + t.begin, order_.begin() + mid, order_.begin() + t.end, [&](int a, int b) {
       return centres[static_cast<std::size_t>(a)][axis] < centres[static_cast<std::size_t>(b)][axis];
     });
-    const int l = static_cast<int>(nodes.size());
-    nodes.push_back({});
-    nodes.push_back({});
-    nodes[static_cast<std::size_t>(t.node)].left = l;
-    nodes[static_cast<std::size_t>(t.node)].right = l + 1;
+    const int l = static_cast<int>(nodes_.size());
+    nodes_[static_cast<std::size_t>(t.node)].left = l;
+    nodes_[static_cast<std::size_t>(t.node)].right = l + 1;
+    nodes_.push_back({});
+    nodes_.push_back({});
     tasks.push_back({l, t.begin, mid});
     tasks.push_back({l + 1, mid, t.end});
   }
+  member_.assign(static_cast<std::size_t>(nf), 0);
+}
 
-  std::size_t count = 0;
-  std::vector<int> stack;
-  for (Eigen::Index f = 0; f < nf; ++f) {
-    const Eigen::AlignedBox3d& bf = boxes[static_cast<std::size_t>(f)];
-    const int fa = triangles(f, 0), fb = triangles(f, 1), fc = triangles(f, 2);
-    stack.assign(1, 0);
-    while (!stack.empty()) {
-      const Node& node = nodes[static_cast<std::size_t>(stack.back())];
-      stack.pop_back();
-      if (!node.box.intersects(bf)) continue;
-      if (node.left >= 0) {
-        stack.push_back(node.left);
-        stack.push_back(node.right);
+Eigen::AlignedBox3d SelfIntersectionTree::triangle_box(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Index f) const {
+  Eigen::AlignedBox3d b(vertices.row(triangles_(f, 0)).transpose());
+  b.extend(vertices.row(triangles_(f, 1)).transpose());
+  b.extend(vertices.row(triangles_(f, 2)).transpose());
+  return b;
+}
+
+void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dRowMajor> vertices) {
+  if (vertices.rows() != vertex_count_) throw std::invalid_argument("SelfIntersectionTree::refit: another vertex count than at build");
+  for (Eigen::Index f = 0; f < triangles_.rows(); ++f) boxes_[static_cast<std::size_t>(f)] = triangle_box(vertices, f);
+  for (std::size_t i = nodes_.size(); i-- > 0;) {
+    Node& node = nodes_[i];
+    if (node.left < 0) {
+      node.box.setEmpty();
+      for (int k = node.begin; k < node.end; ++k) node.box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])]);
+    } else {
+      node.box = nodes_[static_cast<std::size_t>(node.left)].box.merged(nodes_[static_cast<std::size_t>(node.right)].box);
+    }
+  }
+}
+
+void SelfIntersectionTree::check_groups(std::span<const int> groups) const {
+  if (!groups.empty() && groups.size() != static_cast<std::size_t>(triangles_.rows())) {
+    throw std::invalid_argument("SelfIntersectionTree: groups needs one entry per triangle");
+  }
+}
+
+template <class Take>
+void SelfIntersectionTree::visit(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, Take&& take) const {
+  if (nodes_.empty()) return;
+  auto corner = [&](int t, int c) -> Eigen::Vector3d { return vertices.row(triangles_(t, c)).transpose(); };
+  const Eigen::AlignedBox3d& bf = boxes_[static_cast<std::size_t>(f)];
+  const int fa = triangles_(f, 0), fb = triangles_(f, 1), fc = triangles_(f, 2);
+  stack_.assign(1, 0);
+  while (!stack_.empty()) {
+    const Node& node = nodes_[static_cast<std::size_t>(stack_.back())];
+    stack_.pop_back();
+    if (!node.box.intersects(bf)) continue;
+    if (node.left >= 0) {
+      stack_.push_back(node.left);
+      stack_.push_back(node.right);
+      continue;
+    }
+    for (int i = node.begin; i < node.end; ++i) {
+      const int g = order_[static_cast<std::size_t>(i)];
+      if (g == f || !take(g) || !boxes_[static_cast<std::size_t>(g)].intersects(bf)) continue;
+      const int ga = triangles_(g, 0), gb = triangles_(g, 1), gc = triangles_(g, 2);
+      if (ga == fa || ga == fb || ga == fc || gb == fa || gb == fb || gb == fc || gc == fa || gc == fb || gc == fc) continue;
+      if (!triangles_intersect(corner(f, 0), corner(f, 1), corner(f, 2), corner(g, 0), corner(g, 1), corner(g, 2))) continue;
+      found_.emplace_back(std::min(f, g), std::max(f, g));
+    }
+  }
+}
+
+void SelfIntersectionTree::test_pair(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, int g, std::span<const int> groups) const {
+  if (!groups.empty() && groups[static_cast<std::size_t>(f)] >= 0 && groups[static_cast<std::size_t>(f)] == groups[static_cast<std::size_t>(g)]) return;
+  if (!boxes_[static_cast<std::size_t>(f)].intersects(boxes_[static_cast<std::size_t>(g)])) return;
+  const int fa = triangles_(f, 0), fb = triangles_(f, 1), fc = triangles_(f, 2);
+  const int ga = triangles_(g, 0), gb = triangles_(g, 1), gc = triangles_(g, 2);
+  if (ga == fa || ga == fb || ga == fc || gb == fa || gb == fb || gb == fc || gc == fa || gc == fb || gc == fc) return;
+  auto corner = [&](int t, int c) -> Eigen::Vector3d { return vertices.row(triangles_(t, c)).transpose(); };
+  if (!triangles_intersect(corner(f, 0), corner(f, 1), corner(f, 2), corner(g, 0), corner(g, 1), corner(g, 2))) return;
+  found_.emplace_back(std::min(f, g), std::max(f, g));
+}
+
+std::size_t SelfIntersectionTree::all_pairs(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::vector<std::pair<int, int>>* pairs,
+                                            std::span<const int> groups) const {
+  check_groups(groups);
+  found_.clear();
+  // The tree against itself (node pairs, each unordered pair of triangles met once): a node with
+  // itself is its children each with itself and with each other; two nodes whose boxes meet
+  // are the larger one's children against the other.
+  if (!nodes_.empty()) {
+    node_pairs_.assign(1, {0, 0});
+    while (!node_pairs_.empty()) {
+      const auto [a, b] = node_pairs_.back();
+      node_pairs_.pop_back();
+      const Node& na = nodes_[static_cast<std::size_t>(a)];
+      const Node& nb = nodes_[static_cast<std::size_t>(b)];
+      if (a == b) {
+        if (na.left < 0) {
+          for (int i = na.begin; i < na.end; ++i)
+            for (int k = i + 1; k < na.end; ++k)
+              test_pair(vertices, order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)], groups);
+        } else {
+          node_pairs_.push_back({na.left, na.left});
+          node_pairs_.push_back({na.right, na.right});
+          node_pairs_.push_back({na.left, na.right});
+        }
         continue;
       }
-      for (int i = node.begin; i < node.end; ++i) {
-        const int g = order[static_cast<std::size_t>(i)];
-        if (g <= f || !boxes[static_cast<std::size_t>(g)].intersects(bf)) continue;
-        const int ga = triangles(g, 0), gb = triangles(g, 1), gc = triangles(g, 2);
-        if (ga == fa || ga == fb || ga == fc || gb == fa || gb == fb || gb == fc || gc == fa || gc == fb || gc == fc)
-          continue;
-        if (!triangles_intersect(corner(f, 0), corner(f, 1), corner(f, 2), corner(g, 0), corner(g, 1), corner(g, 2)))
-          continue;
-        ++count;
-        if (pairs) pairs->emplace_back(static_cast<int>(f), g);
+      if (!na.box.intersects(nb.box)) continue;
+      if (na.left < 0 && nb.left < 0) {
+        for (int i = na.begin; i < na.end; ++i)
+          for (int k = nb.begin; k < nb.end; ++k)
+            test_pair(vertices, order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)], groups);
+      } else if (nb.left < 0 || (na.left >= 0 && na.end - na.begin >= nb.end - nb.begin)) {
+        node_pairs_.push_back({na.left, b});
+        node_pairs_.push_back({na.right, b});
+      } else {
+        node_pairs_.push_back({a, nb.left});
+        node_pairs_.push_back({a, nb.right});
       }
     }
   }
-  if (pairs) std::sort(pairs->begin(), pairs->end());
-  return count;
+  std::sort(found_.begin(), found_.end());
+  if (pairs) *pairs = found_;
+  return found_.size();
+}
+
+std::size_t SelfIntersectionTree::pairs_with(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::span<const int> query,
+                                             std::vector<std::pair<int, int>>& pairs, std::span<const int> groups) const {
+  check_groups(groups);
+  found_.clear();
+  for (int f : query) member_[static_cast<std::size_t>(f)] = 1;
+  // A pair of two queried triangles is taken from its smaller one only.
+  for (int f : query) {
+    const int gf = groups.empty() ? -1 : groups[static_cast<std::size_t>(f)];
+    visit(vertices, f, [&](int g) {
+      return (!member_[static_cast<std::size_t>(g)] || g > f) && (gf < 0 || groups[static_cast<std::size_t>(g)] != gf);
+    });
+  }
+  for (int f : query) member_[static_cast<std::size_t>(f)] = 0;
+  std::sort(found_.begin(), found_.end());
+  found_.erase(std::unique(found_.begin(), found_.end()), found_.end());
+  pairs = found_;
+  return found_.size();
+}
+
+std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Ref<const MatrixX3iRowMajor> triangles,
+                                     std::vector<std::pair<int, int>>* pairs) {
+  if (pairs) pairs->clear();
+  SelfIntersectionTree tree;
+  tree.build(vertices, triangles);
+  if (triangles.rows() < 2) return 0;
+  return tree.all_pairs(vertices, pairs);
 }
 
 }  // namespace osimskin

@@ -9,13 +9,16 @@
 // with a relative tolerance of 1e-12 of the pair's size, so exact touching in floating point
 // counts as intersecting.
 //
-// Shapes: vertices V x 3, triangles F x 3 (row-major).
+// Shapes: vertices V x 3, triangles F x 3 (row-major). The tree's queries allocate only while
+// their buffers grow.
 #pragma once
 
+#include <span>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 
 namespace osimskin {
@@ -24,9 +27,49 @@ namespace osimskin {
 bool triangles_intersect(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
                          const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3d& q2);
 
+using MatrixX3dRowMajor = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using MatrixX3iRowMajor = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
 // The number of intersecting non-adjacent pairs; with `pairs`, also the pairs (f < g), sorted.
-std::size_t count_self_intersections(Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> vertices,
-                                     Eigen::Ref<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>> triangles,
+std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Ref<const MatrixX3iRowMajor> triangles,
                                      std::vector<std::pair<int, int>>* pairs = nullptr);
+
+// The hierarchy itself, for a mesh whose vertices move between queries: refit() takes the new
+// positions without rebuilding (looser boxes, same answers), and pairs_with() tests only some
+// triangles against all, so a step that moved a few vertices re-checks only their triangles.
+class SelfIntersectionTree {
+ public:
+  void build(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Ref<const MatrixX3iRowMajor> triangles);
+  void refit(Eigen::Ref<const MatrixX3dRowMajor> vertices);
+  // All intersecting pairs (f < g), sorted; returns their number. `vertices` as last built or
+  // refitted. With `groups` (one per triangle), pairs within one group (>= 0) are not tested: the
+  // digits, or the triangles that one bone carries rigidly and so cannot cross each other.
+  std::size_t all_pairs(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::vector<std::pair<int, int>>* pairs,
+                        std::span<const int> groups = {}) const;
+  // The intersecting pairs (f < g, sorted, each once) with at least one triangle in `query`.
+  std::size_t pairs_with(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::span<const int> query,
+                         std::vector<std::pair<int, int>>& pairs, std::span<const int> groups = {}) const;
+
+ private:
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1;  // children, -1 for a leaf
+    int begin = 0, end = 0;     // range in order_
+  };
+  Eigen::AlignedBox3d triangle_box(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Index f) const;
+  void check_groups(std::span<const int> groups) const;
+  void test_pair(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, int g, std::span<const int> groups) const;
+  template <class Take>
+  void visit(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, Take&& take) const;
+
+  MatrixX3iRowMajor triangles_;
+  Eigen::Index vertex_count_ = 0;
+  std::vector<Eigen::AlignedBox3d> boxes_;
+  std::vector<int> order_;
+  std::vector<Node> nodes_;
+  mutable std::vector<char> member_;
+  mutable std::vector<int> stack_;
+  mutable std::vector<std::pair<int, int>> found_, node_pairs_;
+};
 
 }  // namespace osimskin

@@ -267,6 +267,42 @@ TEST(QualitySelfIntersection, LbsFoldsASharplyBentTube) {
   EXPECT_GT(count_self_intersections(lbs, tube.triangles), 0u);
 }
 
+// The hierarchy built once and refitted, and queried for some triangles only (what the contact
+// step does between its passes), finds what a fresh count finds.
+TEST(QualitySelfIntersection, RefitAndPartialQueriesGiveTheFullCount) {
+  // Two spheres, the second moved into the first step by step; the tree is built once, apart.
+  const SimpleMesh apart_spheres = concatenate(icosphere(3, 0.1), icosphere(3, 0.1, {0.3, 0, 0}));
+  SimpleMesh both = apart_spheres;
+  const auto half = static_cast<int>(both.triangles.rows() / 2);
+  const Eigen::Index second_start = both.vertices.rows() / 2;
+  SelfIntersectionTree tree;
+  tree.build(both.vertices, both.triangles);
+  std::vector<std::pair<int, int>> full, refitted, partial;
+  std::vector<int> second(static_cast<std::size_t>(half));
+  for (int i = 0; i < half; ++i) second[static_cast<std::size_t>(i)] = half + i;
+  for (double x : {0.25, 0.19, 0.15, 0.1}) {
+    for (Eigen::Index v = second_start; v < both.vertices.rows(); ++v) both.vertices(v, 0) = apart_spheres.vertices(v, 0) + x - 0.3;
+    const std::size_t n = count_self_intersections(both.vertices, both.triangles, &full);
+    tree.refit(both.vertices);
+    EXPECT_EQ(tree.all_pairs(both.vertices, &refitted), n) << x;
+    EXPECT_EQ(refitted, full) << x;
+    // Only the second sphere moved: the pairs with one of its triangles are all of them.
+    EXPECT_EQ(tree.pairs_with(both.vertices, second, partial), n) << x;
+    EXPECT_EQ(partial, full) << x;
+    if (x < 0.2) {
+      EXPECT_GT(n, 0u) << x;
+    } else {
+      EXPECT_EQ(n, 0u) << x;
+    }
+  }
+  // Groups: pairs within one group are not tested.
+  std::vector<int> one_group(both.triangles.rows(), 7);
+  EXPECT_EQ(tree.all_pairs(both.vertices, &refitted, one_group), 0u);
+  std::vector<int> apart(both.triangles.rows(), -1);
+  EXPECT_GT(tree.all_pairs(both.vertices, &refitted, apart), 0u);
+  EXPECT_THROW(tree.all_pairs(both.vertices, &refitted, std::vector<int>(3, 0)), std::invalid_argument);
+}
+
 TEST(QualitySoleHeight, MeasuresVerticalSoleOffsets) {
   TubeChainSpec spec;
   spec.body_names = {"ground", "tibia_r", "calcn_r"};
