@@ -390,9 +390,9 @@ void BM_LoopSubdivide(benchmark::State& state) {
 }
 
 // The whole per-frame deformation (forward kinematics, bone transforms, the method, the volume
-// correction when it runs) on the MakeHuman template fitted to the Hamner model, over the
+// correction and contact when they run) on the MakeHuman template fitted to the Hamner model, over the
 // Hamner run: what `render` and `view` pay a frame. Arg: 0 lbs, 1 dqs, 2 dqs + volume,
-// 3 scape + volume.
+// 3 scape + volume, 4 dqs + volume + contact (the default), 5 scape + volume + contact.
 struct Fitted {
   osim::Model model;
   fit::FittedBody body;
@@ -413,9 +413,10 @@ const Fitted& hamner() {
 }
 void BM_SkinDeformer_Hamner(benchmark::State& state) {
   const Fitted& f = hamner();
-  const Method methods[] = {Method::lbs, Method::dqs, Method::dqs, Method::scape};
-  const VolumeMode volumes[] = {VolumeMode::free, VolumeMode::free, VolumeMode::keep, VolumeMode::keep};
-  SkinDeformer deformer(f.model, f.body, methods[state.range(0)], volumes[state.range(0)]);
+  const Method methods[] = {Method::lbs, Method::dqs, Method::dqs, Method::scape, Method::dqs, Method::scape};
+  const VolumeMode volumes[] = {VolumeMode::free, VolumeMode::free, VolumeMode::keep, VolumeMode::keep, VolumeMode::keep, VolumeMode::keep};
+  const ContactMode contacts[] = {ContactMode::off, ContactMode::off, ContactMode::off, ContactMode::off, ContactMode::on, ContactMode::on};
+  SkinDeformer deformer(f.model, f.body, methods[state.range(0)], volumes[state.range(0)], contacts[state.range(0)]);
   MatrixX3dR out(f.body.rest_vertices.rows(), 3);
   std::size_t frame = 0;
   for (auto _ : state) {
@@ -426,6 +427,29 @@ void BM_SkinDeformer_Hamner(benchmark::State& state) {
   }
   state.SetLabel(deformer.description());
   state.counters["vertices"] = static_cast<double>(f.body.rest_vertices.rows());
+}
+
+// Finding the skin's crossing triangle pairs on a frame of the run (DQS, volume kept): Arg 0 a
+// fresh hierarchy (count_self_intersections, what quality pays), 1 the hierarchy built once at
+// rest and refitted (what the contact step's first pass pays), rigid parts not tested.
+void BM_SelfIntersections_Hamner(benchmark::State& state) {
+  const Fitted& f = hamner();
+  SkinDeformer deformer(f.model, f.body, Method::dqs, VolumeMode::keep, ContactMode::off);
+  MatrixX3dR out(f.body.rest_vertices.rows(), 3);
+  deformer.deform(f.motion.frame(180), out);
+  SelfIntersectionTree tree;
+  tree.build(f.body.rest_vertices, f.body.triangles);
+  std::vector<std::pair<int, int>> pairs;
+  for (auto _ : state) {
+    if (state.range(0) == 0) {
+      count_self_intersections(out, f.body.triangles, &pairs);
+    } else {
+      tree.refit(out);
+      tree.all_pairs(out, &pairs);
+    }
+    benchmark::DoNotOptimize(pairs.data());
+  }
+  state.counters["pairs"] = static_cast<double>(pairs.size());
 }
 
 BENCHMARK(BM_LinearBlendSkinning)->Unit(benchmark::kMicrosecond);
@@ -446,6 +470,7 @@ BENCHMARK(BM_InsideTest_50kPoints)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SelfIntersections)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RegionVolumes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoopSubdivide)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_SkinDeformer_Hamner)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SkinDeformer_Hamner)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SelfIntersections_Hamner)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

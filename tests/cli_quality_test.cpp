@@ -112,8 +112,8 @@ TEST(CliQuality, VolumeKeptAtTheJointsByDefault) {
     return nlohmann::json::parse(r.out)["summary"]["dqs"];
   };
   const auto kept = summary(""), free = summary(" --volume free");
-  EXPECT_EQ(kept["deform"], "dqs, volume kept");
-  EXPECT_EQ(free["deform"], "dqs");
+  EXPECT_EQ(kept["deform"], "dqs, volume kept, contact");
+  EXPECT_EQ(free["deform"], "dqs, contact");
   EXPECT_LT(kept["volume_change_max"].get<double>(), 0.02);
   EXPECT_GT(free["volume_change_max"].get<double>(), 0.02);
   EXPECT_GE(kept["bone_containment_min"].get<double>(), 0.99);
@@ -123,11 +123,54 @@ TEST(CliQuality, VolumeKeptAtTheJointsByDefault) {
   EXPECT_NE(bad.err.find("--volume"), std::string::npos) << bad.err;
 }
 
+// --contact (deform/skin_contact.hpp) on the gait2392 walk, every 50th frame: the skinning
+// presses the buttocks, the groin and the inner thighs into each other (DQS 77 crossing pairs at
+// most, SCAPE 78, measured), contact leaves none, and the whole-skin volume step gives back what
+// it dents (0.00-0.01 % measured); lbs, the baseline, runs without it.
+TEST(CliQuality, ContactLeavesNoCrossingOnTheWalk) {
+  const auto dir = test::scratch_dir("cli-quality-contact");
+  const auto fit = fit_into(dir, kGait);
+  auto quality = [&](const std::string& options) {
+    const auto r = run_cli("--json quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) +
+                           " --every 50" + options);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  };
+  const auto on = quality(" --deform all -o " + quoted(dir / "q.json")), off = quality(" --deform dqs --contact off");
+  for (const char* method : {"dqs", "scape"}) {
+    const auto& s = on["summary"][method];
+    EXPECT_NE(s["deform"].get<std::string>().find("contact"), std::string::npos) << method;
+    EXPECT_EQ(s["self_intersections_max"], 0) << method;
+    EXPECT_EQ(s["self_intersections_unforced_max"], 0) << method;
+    EXPECT_GT(s["contact"]["self_intersections_before_max"].get<int>(), 20) << method;
+    EXPECT_GT(s["contact"]["max_move_m"].get<double>(), 0.0) << method;
+    EXPECT_LE(s["contact"]["max_move_m"].get<double>(), 0.04) << method;  // 2 max_push; measured 21 mm
+    EXPECT_LT(s["volume_change_max"].get<double>(), 0.005) << method;
+    EXPECT_GE(s["bone_containment_min"].get<double>(), 0.99) << method;
+    EXPECT_LT(s["foot_sole_error_max_m"].get<double>(), 0.005) << method;
+  }
+  EXPECT_FALSE(on["summary"]["lbs"].contains("contact"));
+  EXPECT_GT(on["summary"]["lbs"]["self_intersections_max"].get<int>(), 0);
+  const auto& dqs_off = off["summary"]["dqs"];
+  EXPECT_EQ(dqs_off["deform"], "dqs, volume kept");
+  EXPECT_GT(dqs_off["self_intersections_max"].get<int>(), 20);
+  EXPECT_FALSE(dqs_off.contains("contact"));
+  std::ifstream in(dir / "q.json");
+  const auto full = nlohmann::json::parse(in);
+  ASSERT_EQ(full["per_frame"]["dqs"].size(), 30u);
+  for (const auto& frame : full["per_frame"]["dqs"]) EXPECT_EQ(frame["self_intersections"], 0) << frame["frame"];
+  const auto bad = run_cli("quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) + " --contact some");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--contact"), std::string::npos) << bad.err;
+}
+
+// The skinning methods themselves (--contact off: contact's dents at a flexed elbow would read as
+// a smaller section).
 TEST(CliQuality, LbsCollapsesMoreThanDqsOnTheHamnerRun) {
   const auto dir = test::scratch_dir("cli-quality-joints-hamner");
   const auto fit = fit_into(dir, kHamner);
   const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
-                         " --deform all --every 20 -o " + quoted(dir / "q.json"));
+                         " --deform all --every 20 --contact off -o " + quoted(dir / "q.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["joints"].size(), 6u);  // hips, knees and elbows

@@ -59,7 +59,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
   const double* q = motion.frame(static_cast<std::size_t>(a.frame));
   fit::MatrixX3dR skin;
-  const std::string method = deform_frame(model, body, q, a.deform, skin, a.volume);
+  const std::string method = deform_frame(model, body, q, a.deform, skin, a.volume, a.contact);
   write_skin_obj(a.out, skin, body.triangles,
                  fmt::format("osimskin: {} at t = {:.4f} s (frame {}), {} skinning, metres, OpenSim axes", model.name,
                              motion.time[static_cast<std::size_t>(a.frame)], a.frame, method));
@@ -225,7 +225,8 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   fit::MatrixX3dR skin(static_cast<Eigen::Index>(nv), 3);
   if (baked) {
     scene.baked.resize(k_count * nv * 3);
-    deformer.emplace(model, body, deform::parse_method(a.deform), deform::parse_volume_mode(a.volume));
+    deformer.emplace(model, body, deform::parse_method(a.deform), deform::parse_volume_mode(a.volume),
+                     deform::parse_contact_mode(a.contact));
   }
   scene.deform = baked ? deformer->description() : std::string("lbs");
   {
@@ -327,6 +328,7 @@ void add_export(CLI::App& app, GlobalOptions& g) {
   add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs (default) or scape (OBJ and baked glTF)")->check(CLI::IsMember({"lbs", "dqs", "scape"}));
   add_volume_option(*cmd, a->volume);
+  add_contact_option(*cmd, a->contact);
   auto* bones = cmd->add_option("--bones", a->bones, "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
                     ->expected(0, 1);
   cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC states, Moco...)");

@@ -33,6 +33,7 @@ struct QualityArgs {
   std::filesystem::path model, motion, scale_set, fit, out;
   std::string deform = "all";
   std::string volume = "auto";
+  std::string contact = "auto";
   std::string template_name = "makehuman";
   int every = 10;
   bool degrees = false, radians = false, subdivide = false;
@@ -155,31 +156,31 @@ bool superficial_bone(std::string name) {
   return false;
 }
 
-// Fingers and toes touch their neighbours in every pose (and at rest: the template's toes
-// already do), so pairs within one hand or one foot's toes are not counted.
-enum class Digits { none, hand, toes };
-Digits digits_of(const std::string& body_name) {
-  const std::string n = lower(body_name);
-  if (n.find("hand") != std::string::npos || n.find("finger") != std::string::npos) return Digits::hand;
-  if (n.find("toe") != std::string::npos) return Digits::toes;
-  return Digits::none;
-}
-
-// The counted self-intersections, in total and per pair of regions ("femur_l/femur_r").
+// The counted self-intersections, in total and per pair of regions ("femur_l/femur_r"). Fingers
+// and toes touch their neighbours in every pose (and at rest: the template's toes already do), so
+// pairs within one group of digits (deform/skin_contact.hpp triangle_digit_groups: the hands, one
+// toes body) are not counted. `forced`: the pairs between two regions one of whose bones lie
+// inside a second layer of skin (buried, per body), where the kinematics put a part's bones into
+// another part.
 struct SelfIntersections {
   std::size_t count = 0;
+  std::size_t forced = 0;
   std::map<std::string, std::size_t> by_regions;
 };
 SelfIntersections count_skin_self_intersections(const osim::Model& model, const std::vector<int>& tri_body,
-                                                const std::vector<std::pair<int, int>>& pairs) {
+                                                const std::vector<int>& digits, const std::vector<std::pair<int, int>>& pairs,
+                                                const std::vector<bool>& buried = {}) {
   SelfIntersections out;
   for (const auto& [f1, f2] : pairs) {
+    const int d1 = digits[static_cast<std::size_t>(f1)];
+    if (d1 >= 0 && d1 == digits[static_cast<std::size_t>(f2)]) continue;
     const int b1 = tri_body[static_cast<std::size_t>(f1)], b2 = tri_body[static_cast<std::size_t>(f2)];
     std::string n1 = b1 >= 0 ? model.bodies[static_cast<std::size_t>(b1)].name : "none";
     std::string n2 = b2 >= 0 ? model.bodies[static_cast<std::size_t>(b2)].name : "none";
-    if (b1 == b2 && digits_of(n1) != Digits::none) continue;
-    if (digits_of(n1) == Digits::hand && digits_of(n2) == Digits::hand) continue;
     ++out.count;
+    if (!buried.empty() && ((b1 >= 0 && buried[static_cast<std::size_t>(b1)]) || (b2 >= 0 && buried[static_cast<std::size_t>(b2)]))) {
+      ++out.forced;
+    }
     if (n2 < n1) std::swap(n1, n2);
     ++out.by_regions[n1 + "/" + n2];
   }
@@ -234,12 +235,13 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   const double rest_volume = deform::signed_volume(body.rest_vertices, body.triangles);
   const deform::SoleReference soles = deform::sole_reference(body);
   const std::vector<int> tri_body = deform::triangle_dominant_body(body);
+  const std::vector<int> digits = deform::triangle_digit_groups(model, body);
   // The fitted skin's own self-intersections at the bind pose: what no skinning method causes.
   SelfIntersections rest_self;
   {
     std::vector<std::pair<int, int>> rest_pairs;
     count_self_intersections(body.rest_vertices, body.triangles, &rest_pairs);
-    rest_self = count_skin_self_intersections(model, tri_body, rest_pairs);
+    rest_self = count_skin_self_intersections(model, tri_body, digits, rest_pairs);
   }
   const int nb = static_cast<int>(model.bodies.size());
   // Regions: the bodies that dominate some skin, with a positive rest volume (an open region's
@@ -296,6 +298,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   deform::SkinDeformer reference(model, body, deform::Method::lbs, deform::VolumeMode::free);
   deform::InsideMeshTester inside;
   const deform::VolumeMode volume_mode = deform::parse_volume_mode(a.volume);
+  const deform::ContactMode contact_mode = deform::parse_contact_mode(a.contact);
   nlohmann::json described = nlohmann::json::object();
   std::vector<std::uint8_t> flags(static_cast<std::size_t>(bones.local.rows()));
   std::vector<std::pair<int, int>> pairs;
@@ -305,14 +308,15 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   for (const auto& method : methods) {
     nlohmann::json pf = nlohmann::json::array();
     double vol_max = 0.0, deep_min = 1.0, sup_min = 1.0, sole_max = 0.0;
-    std::size_t self_max = 0;
+    std::size_t self_max = 0, unforced_max = 0, before_contact_max = 0;
+    double move_max = 0.0;
     std::map<std::string, std::size_t> self_by_regions;  // the most in any frame, per pair of regions
     std::vector<double> sole_errors(frames.size(), 0.0);
     std::vector<double> mesh_min(bones.mesh_names.size(), 1.0);
     std::vector<double> region_max(regions.size(), 0.0), joint_min(sites.size(), std::numeric_limits<double>::infinity()),
         candy_min(forearms.size(), std::numeric_limits<double>::infinity());
     std::vector<std::size_t> joint_unmeasured(sites.size(), 0);
-    deform::SkinDeformer deformer(model, body, deform::parse_method(method), volume_mode);
+    deform::SkinDeformer deformer(model, body, deform::parse_method(method), volume_mode, contact_mode);
     described[method] = deformer.description();
     Progress progress("quality " + method, frames.size(), !g.quiet && !g.json);
     for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -364,7 +368,13 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
         bone_points.row(i) = x[bones.body[static_cast<std::size_t>(i)]].apply(bones.local.row(i).transpose()).transpose();
       }
       inside.build(skin, body.triangles);
-      inside.classify(bone_points, flags);
+      // Winding numbers: 1 inside the skin, 2 where a part's skin lies inside another's too.
+      std::vector<bool> buried(model.bodies.size(), false);
+      for (Eigen::Index i = 0; i < bone_points.rows(); ++i) {
+        const int w = inside.winding_number(bone_points.row(i).transpose());
+        flags[static_cast<std::size_t>(i)] = w != 0;
+        if (w >= 2) buried[static_cast<std::size_t>(bones.body[static_cast<std::size_t>(i)])] = true;
+      }
       std::size_t deep = 0, deep_in = 0, sup = 0, sup_in = 0;
       std::vector<std::size_t> mesh_in(bones.mesh_names.size(), 0), mesh_n(bones.mesh_names.size(), 0);
       for (std::size_t i = 0; i < flags.size(); ++i) {
@@ -384,7 +394,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
         }
       }
       count_self_intersections(skin, body.triangles, &pairs);
-      const SelfIntersections self_found = count_skin_self_intersections(model, tri_body, pairs);
+      const SelfIntersections self_found = count_skin_self_intersections(model, tri_body, digits, pairs, buried);
       const std::size_t self = self_found.count;
       for (const auto& [where, n] : self_found.by_regions) self_by_regions[where] = std::max(self_by_regions[where], n);
       const auto sole = deform::sole_height_error(soles, skin, lbs);
@@ -398,9 +408,14 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       deep_min = std::min(deep_min, deep_fraction);
       sup_min = std::min(sup_min, sup_fraction);
       self_max = std::max(self_max, self);
+      unforced_max = std::max(unforced_max, self - self_found.forced);
+      const deform::SkinContactStats& contact = deformer.contact_stats();
+      before_contact_max = std::max(before_contact_max, contact.pairs_before);
+      move_max = std::max(move_max, contact.max_move);
       pf.push_back({{"frame", frames[k]}, {"time", motion.time[frames[k]]}, {"volume_change", volume_change},
                     {"bone_containment", deep_fraction}, {"superficial_bone_containment", sup_fraction},
-                    {"self_intersections", self}, {"foot_sole_error_m", sole.max_abs_difference},
+                    {"self_intersections", self}, {"self_intersections_forced", self_found.forced},
+                    {"foot_sole_error_m", sole.max_abs_difference},
                     {"region_volume_change", region_change}, {"joint_cross_section_ratio", joint_ratio},
                     {"candy_wrapper_ratio", candy_ratio}});
       if (!regions.empty()) {
@@ -422,6 +437,12 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
                        {"superficial_bone_containment_min", sup_min}, {"self_intersections_max", self_max},
                        {"foot_sole_error_max_m", sole_max}, {"stance_frames", stance}, {"frames", frames.size()}};
     summary[method]["deform"] = described[method];
+    // Pairs not between a part whose bones lie in another part's skin; and, where contact runs,
+    // the pairs the skinning left before it and the farthest it moved a vertex.
+    summary[method]["self_intersections_unforced_max"] = unforced_max;
+    if (deform::resolves_contact(deformer.method(), contact_mode)) {
+      summary[method]["contact"] = {{"self_intersections_before_max", before_contact_max}, {"max_move_m", move_max}};
+    }
     summary[method]["self_intersections_max_by_regions"] = self_by_regions;
     nlohmann::json per_mesh = nlohmann::json::object();
     for (std::size_t i = 0; i < mesh_min.size(); ++i) per_mesh[bones.mesh_names[i]] = mesh_min[i];
@@ -464,9 +485,10 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     }
     per_frame[method] = pf;
     say(g, fmt::format("{:>5}: volume change max {:.2f}%, deep bones inside min {:.2f}%, superficial {:.2f}%, "
-                       "self-intersections max {} ({} at rest), foot sole error max {:.1f} mm ({} stance frames of {})",
-                       method, 100 * vol_max, 100 * deep_min, 100 * sup_min, self_max, rest_self.count, 1e3 * sole_max, stance,
-                       frames.size()));
+                       "self-intersections max {} ({} at rest, {} outside the parts whose bones lie in another's skin), "
+                       "foot sole error max {:.1f} mm ({} stance frames of {})",
+                       method, 100 * vol_max, 100 * deep_min, 100 * sup_min, self_max, rest_self.count, unforced_max,
+                       1e3 * sole_max, stance, frames.size()));
     if (!extra.empty()) say(g, fmt::format("{:>5}  {}", "", extra));
   }
   nlohmann::json joints = nlohmann::json::array(), rest_region_json = nlohmann::json::object();
@@ -514,6 +536,7 @@ void add_quality(CLI::App& app, GlobalOptions& g) {
   add_subdivide_flag(*cmd, a->subdivide);
   cmd->add_option("--deform", a->deform, "lbs, dqs, scape or all (default)")->check(CLI::IsMember({"lbs", "dqs", "scape", "all"}));
   add_volume_option(*cmd, a->volume);
+  add_contact_option(*cmd, a->contact);
   cmd->add_option("--every", a->every, "Measure every N-th frame")->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Write the per-frame figures of every method (JSON)");
   add_model_reading_options(*cmd, *a);

@@ -15,7 +15,7 @@ namespace {
 struct RenderArgs {
   std::filesystem::path model, motion, activations, fit, scale_set, out;
   std::string template_name = "makehuman";
-  std::string size = "1280x720", layout = "side-by-side", camera = "follow", deform = "dqs", volume = "auto";
+  std::string size = "1280x720", layout = "side-by-side", camera = "follow", deform = "dqs", volume = "auto", contact = "auto";
   std::string time, frames, muscles, colour_mode = "map", colour_map = "heat", scale = "force";
   double fps = 30.0, speed = 1.0, max_measure = 14000.0, max_dist = 0.08;
   long frame = -1;
@@ -45,6 +45,7 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
   s.stage.caption = !a.no_caption;
   s.animation.method = deform::parse_method(a.deform);
   s.animation.volume = deform::parse_volume_mode(a.volume);
+  s.animation.contact = deform::parse_contact_mode(a.contact);
   s.animation.areas.max_distance = a.max_dist;
   s.animation.areas.falloff = a.falloff;
   s.animation.intensity.max_measure = a.max_measure;
@@ -90,6 +91,7 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--time", a->time, "Motion time FROM:TO in seconds");
   cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs or scape")->check(CLI::IsMember({"lbs", "dqs", "scape"}))->capture_default_str();
   add_volume_option(*cmd, a->volume);
+  add_contact_option(*cmd, a->contact);
   cmd->add_option("--crf", a->crf, "MP4 quality: x264 constant rate factor (0 lossless .. 51; 18-23 look good)")
       ->check(CLI::Range(0, 51))->capture_default_str();
   cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();

@@ -57,7 +57,7 @@ constexpr float kTimelineHeight = 150.0f;  // GUI pixels at the bottom of the wi
 struct ViewArgs {
   std::filesystem::path model, motion, activations, fit, scale_set, screenshot, output_dir = ".";
   std::string template_name = "makehuman";
-  std::string size = "1280x720", layout = "skin", camera = "side", deform = "dqs", volume = "auto";
+  std::string size = "1280x720", layout = "skin", camera = "side", deform = "dqs", volume = "auto", contact = "auto";
   std::string muscles, colour_mode = "map", colour_map = "heat", scale = "force", script;
   double speed = 1.0, max_measure = 14000.0, max_dist = 0.08;
   long frame = -1;
@@ -1124,6 +1124,7 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
   // Everything that can be checked is checked before the window opens.
   options_.method = deform::parse_method(a_.deform);
   options_.volume = deform::parse_volume_mode(a_.volume);
+  options_.contact = deform::parse_contact_mode(a_.contact);
   options_.areas.max_distance = a_.max_dist;
   options_.areas.falloff = a_.falloff;
   options_.intensity.max_measure = a_.max_measure;
@@ -1317,6 +1318,7 @@ void add_view(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--frame", a->frame, "Start at this motion row (0-based); with --screenshot, the frame saved");
   cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs or scape")->check(CLI::IsMember({"lbs", "dqs", "scape"}))->capture_default_str();
   add_volume_option(*cmd, a->volume);
+  add_contact_option(*cmd, a->contact);
   cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
   add_muscle_colour_options(*cmd, *a);
   cmd->add_flag("--markers", a->markers, "Show the model's markers (K)");

@@ -122,6 +122,16 @@ CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume) {
       ->capture_default_str();
 }
 
+CLI::Option* add_contact_option(CLI::App& cmd, std::string& contact) {
+  return cmd
+      .add_option("--contact", contact,
+                  "Flatten the parts of the skin that the skinning presses into each other (the crease of a bent knee, the "
+                  "inner thighs, a hand against the hip) against each other (deform/skin_contact.hpp): on, off, or auto "
+                  "(default: on with dqs and scape, off with lbs, the paper's baseline)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+}
+
 CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
   return cmd.add_flag("--subdivide", subdivide,
                       "Smooth the fitted skin by one level of Loop subdivision (4x the triangles, weights carried along) "
@@ -145,8 +155,9 @@ void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v,
 }
 
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out, const std::string& volume) {
-  deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume));
+                         fit::MatrixX3dR& out, const std::string& volume, const std::string& contact) {
+  deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume),
+                                deform::parse_contact_mode(contact));
   out.resize(body.rest_vertices.rows(), 3);
   deformer.deform(q, out);
   return deformer.description();

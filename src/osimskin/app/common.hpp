@@ -36,6 +36,8 @@ CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide);
 
 // The --volume option (deform/skin_deformer.hpp VolumeMode), for every command that deforms.
 CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume);
+// The --contact option (deform/skin_deformer.hpp ContactMode), beside --volume.
+CLI::Option* add_contact_option(CLI::App& cmd, std::string& contact);
 
 // The options that say where the body and its activity come from (--activations, --fit,
 // --template, --subdivide), one wording for `render` and `view`. Args has members of those
@@ -82,10 +84,10 @@ namespace osimskin::app {
 void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& vertices, const fit::MatrixX3iR& triangles,
                     const std::string& comment);
 
-// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape" and the --volume mode
-// ("auto", "keep", "free"); returns the method as run (deform::SkinDeformer::description).
+// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape", the --volume mode
+// ("auto", "keep", "free") and the --contact mode ("auto", "on", "off"); returns the method as run (deform::SkinDeformer::description).
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out, const std::string& volume = "auto");
+                         fit::MatrixX3dR& out, const std::string& volume = "auto", const std::string& contact = "auto");
 
 }  // namespace osimskin::app
 

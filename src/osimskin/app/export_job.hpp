@@ -13,6 +13,7 @@ struct ExportArgs {
   bool bones_given = false;
   std::string deform = "dqs";
   std::string volume = "auto";
+  std::string contact = "auto";
   std::string template_name = "makehuman";
   std::string form;  // skinned | baked; default by output type
   std::string compress;  // none | meshopt; default by form

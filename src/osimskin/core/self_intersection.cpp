@@ -155,6 +155,17 @@ void SelfIntersectionTree::build(Eigen::Ref<const MatrixX3dRowMajor> vertices, E
     tasks.push_back({l + 1, mid, t.end});
   }
   member_.assign(static_cast<std::size_t>(nf), 0);
+  parent_.assign(nodes_.size(), -1);
+  leaf_of_.assign(static_cast<std::size_t>(nf), -1);
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    const Node& node = nodes_[i];
+    if (node.left >= 0) {
+      parent_[static_cast<std::size_t>(node.left)] = static_cast<int>(i);
+      parent_[static_cast<std::size_t>(node.right)] = static_cast<int>(i);
+    } else {
+      for (int k = node.begin; k < node.end; ++k) leaf_of_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])] = static_cast<int>(i);
+    }
+  }
 }
 
 Eigen::AlignedBox3d SelfIntersectionTree::triangle_box(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Index f) const {
@@ -181,6 +192,19 @@ void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dRowMajor> vertices) {
 void SelfIntersectionTree::check_groups(std::span<const int> groups) const {
   if (!groups.empty() && groups.size() != static_cast<std::size_t>(triangles_.rows())) {
     throw std::invalid_argument("SelfIntersectionTree: groups needs one entry per triangle");
+  }
+}
+
+void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::span<const int> moved) {
+  if (vertices.rows() != vertex_count_) throw std::invalid_argument("SelfIntersectionTree::refit: another vertex count than at build");
+  for (int f : moved) {
+    const Eigen::AlignedBox3d box = triangle_box(vertices, f);
+    boxes_[static_cast<std::size_t>(f)] = box;
+    for (int node = leaf_of_[static_cast<std::size_t>(f)]; node >= 0; node = parent_[static_cast<std::size_t>(node)]) {
+      Eigen::AlignedBox3d& b = nodes_[static_cast<std::size_t>(node)].box;
+      if (b.contains(box)) break;
+      b.extend(box);
+    }
   }
 }
 

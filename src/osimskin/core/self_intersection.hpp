@@ -41,6 +41,9 @@ class SelfIntersectionTree {
  public:
   void build(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Ref<const MatrixX3iRowMajor> triangles);
   void refit(Eigen::Ref<const MatrixX3dRowMajor> vertices);
+  // After only the `moved` triangles moved: their boxes anew, and the boxes above them grown to
+  // hold them (never shrunk: looser, still right).
+  void refit(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::span<const int> moved);
   // All intersecting pairs (f < g), sorted; returns their number. `vertices` as last built or
   // refitted. With `groups` (one per triangle), pairs within one group (>= 0) are not tested: the
   // digits, or the triangles that one bone carries rigidly and so cannot cross each other.
@@ -67,6 +70,7 @@ class SelfIntersectionTree {
   std::vector<Eigen::AlignedBox3d> boxes_;
   std::vector<int> order_;
   std::vector<Node> nodes_;
+  std::vector<int> parent_, leaf_of_;  // per node (-1 at the root), per triangle
   mutable std::vector<char> member_;
   mutable std::vector<int> stack_;
   mutable std::vector<std::pair<int, int>> found_, node_pairs_;

@@ -1,5 +1,6 @@
 #include "osimskin/deform/skin_deformer.hpp"
 
+#include <algorithm>
 #include <optional>
 
 #include "osimskin/core/error.hpp"
@@ -39,6 +40,17 @@ bool keeps_volume(Method method, VolumeMode mode) {
   return mode == VolumeMode::keep || (mode == VolumeMode::automatic && method != Method::lbs);
 }
 
+ContactMode parse_contact_mode(std::string_view name) {
+  if (name == "auto") return ContactMode::automatic;
+  if (name == "on") return ContactMode::on;
+  if (name == "off") return ContactMode::off;
+  throw InputError("", "--contact", fmt::format("'{}' is not a contact mode: expected auto, on or off", name));
+}
+
+bool resolves_contact(Method method, ContactMode mode) {
+  return mode == ContactMode::on || (mode == ContactMode::automatic && method != Method::lbs);
+}
+
 struct SkinDeformer::Impl {
   const osim::Model& model;
   const fit::FittedBody& body;
@@ -48,11 +60,13 @@ struct SkinDeformer::Impl {
   MatrixX3dR lbs;
   std::optional<ScapeDeformer> scape;
   std::optional<VolumeCorrection> volume;
+  std::optional<SkinContact> contact;
   VolumeCorrectionStats no_stats;
+  SkinContactStats contact_before, contact_stats;
 };
 
-SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method, VolumeMode volume)
-    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt, std::nullopt, {}}) {
+SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method, VolumeMode volume, ContactMode contact_mode)
+    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt, std::nullopt, std::nullopt, {}, {}, {}}) {
   if (body.bind.size() != model.bodies.size()) {
     throw std::invalid_argument("SkinDeformer: the fitted body has a bind transform per body of another model");
   }
@@ -63,9 +77,19 @@ SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body
     impl_->lbs.resize(body.rest_vertices.rows(), 3);
     impl_->scape.emplace(body, nullptr, scape_options_for(model));
   }
+  const bool contact = resolves_contact(method, contact_mode);
   if (keeps_volume(method, volume)) {
     const std::vector<SkinJoint> joints = skin_joints(model, body);
-    impl_->volume.emplace(body, joints);
+    VolumeCorrectionOptions options;
+    // What contact dents is given back in the joints' zones, to the rest volume exactly (run:
+    // without it the dents cost up to 1.4 % of the body's volume).
+    options.whole_skin = contact;
+    impl_->volume.emplace(body, joints, options);
+  }
+  if (contact) {
+    SkinContactOptions options;
+    options.rigid_parts = method != Method::scape;
+    impl_->contact.emplace(body, firm_vertices(model, body), triangle_digit_groups(model, body), options);
   }
 }
 
@@ -89,6 +113,24 @@ void SkinDeformer::deform(const double* q, Eigen::Ref<MatrixX3dR> out) {
       break;
   }
   if (s.volume) s.volume->apply(s.bones, out);
+  if (s.contact) {
+    s.contact->apply(out);
+    s.contact_before = s.contact->last_stats();
+    if (s.volume && s.contact_before.moved_vertices > 0) {
+      s.volume->apply(s.bones, out);
+      s.contact->apply(out, true);
+      // The frame's figures: what the skinning left, what the last contact step left.
+      SkinContactStats last = s.contact->last_stats();
+      s.contact_stats = s.contact_before;
+      s.contact_stats.pairs_after = last.pairs_after;
+      s.contact_stats.passes += last.passes;
+      s.contact_stats.moved_vertices = std::max(s.contact_stats.moved_vertices, last.moved_vertices);
+      s.contact_stats.max_push = std::max(s.contact_stats.max_push, last.max_push);
+      s.contact_stats.max_move = std::max(s.contact_stats.max_move, last.max_move);
+    } else {
+      s.contact_stats = s.contact_before;
+    }
+  }
 }
 
 std::span<const RigidTransform> SkinDeformer::x_gb() const { return impl_->x_gb; }
@@ -99,10 +141,15 @@ const VolumeCorrectionStats& SkinDeformer::volume_stats() const {
   return impl_->volume ? impl_->volume->last_stats() : impl_->no_stats;
 }
 
+const SkinContactStats& SkinDeformer::contact_stats() const {
+  return impl_->contact_stats;
+}
+
 std::string SkinDeformer::description() const {
   std::string out = impl_->method == Method::scape ? std::string("scape (") + impl_->scape->source_name() + ")"
                                                     : std::string(method_name(impl_->method));
   if (impl_->volume) out += ", volume kept";
+  if (impl_->contact) out += ", contact";
   return out;
 }
 

@@ -5,7 +5,11 @@
 //   dqs    dual quaternion skinning (dual_quaternion_skinning.hpp)
 //   scape  SCAPE space from the linear-blend-skinned skin (scape_deformer.hpp)
 // then, by default for dqs and scape, the volume correction at the joints (volume_correction.hpp);
-// lbs is left as the paper ran it, the baseline.
+// lbs is left as the paper ran it, the baseline. Then, by default for dqs and scape too, contact
+// (skin_contact.hpp): the parts that the skinning pressed into each other are flattened against
+// each other. Contact dents the skin, so with the volume held the correction runs again after it,
+// with its whole-skin step (the body's rest volume exactly), and contact once more to settle
+// what that pressed back in.
 #pragma once
 
 #include <memory>
@@ -15,6 +19,7 @@
 #include <vector>
 
 #include "osimskin/core/rigid_transform.hpp"
+#include "osimskin/deform/skin_contact.hpp"
 #include "osimskin/deform/types.hpp"
 #include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/osim/model.hpp"
@@ -33,10 +38,16 @@ enum class VolumeMode { automatic, keep, free };
 VolumeMode parse_volume_mode(std::string_view name);
 bool keeps_volume(Method method, VolumeMode mode);
 
+// Whether parts pressed into each other are put in contact: automatic = for dqs and scape.
+enum class ContactMode { automatic, on, off };
+// "auto", "on", "off"; InputError (where "--contact") otherwise.
+ContactMode parse_contact_mode(std::string_view name);
+bool resolves_contact(Method method, ContactMode mode);
+
 class SkinDeformer {
  public:
   SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method,
-               VolumeMode volume = VolumeMode::automatic);
+               VolumeMode volume = VolumeMode::automatic, ContactMode contact = ContactMode::automatic);
   ~SkinDeformer();
   SkinDeformer(SkinDeformer&&) noexcept;
   SkinDeformer& operator=(SkinDeformer&&) noexcept;
@@ -49,7 +60,9 @@ class SkinDeformer {
   std::span<const RigidTransform> bones() const;
   // The volume correction of the last frame (zeros when it does not run).
   const VolumeCorrectionStats& volume_stats() const;
-  // The method as run, e.g. "dqs, volume kept" or "scape (blended rotations)".
+  // The contact step of the last frame (zeros when it does not run).
+  const SkinContactStats& contact_stats() const;
+  // The method as run, e.g. "dqs, volume kept, contact" or "scape (blended rotations)".
   std::string description() const;
   Method method() const;
 

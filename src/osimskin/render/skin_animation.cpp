@@ -12,7 +12,7 @@ SkinAnimation::SkinAnimation(const osim::Model& model, const fit::FittedBody& bo
       motion_(motion),
       times_(std::move(times)),
       options_(std::move(options)),
-      deformer_(model, body, options_.method, options_.volume),
+      deformer_(model, body, options_.method, options_.volume, options_.contact),
       ramp_(muscle::colour_ramp(options_.colours)) {
   if (activations != nullptr) {
     has_activations_ = true;

@@ -24,6 +24,7 @@ namespace osimskin::render {
 struct AnimationOptions {
   deform::Method method = deform::Method::dqs;
   deform::VolumeMode volume = deform::VolumeMode::automatic;
+  deform::ContactMode contact = deform::ContactMode::automatic;
   muscle::AreaOptions areas;
   muscle::IntensityOptions intensity;
   muscle::ColourOptions colours;

@@ -1,0 +1,382 @@
+#include "osimskin/deform/skin_contact.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <iterator>
+#include <stdexcept>
+
+#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/deform/procrustes.hpp"
+
+namespace osimskin::deform {
+
+namespace {
+
+bool within_one_group(const std::vector<int>& digits, const std::pair<int, int>& pair) {
+  const int a = digits[static_cast<std::size_t>(pair.first)];
+  return a >= 0 && a == digits[static_cast<std::size_t>(pair.second)];
+}
+
+// Whether p, in the triangle's plane, lies on the triangle or near it (barycentric coordinates
+// no less than -1, a triangle's size off it): beyond that the plane says nothing of how deep p
+// went in.
+bool projects_near(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e0 = b - a, e1 = c - a, d = p - a;
+  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = d.dot(e0), d21 = d.dot(e1);
+  const double den = d00 * d11 - d01 * d01;
+  if (den <= 0.0) return false;
+  const double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
+  constexpr double kSlack = -1.0;
+  return v >= kSlack && w >= kSlack && 1.0 - v - w >= kSlack;
+}
+
+}  // namespace
+
+std::vector<bool> firm_vertices(const osim::Model& model, const fit::FittedBody& body) {
+  const std::vector<int> dominant = fit::dominant_body(body);
+  std::vector<bool> firm(dominant.size(), false);
+  for (std::size_t v = 0; v < dominant.size(); ++v) {
+    const int b = dominant[v];
+    if (b < 0) continue;
+    const std::string& name = model.bodies[static_cast<std::size_t>(b)].name;
+    firm[v] = is_hand_body(name) || is_foot_body(name);
+  }
+  return firm;
+}
+
+std::vector<int> triangle_digit_groups(const osim::Model& model, const fit::FittedBody& body) {
+  // Hands (and fingers) are one group: the fingers of both hands may meet; each toes body its own.
+  std::vector<int> group(model.bodies.size(), -1);
+  for (std::size_t b = 1; b < model.bodies.size(); ++b) {
+    std::string name = model.bodies[b].name;
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (name.find("hand") != std::string::npos || name.find("finger") != std::string::npos) {
+      group[b] = 0;
+    } else if (name.find("toe") != std::string::npos) {
+      group[b] = 1 + static_cast<int>(b);
+    }
+  }
+  const std::vector<int> dominant = triangle_dominant_body(body);
+  std::vector<int> out(dominant.size(), -1);
+  for (std::size_t f = 0; f < dominant.size(); ++f) {
+    if (dominant[f] >= 0) out[f] = group[static_cast<std::size_t>(dominant[f])];
+  }
+  return out;
+}
+
+SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options)
+    : triangles_(body.triangles), firm_(std::move(firm)), digits_(std::move(digits)), options_(options) {
+  const auto nv = static_cast<std::size_t>(body.rest_vertices.rows());
+  const auto nf = static_cast<std::size_t>(triangles_.rows());
+  if (firm_.size() != nv || digits_.size() != nf) {
+    throw std::invalid_argument("SkinContact: firm needs one entry per vertex and digits one per triangle");
+  }
+  // Vertex rings and the triangles about each vertex, as compressed rows.
+  std::vector<std::vector<int>> next(nv);
+  vertex_start_.assign(nv + 1, 0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = triangles_(static_cast<Eigen::Index>(f), k), b = triangles_(static_cast<Eigen::Index>(f), (k + 1) % 3);
+      next[static_cast<std::size_t>(a)].push_back(b);
+      next[static_cast<std::size_t>(b)].push_back(a);
+      ++vertex_start_[static_cast<std::size_t>(a) + 1];
+    }
+  }
+  ring_start_.assign(nv + 1, 0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    auto& n = next[v];
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+    ring_start_[v + 1] = ring_start_[v] + static_cast<int>(n.size());
+    vertex_start_[v + 1] += vertex_start_[v];
+  }
+  ring_.reserve(static_cast<std::size_t>(ring_start_[nv]));
+  for (const auto& n : next) ring_.insert(ring_.end(), n.begin(), n.end());
+  vertex_triangles_.resize(static_cast<std::size_t>(vertex_start_[nv]));
+  std::vector<int> fill(vertex_start_.begin(), vertex_start_.end() - 1);
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (int k = 0; k < 3; ++k) {
+      vertex_triangles_[static_cast<std::size_t>(fill[static_cast<std::size_t>(triangles_(static_cast<Eigen::Index>(f), k))]++)] =
+          static_cast<int>(f);
+    }
+  }
+  push_.assign(nv, 0.0);
+  total_.assign(nv, 0.0);
+  relaxed_total_.assign(nv, 0.0);
+  moved_vertex_.assign(nv, 0);
+  step_vertex_.assign(nv, 0);
+  pushed_.assign(nv, 0);
+  relaxed_.assign(nv, 0);
+  moved_triangle_.assign(nf, 0);
+  step_triangle_.assign(nf, 0);
+  normals_.resize(static_cast<Eigen::Index>(nv), 3);
+  // The hierarchy is built once, on the rest skin, and refitted to each frame: the skin's
+  // parts move as wholes, so the rest pose's grouping stays a good one.
+  tree_.build(body.rest_vertices, triangles_);
+  first_groups_ = digits_;
+  if (options_.rigid_parts) {
+    // A vertex is carried rigidly when one body holds all of its weight (stored as floats).
+    const int offset = 1 + (digits_.empty() ? 0 : std::max(0, *std::max_element(digits_.begin(), digits_.end())));
+    const auto rigid_body = [&](int v) {
+      for (int k = 0; k < 4; ++k) {
+        if (body.weight_bodies(v, k) >= 0 && body.weight_values(v, k) >= 1.0f - 1e-6f) return body.weight_bodies(v, k);
+      }
+      return -1;
+    };
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (first_groups_[f] >= 0) continue;
+      const int b = rigid_body(triangles_(static_cast<Eigen::Index>(f), 0));
+      if (b >= 0 && b == rigid_body(triangles_(static_cast<Eigen::Index>(f), 1)) && b == rigid_body(triangles_(static_cast<Eigen::Index>(f), 2))) {
+        first_groups_[f] = offset + b;
+      }
+    }
+  }
+}
+
+std::size_t SkinContact::find_pairs(Eigen::Ref<const MatrixX3dR> skin, bool first) {
+  const auto outside_digits = [&](const std::pair<int, int>& pr) { return !within_one_group(digits_, pr); };
+  if (first) {
+    tree_.refit(skin);
+    tree_.all_pairs(skin, &found_, groups_);
+    pairs_.clear();
+    std::copy_if(found_.begin(), found_.end(), std::back_inserter(pairs_), outside_digits);
+    return pairs_.size();
+  }
+  // Two triangles that did not move in the last step cross as they did; the moved ones are
+  // tested anew.
+  tree_.refit(skin, step_triangles_);
+  kept_.clear();
+  for (const auto& pr : pairs_) {
+    if (!step_triangle_[static_cast<std::size_t>(pr.first)] && !step_triangle_[static_cast<std::size_t>(pr.second)]) kept_.push_back(pr);
+  }
+  tree_.pairs_with(skin, step_triangles_, found_, digits_);
+  std::copy_if(found_.begin(), found_.end(), std::back_inserter(kept_), outside_digits);
+  std::sort(kept_.begin(), kept_.end());
+  std::swap(pairs_, kept_);
+  return pairs_.size();
+}
+
+void SkinContact::vertex_normal(Eigen::Ref<const MatrixX3dR> skin, int v) {
+  Eigen::RowVector3d n = Eigen::RowVector3d::Zero();
+  for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1]; ++e) {
+    const int f = vertex_triangles_[static_cast<std::size_t>(e)];
+    n += (skin.row(triangles_(f, 1)) - skin.row(triangles_(f, 0))).cross(skin.row(triangles_(f, 2)) - skin.row(triangles_(f, 0)));
+  }
+  const double len = n.norm();
+  normals_.row(v) = len > 0.0 ? Eigen::RowVector3d(n / len) : Eigen::RowVector3d::Zero();
+}
+
+void SkinContact::mark_moved(int v) {
+  if (step_vertex_[static_cast<std::size_t>(v)]) return;
+  step_vertex_[static_cast<std::size_t>(v)] = 1;
+  step_vertices_.push_back(v);
+}
+
+void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
+  constexpr double kMinFacing = 0.5;  // cos 60 deg: a push along a normal far from the plane's would run along it
+  const auto request = [&](int v, double d) {
+    double& p = push_[static_cast<std::size_t>(v)];
+    if (p == 0.0) pushed_list_.push_back(v);
+    p = std::max(p, d);
+  };
+  for (const auto& pr : pairs_) {
+    for (int side = 0; side < 2; ++side) {
+      const int f = side ? pr.second : pr.first, g = side ? pr.first : pr.second;
+      for (int k = 0; k < 3; ++k) {
+        const int v = triangles_(f, k);
+        if (!firm_[static_cast<std::size_t>(v)] && !relaxed_[static_cast<std::size_t>(v)]) {
+          relaxed_[static_cast<std::size_t>(v)] = 1;
+          relaxed_list_.push_back(v);
+        }
+      }
+      const Eigen::Vector3d g0 = skin.row(triangles_(g, 0)).transpose(), g1 = skin.row(triangles_(g, 1)).transpose(),
+                            g2 = skin.row(triangles_(g, 2)).transpose();
+      const Eigen::Vector3d ng_raw = (g1 - g0).cross(g2 - g0);
+      const double ng_len = ng_raw.norm();
+      if (ng_len == 0.0) continue;
+      const Eigen::Vector3d ng = ng_raw / ng_len;
+      bool f_firm = true, g_firm = true;
+      for (int k = 0; k < 3; ++k) {
+        f_firm = f_firm && firm_[static_cast<std::size_t>(triangles_(f, k))];
+        g_firm = g_firm && firm_[static_cast<std::size_t>(triangles_(g, k))];
+      }
+      const double share = f_firm == g_firm ? 0.5 : (f_firm ? 0.0 : 1.0);
+      if (share == 0.0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const int v = triangles_(f, k);
+        const Eigen::Vector3d p = skin.row(v).transpose();
+        const double s = ng.dot(p - g0);
+        if (s >= 0.0 || s < -options_.max_depth || !projects_near(p - s * ng, g0, g1, g2)) continue;
+        const double facing = -normals_.row(v).dot(ng.transpose());
+        if (facing <= 0.0) continue;  // a fold: left to the relaxation
+        request(v, std::min(options_.max_pass_push, share * (options_.margin - s) / std::max(facing, kMinFacing)));
+      }
+    }
+  }
+  // Spread: each ring out takes half of the largest push beside it (a max-dilation along the
+  // mesh, ring by ring from the pushed corners).
+  for (int v : pushed_list_) pushed_[static_cast<std::size_t>(v)] = 1;
+  frontier_.assign(pushed_list_.begin(), pushed_list_.end());
+  for (int ring = 0; ring < options_.spread_rings; ++ring) {
+    next_.clear();
+    for (int v : frontier_) {
+      const double half = 0.5 * push_[static_cast<std::size_t>(v)];
+      for (int e = ring_start_[static_cast<std::size_t>(v)]; e < ring_start_[static_cast<std::size_t>(v) + 1]; ++e) {
+        const int u = ring_[static_cast<std::size_t>(e)];
+        double& pu = push_[static_cast<std::size_t>(u)];
+        if (pu >= half) continue;
+        if (pu == 0.0) pushed_list_.push_back(u);
+        pu = half;
+        next_.push_back(u);
+      }
+    }
+    std::sort(next_.begin(), next_.end());
+    next_.erase(std::unique(next_.begin(), next_.end()), next_.end());
+    std::swap(frontier_, next_);
+  }
+  for (int v : pushed_list_) {
+    const auto i = static_cast<std::size_t>(v);
+    const double d = std::min(push_[i], options_.max_push - total_[i]);
+    push_[i] = 0.0;
+    if (d <= 0.0) continue;
+    total_[i] += d;
+    mark_moved(v);
+    skin.row(v) -= d * normals_.row(v);
+  }
+  pushed_list_.clear();
+}
+
+void SkinContact::relax(Eigen::Ref<MatrixX3dR> skin) {
+  // The crossing corners and their ring, on soft parts; a corner pushed in this pass keeps its
+  // push (relaxed, a dent against a firm part would be pulled back out by its ring as far as it
+  // went in).
+  const std::size_t corners = relaxed_list_.size();
+  for (std::size_t i = 0; i < corners; ++i) {
+    const int v = relaxed_list_[i];
+    for (int e = ring_start_[static_cast<std::size_t>(v)]; e < ring_start_[static_cast<std::size_t>(v) + 1]; ++e) {
+      const int u = ring_[static_cast<std::size_t>(e)];
+      if (!relaxed_[static_cast<std::size_t>(u)] && !firm_[static_cast<std::size_t>(u)]) {
+        relaxed_[static_cast<std::size_t>(u)] = 2;
+        relaxed_list_.push_back(u);
+      }
+    }
+  }
+  std::erase_if(relaxed_list_, [&](int v) {
+    const bool keep = !pushed_[static_cast<std::size_t>(v)] && ring_start_[static_cast<std::size_t>(v) + 1] > ring_start_[static_cast<std::size_t>(v)];
+    if (!keep) relaxed_[static_cast<std::size_t>(v)] = 0;
+    return !keep;
+  });
+  relaxed_to_.resize(static_cast<Eigen::Index>(relaxed_list_.size()), 3);
+  for (int step = 0; step < options_.relax_steps; ++step) {
+    // Jacobi: every new position from the old ones, then all written.
+    for (std::size_t i = 0; i < relaxed_list_.size(); ++i) {
+      const int v = relaxed_list_[i];
+      Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
+      for (int e = ring_start_[static_cast<std::size_t>(v)]; e < ring_start_[static_cast<std::size_t>(v) + 1]; ++e) mean += skin.row(ring_[static_cast<std::size_t>(e)]);
+      mean /= static_cast<double>(ring_start_[static_cast<std::size_t>(v) + 1] - ring_start_[static_cast<std::size_t>(v)]);
+      // Bounded as the pushes are, apart from them: a step no longer than two passes' push, the
+      // relaxation's moves within max_push (on a coarse patch the ring's mean is far off).
+      Eigen::RowVector3d step_move = options_.relax_rate * (mean - skin.row(v));
+      const double norm = step_move.norm();
+      const double length = std::min({norm, 2.0 * options_.max_pass_push, options_.max_push - relaxed_total_[static_cast<std::size_t>(v)]});
+      if (length <= 0.0 || norm == 0.0) {
+        relaxed_to_.row(static_cast<Eigen::Index>(i)) = skin.row(v);
+        continue;
+      }
+      relaxed_total_[static_cast<std::size_t>(v)] += length;
+      relaxed_to_.row(static_cast<Eigen::Index>(i)) = skin.row(v) + step_move * (length / norm);
+    }
+    for (std::size_t i = 0; i < relaxed_list_.size(); ++i) skin.row(relaxed_list_[i]) = relaxed_to_.row(static_cast<Eigen::Index>(i));
+  }
+  for (int v : relaxed_list_) {
+    mark_moved(v);
+    relaxed_[static_cast<std::size_t>(v)] = 0;
+  }
+  relaxed_list_.clear();
+}
+
+void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
+  const std::size_t nv = push_.size();
+  if (static_cast<std::size_t>(skin.rows()) != nv) throw std::invalid_argument("SkinContact::apply: the skin has another vertex count");
+  if (!again || groups_.size() != first_groups_.size()) groups_ = first_groups_;
+  if (again) {
+    for (int f : moved_triangles_) groups_[static_cast<std::size_t>(f)] = digits_[static_cast<std::size_t>(f)];
+  }
+  stats_ = {};
+  for (int f : moved_triangles_) moved_triangle_[static_cast<std::size_t>(f)] = 0;
+  moved_triangles_.clear();
+  moved_vertices_ = 0;
+  bool normals_fresh = false;
+  for (int pass = 0;; ++pass) {
+    const std::size_t crossing = find_pairs(skin, pass == 0);
+    for (int f : step_triangles_) step_triangle_[static_cast<std::size_t>(f)] = 0;
+    step_triangles_.clear();
+    if (pass == 0) stats_.pairs_before = crossing;
+    stats_.pairs_after = crossing;
+    if (crossing == 0 || pass == options_.max_passes) break;
+    if (!normals_fresh) {
+      // All normals once a frame (and the per-frame tallies), then only where the skin moved.
+      normals_.setZero();
+      for (Eigen::Index f = 0; f < triangles_.rows(); ++f) {
+        const Eigen::RowVector3d n =
+            (skin.row(triangles_(f, 1)) - skin.row(triangles_(f, 0))).cross(skin.row(triangles_(f, 2)) - skin.row(triangles_(f, 0)));
+        for (int k = 0; k < 3; ++k) normals_.row(triangles_(f, k)) += n;
+      }
+      for (Eigen::Index v = 0; v < normals_.rows(); ++v) {
+        const double len = normals_.row(v).norm();
+        if (len > 0.0) normals_.row(v) /= len;
+      }
+      std::fill(total_.begin(), total_.end(), 0.0);
+      std::fill(relaxed_total_.begin(), relaxed_total_.end(), 0.0);
+      start_ = skin;
+      std::fill(moved_vertex_.begin(), moved_vertex_.end(), 0);
+      normals_fresh = true;
+    }
+    stats_.passes = pass + 1;
+    push(skin);
+    relax(skin);
+    std::fill(pushed_.begin(), pushed_.end(), 0);
+    // The step's moved triangles (for the next pass's test) and the normals about them.
+    for (int v : step_vertices_) {
+      step_vertex_[static_cast<std::size_t>(v)] = 0;
+      if (!moved_vertex_[static_cast<std::size_t>(v)]) {
+        moved_vertex_[static_cast<std::size_t>(v)] = 1;
+        ++moved_vertices_;
+      }
+      for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1]; ++e) {
+        const int f = vertex_triangles_[static_cast<std::size_t>(e)];
+        if (!step_triangle_[static_cast<std::size_t>(f)]) {
+          step_triangle_[static_cast<std::size_t>(f)] = 1;
+          step_triangles_.push_back(f);
+        }
+        if (!moved_triangle_[static_cast<std::size_t>(f)]) {
+          moved_triangle_[static_cast<std::size_t>(f)] = 1;
+          moved_triangles_.push_back(f);
+        }
+      }
+    }
+    step_vertices_.clear();
+    for (int f : step_triangles_) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = triangles_(f, k);
+        if (!step_vertex_[static_cast<std::size_t>(v)]) {
+          step_vertex_[static_cast<std::size_t>(v)] = 1;
+          step_vertices_.push_back(v);
+        }
+      }
+    }
+    for (int v : step_vertices_) {
+      vertex_normal(skin, v);
+      step_vertex_[static_cast<std::size_t>(v)] = 0;
+    }
+    step_vertices_.clear();
+  }
+  stats_.moved_vertices = moved_vertices_;
+  if (normals_fresh) {
+    stats_.max_push = *std::max_element(total_.begin(), total_.end());
+    stats_.max_move = (skin - start_).rowwise().norm().maxCoeff();
+  }
+}
+
+}  // namespace osimskin::deform

@@ -1,0 +1,129 @@
+// Contact between parts of the skin that skinning presses into each other: the crease of a bent
+// knee or elbow, the buttocks in the gluteal cleft, the inner thighs at the groin, a hand against
+// the hip. Skinning moves each part with its bones and knows nothing of the others, so where two
+// parts meet their surfaces pass through each other, where real skin flattens against the other.
+//
+// Each pass finds the crossing triangle pairs (core/self_intersection.hpp) and moves the skin
+// about them in two ways:
+//
+//  - Push. Two crossing triangles f and g each straddle the other's plane; a corner v of f behind
+//    g's plane (signed distance s < 0 along g's unit outward normal n_g) whose own normal faces g
+//    (n_v . n_g < 0) has entered g's part, and is pushed in along its own inward normal by
+//
+//      d_v = min(max_pass_push, share * (margin - s) / max(-n_v . n_g, 1/2)),
+//
+//    enough to clear g's plane; likewise g's corners against f. The share says who gives way:
+//    a firm part (a hand or a foot, bone close under the skin) none to a soft one, which takes
+//    the whole push; two parts alike half each. A corner whose projection falls more than one
+//    triangle's size off g, or lies deeper than max_depth, is not taken as having entered there.
+//    The pushes are spread over a few rings with halving weight (a max-dilation), so a contact
+//    becomes a smooth, flattened patch rather than a crumple of single vertices.
+//  - Relax. The crossing triangles' corners and their ring, on soft parts and not pushed in this
+//    pass (a dent against a firm part would be pulled back out), take two Jacobi steps
+//    of the umbrella operator, x += 1/2 (mean of the ring - x), each step at most 2 max_pass_push
+//    and all of a vertex's within max_push. This undoes the folds no push can (one part's skin
+//    folded over itself, the two sheets' normals alike, as in the gluteal fold of an extended hip)
+//    and evens out what the pushes left uneven.
+//
+// Passes repeat until no pair crosses or max_passes is spent. This is the contact surface of
+// implicit skinning (Vaillant et al., "Implicit skinning: real-time skin deformation with contact
+// modeling", SIGGRAPH 2013), reached by the penetration response of cloth simulation (Bridson,
+// Fedkiw and Anderson, "Robust treatment of collisions, contact and friction for cloth
+// animation", SIGGRAPH 2002) instead of by an implicit surface per part. It cannot mend a part
+// buried deeper than max_push in another (a running model's hand in its hip): those pairs are
+// left and counted (pairs_after). The dents cost volume; skin_deformer.hpp gives it back.
+//
+// Only the first pass tests every triangle (bar pairs within one rigid part, rigid_parts); later
+// ones refit the hierarchy and test the triangles the last pass moved, which gives the same pairs
+// (two triangles that did not move cross as before). Pairs within one group of digits (the
+// hands, one toes body) are left: digits touch their neighbours in every pose, and the quality
+// measure does not count them either.
+//
+// Shapes: the fitted body's triangles F x 3 (outward winding); skin V x 3 in place. apply()
+// allocates only while its buffers grow (the first frames).
+#pragma once
+
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/deform/types.hpp"
+#include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/osim/model.hpp"
+
+namespace osimskin::deform {
+
+struct SkinContactOptions {
+  int max_passes = 12;
+  double margin = 0.0003;        // m, how far past the other's plane a pushed corner goes
+  double max_depth = 0.02;       // m: a corner further behind a plane did not enter there
+  double max_pass_push = 0.002;  // m, a corner's push in one pass (deeper contacts take several)
+  double max_push = 0.02;        // m, a vertex's total push in a frame, and apart its relaxation's moves
+  int spread_rings = 3;          // rings over which a push falls off by halves
+  int relax_steps = 2;           // umbrella steps a pass, on the crossing corners and their ring
+  double relax_rate = 0.5;
+  // Whether the skinning carries a vertex wholly on one body rigidly with it (linear blend and
+  // dual quaternion skinning, the volume correction too, but not SCAPE's solve): two triangles
+  // one body carries then cannot cross, and the first pass does not test them.
+  bool rigid_parts = false;
+};
+
+struct SkinContactStats {
+  std::size_t pairs_before = 0;  // crossing pairs (outside the digits) that the skinning left
+  std::size_t pairs_after = 0;   // and after the contact step
+  int passes = 0;
+  std::size_t moved_vertices = 0;
+  double max_push = 0.0;         // m, the largest total push of a vertex
+  double max_move = 0.0;         // m, the farthest a vertex moved (pushes and relaxation)
+};
+
+class SkinContact {
+ public:
+  // firm: per vertex, whether it is on a firm part (firm_vertices below); digits: per triangle,
+  // its group of digits or -1 (triangle_digit_groups below).
+  SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options = {});
+
+  // again: the skin is the last apply()'s output moved since only where the skinning moves it
+  // (the volume correction's zones), so the triangles that apply() moved are no longer carried
+  // rigidly and the first pass tests them whole.
+  void apply(Eigen::Ref<MatrixX3dR> skin, bool again = false);
+  const SkinContactStats& last_stats() const { return stats_; }
+
+ private:
+  std::size_t find_pairs(Eigen::Ref<const MatrixX3dR> skin, bool first);
+  void push(Eigen::Ref<MatrixX3dR> skin);
+  void relax(Eigen::Ref<MatrixX3dR> skin);
+  void vertex_normal(Eigen::Ref<const MatrixX3dR> skin, int v);
+  void mark_moved(int v);
+
+  MatrixX3iR triangles_;
+  std::vector<bool> firm_;
+  std::vector<int> digits_;
+  std::vector<int> first_groups_;  // the digits' groups, then each rigid part's (rigid_parts)
+  std::vector<int> groups_;        // the first pass's: first_groups_ less what an earlier apply moved
+  SkinContactOptions options_;
+  std::vector<int> ring_start_, ring_;                // vertex neighbours (CSR)
+  std::vector<int> vertex_start_, vertex_triangles_;  // triangles about each vertex (CSR)
+  SelfIntersectionTree tree_;
+  std::vector<std::pair<int, int>> pairs_, kept_, found_;
+  // Per vertex: the pass's push, the frame's pushes and relaxation moves.
+  std::vector<double> push_, total_, relaxed_total_;
+  std::vector<char> pushed_, relaxed_, step_vertex_, moved_vertex_;
+  std::vector<char> step_triangle_, moved_triangle_;
+  std::vector<int> pushed_list_, frontier_, next_, relaxed_list_, step_vertices_;
+  std::vector<int> step_triangles_, moved_triangles_;  // moved in the last step; in this apply
+  std::size_t moved_vertices_ = 0;
+  MatrixX3dR normals_, relaxed_to_, start_;
+  SkinContactStats stats_;
+};
+
+// Per vertex: whether its dominant body is a hand or a foot (procrustes.hpp is_hand_body,
+// is_foot_body).
+std::vector<bool> firm_vertices(const osim::Model& model, const fit::FittedBody& body);
+// Per triangle: the group of digits its dominant body (mesh_volume.hpp triangle_dominant_body)
+// belongs to, or -1: every hand or finger body one group (the fingers of both hands may meet),
+// each toes body one. Pairs within a group are the quality measure's digits too.
+std::vector<int> triangle_digit_groups(const osim::Model& model, const fit::FittedBody& body);
+
+}  // namespace osimskin::deform
