@@ -183,9 +183,15 @@ void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
   for (const auto& pr : pairs_) {
     for (int side = 0; side < 2; ++side) {
       const int f = side ? pr.second : pr.first, g = side ? pr.first : pr.second;
+      bool f_firm = true, g_firm = true;
+      for (int k = 0; k < 3; ++k) {
+        f_firm = f_firm && firm_[static_cast<std::size_t>(triangles_(f, k))];
+        g_firm = g_firm && firm_[static_cast<std::size_t>(triangles_(g, k))];
+      }
+      // Relaxed: soft corners, and firm ones where two firm parts cross (a toe crease).
       for (int k = 0; k < 3; ++k) {
         const int v = triangles_(f, k);
-        if (!firm_[static_cast<std::size_t>(v)] && !relaxed_[static_cast<std::size_t>(v)]) {
+        if ((!firm_[static_cast<std::size_t>(v)] || (f_firm && g_firm)) && !relaxed_[static_cast<std::size_t>(v)]) {
           relaxed_[static_cast<std::size_t>(v)] = 1;
           relaxed_list_.push_back(v);
         }
@@ -196,13 +202,23 @@ void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
       const double ng_len = ng_raw.norm();
       if (ng_len == 0.0) continue;
       const Eigen::Vector3d ng = ng_raw / ng_len;
-      bool f_firm = true, g_firm = true;
-      for (int k = 0; k < 3; ++k) {
-        f_firm = f_firm && firm_[static_cast<std::size_t>(triangles_(f, k))];
-        g_firm = g_firm && firm_[static_cast<std::size_t>(triangles_(g, k))];
-      }
       const double share = f_firm == g_firm ? 0.5 : (f_firm ? 0.0 : 1.0);
-      if (share == 0.0) continue;
+      if (share == 0.0) {
+        // f is firm, g soft: f's corners that entered g push g's corners in (a hand's small
+        // triangles in a thigh's large ones, whose corners project far off the hand's).
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3d p = skin.row(triangles_(f, k)).transpose();
+          const double s = ng.dot(p - g0);
+          if (s >= 0.0 || s < -options_.max_depth || !projects_near(p - s * ng, g0, g1, g2)) continue;
+          for (int j = 0; j < 3; ++j) {
+            const int u = triangles_(g, j);
+            const double along = normals_.row(u).dot(ng.transpose());
+            if (along <= 0.0) continue;
+            request(u, std::min(options_.max_pass_push, (options_.margin - s) / std::max(along, kMinFacing)));
+          }
+        }
+        continue;
+      }
       for (int k = 0; k < 3; ++k) {
         const int v = triangles_(f, k);
         const Eigen::Vector3d p = skin.row(v).transpose();
