@@ -137,8 +137,8 @@ void BM_DualQuaternionSkinning(benchmark::State& state) {
   set_counters(state);
 }
 
-// DQS then the volume correction at the chain's 13 joints (volume_correction.hpp): two Newton
-// steps, each re-measuring the joints' cone volumes and the skin's normals.
+// DQS then the volume correction at the chain's 13 joints (volume_correction.hpp): the normals
+// and the joints' Jacobian once, then three chord steps re-measuring the cone volumes.
 void BM_DualQuaternionSkinning_KeepVolume(benchmark::State& state) {
   const Scene& s = scene();
   std::vector<SkinJoint> joints;

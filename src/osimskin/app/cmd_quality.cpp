@@ -301,6 +301,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   const deform::ContactMode contact_mode = deform::parse_contact_mode(a.contact);
   nlohmann::json described = nlohmann::json::object();
   std::vector<std::uint8_t> flags(static_cast<std::size_t>(bones.local.rows()));
+  std::vector<bool> buried(model.bodies.size());  // per body, per frame: bones in two layers of skin
   std::vector<std::pair<int, int>> pairs;
   // Stance: frames where LBS's lowest sole point is within 1 cm of its lowest over the motion.
   std::vector<double> lbs_sole_low(frames.size());
@@ -369,7 +370,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       }
       inside.build(skin, body.triangles);
       // Winding numbers: 1 inside the skin, 2 where a part's skin lies inside another's too.
-      std::vector<bool> buried(model.bodies.size(), false);
+      std::fill(buried.begin(), buried.end(), false);
       for (Eigen::Index i = 0; i < bone_points.rows(); ++i) {
         const int w = inside.winding_number(bone_points.row(i).transpose());
         flags[static_cast<std::size_t>(i)] = w != 0;

@@ -62,11 +62,11 @@ struct SkinDeformer::Impl {
   std::optional<VolumeCorrection> volume;
   std::optional<SkinContact> contact;
   VolumeCorrectionStats no_stats;
-  SkinContactStats contact_before, contact_stats;
+  SkinContactStats contact_stats;
 };
 
 SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method, VolumeMode volume, ContactMode contact_mode)
-    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt, std::nullopt, std::nullopt, {}, {}, {}}) {
+    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt, std::nullopt, std::nullopt, {}, {}}) {
   if (body.bind.size() != model.bodies.size()) {
     throw std::invalid_argument("SkinDeformer: the fitted body has a bind transform per body of another model");
   }
@@ -115,20 +115,17 @@ void SkinDeformer::deform(const double* q, Eigen::Ref<MatrixX3dR> out) {
   if (s.volume) s.volume->apply(s.bones, out);
   if (s.contact) {
     s.contact->apply(out);
-    s.contact_before = s.contact->last_stats();
-    if (s.volume && s.contact_before.moved_vertices > 0) {
+    s.contact_stats = s.contact->last_stats();
+    if (s.volume && s.contact_stats.moved_vertices > 0) {
       s.volume->apply(s.bones, out);
       s.contact->apply(out, true);
       // The frame's figures: what the skinning left, what the last contact step left.
-      SkinContactStats last = s.contact->last_stats();
-      s.contact_stats = s.contact_before;
+      const SkinContactStats& last = s.contact->last_stats();
       s.contact_stats.pairs_after = last.pairs_after;
       s.contact_stats.passes += last.passes;
       s.contact_stats.moved_vertices = std::max(s.contact_stats.moved_vertices, last.moved_vertices);
       s.contact_stats.max_push = std::max(s.contact_stats.max_push, last.max_push);
       s.contact_stats.max_move = std::max(s.contact_stats.max_move, last.max_move);
-    } else {
-      s.contact_stats = s.contact_before;
     }
   }
 }
