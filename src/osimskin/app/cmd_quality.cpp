@@ -310,7 +310,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     nlohmann::json pf = nlohmann::json::array();
     double vol_max = 0.0, deep_min = 1.0, sup_min = 1.0, sole_max = 0.0;
     std::size_t self_max = 0, unforced_max = 0, before_contact_max = 0;
-    double move_max = 0.0;
+    double move_max = 0.0, hand_shift_max = 0.0;
     std::map<std::string, std::size_t> self_by_regions;  // the most in any frame, per pair of regions
     std::vector<double> sole_errors(frames.size(), 0.0);
     std::vector<double> mesh_min(bones.mesh_names.size(), 1.0);
@@ -413,12 +413,14 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       const deform::SkinContactStats& contact = deformer.contact_stats();
       before_contact_max = std::max(before_contact_max, contact.pairs_before);
       move_max = std::max(move_max, contact.max_move);
+      hand_shift_max = std::max(hand_shift_max, contact.max_hand_shift);
       pf.push_back({{"frame", frames[k]}, {"time", motion.time[frames[k]]}, {"volume_change", volume_change},
                     {"bone_containment", deep_fraction}, {"superficial_bone_containment", sup_fraction},
                     {"self_intersections", self}, {"self_intersections_forced", self_found.forced},
                     {"foot_sole_error_m", sole.max_abs_difference},
                     {"region_volume_change", region_change}, {"joint_cross_section_ratio", joint_ratio},
                     {"candy_wrapper_ratio", candy_ratio}});
+      if (deform::resolves_contact(deformer.method(), contact_mode)) pf.back()["hand_shift_m"] = contact.max_hand_shift;
       if (!regions.empty()) {
         pf.back()["region_volume_change_worst"] = {{"body", model.bodies[static_cast<std::size_t>(regions[worst_region])].name},
                                                    {"value", change[worst_region]}};
@@ -439,10 +441,10 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
                        {"foot_sole_error_max_m", sole_max}, {"stance_frames", stance}, {"frames", frames.size()}};
     summary[method]["deform"] = described[method];
     // Pairs not between a part whose bones lie in another part's skin; and, where contact runs,
-    // the pairs the skinning left before it and the farthest it moved a vertex.
+    // the pairs the skinning left before it, the farthest it moved a vertex and a hand.
     summary[method]["self_intersections_unforced_max"] = unforced_max;
     if (deform::resolves_contact(deformer.method(), contact_mode)) {
-      summary[method]["contact"] = {{"self_intersections_before_max", before_contact_max}, {"max_move_m", move_max}};
+      summary[method]["contact"] = {{"self_intersections_before_max", before_contact_max}, {"max_move_m", move_max}, {"hand_shift_max_m", hand_shift_max}};
     }
     summary[method]["self_intersections_max_by_regions"] = self_by_regions;
     nlohmann::json per_mesh = nlohmann::json::object();

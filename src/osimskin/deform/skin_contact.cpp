@@ -65,13 +65,95 @@ std::vector<int> triangle_digit_groups(const osim::Model& model, const fit::Fitt
   return out;
 }
 
-SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options)
-    : triangles_(body.triangles), firm_(std::move(firm)), digits_(std::move(digits)), options_(options) {
+YieldingParts hand_parts(const osim::Model& model, const fit::FittedBody& body) {
+  YieldingParts out;
+  const std::size_t nb = model.bodies.size();
+  std::vector<int> part_of_body(nb, -1), joint_of_body(nb, -1), children(nb, 0);
+  for (std::size_t j = 0; j < model.joints.size(); ++j) {
+    const osim::Joint& joint = model.joints[j];
+    joint_of_body[static_cast<std::size_t>(joint.child_body)] = static_cast<int>(j);
+    if (joint.parent_body >= 0) ++children[static_cast<std::size_t>(joint.parent_body)];
+  }
+  const auto centre = [&](int b) {  // the rest position of the joint that b hangs from
+    const osim::Joint& joint = model.joints[static_cast<std::size_t>(joint_of_body[static_cast<std::size_t>(b)])];
+    return body.bind[static_cast<std::size_t>(b)].apply(joint.child_offset.translation);
+  };
+  struct Arm {
+    Eigen::Vector3d shoulder, wrist;
+  };
+  std::vector<Arm> arms;
+  for (const osim::Joint& joint : model.joints) {  // parents before children
+    const auto child = static_cast<std::size_t>(joint.child_body);
+    if (joint.parent_body >= 0 && part_of_body[static_cast<std::size_t>(joint.parent_body)] >= 0) {
+      part_of_body[child] = part_of_body[static_cast<std::size_t>(joint.parent_body)];
+      continue;
+    }
+    if (!is_hand_body(model.bodies[child].name)) continue;
+    const int part = out.count++;
+    part_of_body[child] = part;
+    // The arm: up from the hand while each body carries only the next (to the shoulder).
+    int top = static_cast<int>(child);
+    for (int up = joint.parent_body; up > 0 && children[static_cast<std::size_t>(up)] == 1 && joint_of_body[static_cast<std::size_t>(up)] >= 0 &&
+                                     part_of_body[static_cast<std::size_t>(up)] < 0;
+         up = model.joints[static_cast<std::size_t>(joint_of_body[static_cast<std::size_t>(up)])].parent_body) {
+      part_of_body[static_cast<std::size_t>(up)] = part;
+      top = up;
+    }
+    arms.push_back({centre(top), centre(static_cast<int>(child))});
+  }
+  const auto nv = static_cast<std::size_t>(body.weight_bodies.rows());
+  out.part.assign(nv, -1);
+  out.weight.assign(nv, 0.0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    double on_arm = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const int b = body.weight_bodies(static_cast<Eigen::Index>(v), k);
+      if (b < 0 || part_of_body[static_cast<std::size_t>(b)] < 0) continue;
+      out.part[v] = part_of_body[static_cast<std::size_t>(b)];
+      on_arm += body.weight_values(static_cast<Eigen::Index>(v), k);
+    }
+    if (out.part[v] < 0) continue;
+    // Along the arm at rest (straight there): 0 at the shoulder, 1 from the wrist on.
+    const Arm& arm = arms[static_cast<std::size_t>(out.part[v])];
+    const Eigen::Vector3d axis = arm.wrist - arm.shoulder;
+    const double length2 = axis.squaredNorm();
+    const double along = length2 > 0.0 ? std::clamp((body.rest_vertices.row(static_cast<Eigen::Index>(v)).transpose() - arm.shoulder).dot(axis) / length2, 0.0, 1.0) : 1.0;
+    out.weight[v] = on_arm * along;
+  }
+  return out;
+}
+
+SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options,
+                         YieldingParts yielding)
+    : triangles_(body.triangles), firm_(std::move(firm)), digits_(std::move(digits)), options_(options), yielding_(std::move(yielding)) {
   const auto nv = static_cast<std::size_t>(body.rest_vertices.rows());
   const auto nf = static_cast<std::size_t>(triangles_.rows());
   if (firm_.size() != nv || digits_.size() != nf) {
     throw std::invalid_argument("SkinContact: firm needs one entry per vertex and digits one per triangle");
   }
+  if (yielding_.count == 0) {
+    yielding_.part.assign(nv, -1);
+    yielding_.weight.assign(nv, 0.0);
+  }
+  if (yielding_.part.size() != nv || yielding_.weight.size() != nv) {
+    throw std::invalid_argument("SkinContact: the yielding parts need one entry per vertex");
+  }
+  part_start_.assign(static_cast<std::size_t>(yielding_.count) + 1, 0);
+  for (int p : yielding_.part) {
+    if (p >= 0) ++part_start_[static_cast<std::size_t>(p) + 1];
+  }
+  for (int p = 0; p < yielding_.count; ++p) part_start_[static_cast<std::size_t>(p) + 1] += part_start_[static_cast<std::size_t>(p)];
+  part_vertices_.resize(static_cast<std::size_t>(part_start_.back()));
+  {
+    std::vector<int> fill(part_start_.begin(), part_start_.end() - 1);
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (yielding_.part[v] >= 0) part_vertices_[static_cast<std::size_t>(fill[static_cast<std::size_t>(yielding_.part[v])]++)] = static_cast<int>(v);
+    }
+  }
+  shift_sum_.assign(static_cast<std::size_t>(yielding_.count), Eigen::Vector3d::Zero());
+  shift_need_.assign(static_cast<std::size_t>(yielding_.count), 0.0);
+  shift_total_.assign(static_cast<std::size_t>(yielding_.count), 0.0);
+  shift_.assign(static_cast<std::size_t>(yielding_.count), Eigen::Vector3d::Zero());
   // Vertex rings and the triangles about each vertex, as compressed rows.
   std::vector<std::vector<int>> next(nv);
   vertex_start_.assign(nv + 1, 0);
@@ -206,15 +288,25 @@ void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
       if (share == 0.0) {
         // f is firm, g soft: f's corners that entered g push g's corners in (a hand's small
         // triangles in a thigh's large ones, whose corners project far off the hand's).
+        // What g's corners cannot give within max_push, a yielding part (a hand) takes.
+        double room = options_.max_push;
+        for (int j = 0; j < 3; ++j) room = std::min(room, options_.max_push - total_[static_cast<std::size_t>(triangles_(g, j))]);
         for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector3d p = skin.row(triangles_(f, k)).transpose();
+          const int v = triangles_(f, k);
+          const Eigen::Vector3d p = skin.row(v).transpose();
           const double s = ng.dot(p - g0);
           if (s >= 0.0 || s < -options_.max_depth || !projects_near(p - s * ng, g0, g1, g2)) continue;
+          const double need = options_.margin - s;
           for (int j = 0; j < 3; ++j) {
             const int u = triangles_(g, j);
             const double along = normals_.row(u).dot(ng.transpose());
             if (along <= 0.0) continue;
-            request(u, std::min(options_.max_pass_push, (options_.margin - s) / std::max(along, kMinFacing)));
+            request(u, std::min(options_.max_pass_push, need / std::max(along, kMinFacing)));
+          }
+          const int part = yielding_.part[static_cast<std::size_t>(v)];
+          if (part >= 0 && need > room) {
+            shift_sum_[static_cast<std::size_t>(part)] += (need - room) * ng;
+            shift_need_[static_cast<std::size_t>(part)] = std::max(shift_need_[static_cast<std::size_t>(part)], need - room);
           }
         }
         continue;
@@ -261,6 +353,26 @@ void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
     skin.row(v) -= d * normals_.row(v);
   }
   pushed_list_.clear();
+  shift_parts(skin);
+}
+
+void SkinContact::shift_parts(Eigen::Ref<MatrixX3dR> skin) {
+  for (std::size_t part = 0; part < shift_sum_.size(); ++part) {
+    const double need = shift_need_[part], sum = shift_sum_[part].norm();
+    const Eigen::Vector3d direction = sum > 0.0 ? Eigen::Vector3d(shift_sum_[part] / sum) : Eigen::Vector3d::Zero();
+    shift_sum_[part].setZero();
+    shift_need_[part] = 0.0;
+    const double length = std::min({need, options_.max_pass_hand_shift, options_.max_hand_shift - shift_total_[part]});
+    if (sum == 0.0 || length <= 0.0) continue;
+    shift_total_[part] += length;
+    shift_[part] += length * direction;
+    const Eigen::RowVector3d step = (length * direction).transpose();
+    for (int e = part_start_[part]; e < part_start_[part + 1]; ++e) {
+      const int v = part_vertices_[static_cast<std::size_t>(e)];
+      skin.row(v) += yielding_.weight[static_cast<std::size_t>(v)] * step;
+      mark_moved(v);
+    }
+  }
 }
 
 void SkinContact::relax(Eigen::Ref<MatrixX3dR> skin) {
@@ -320,6 +432,12 @@ void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
     for (int f : moved_triangles_) groups_[static_cast<std::size_t>(f)] = digits_[static_cast<std::size_t>(f)];
   }
   stats_ = {};
+  // Again in the same frame: a hand's shift goes on from the last apply's (max_hand_shift bounds
+  // the frame's).
+  if (!again) {
+    std::fill(shift_total_.begin(), shift_total_.end(), 0.0);
+    std::fill(shift_.begin(), shift_.end(), Eigen::Vector3d::Zero());
+  }
   for (int f : moved_triangles_) moved_triangle_[static_cast<std::size_t>(f)] = 0;
   moved_triangles_.clear();
   moved_vertices_ = 0;
@@ -389,6 +507,7 @@ void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
     step_vertices_.clear();
   }
   stats_.moved_vertices = moved_vertices_;
+  for (const Eigen::Vector3d& shift : shift_) stats_.max_hand_shift = std::max(stats_.max_hand_shift, shift.norm());
   if (normals_fresh) {
     stats_.max_push = *std::max_element(total_.begin(), total_.end());
     stats_.max_move = (skin - start_).rowwise().norm().maxCoeff();

@@ -33,8 +33,17 @@
 // modeling", SIGGRAPH 2013), reached by the penetration response of cloth simulation (Bridson,
 // Fedkiw and Anderson, "Robust treatment of collisions, contact and friction for cloth
 // animation", SIGGRAPH 2002) instead of by an implicit surface per part. It cannot mend a part
-// buried deeper than max_push in another (a running model's hand in its hip): those pairs are
-// left and counted (pairs_after). The dents cost volume; skin_deformer.hpp gives it back.
+// buried deeper than max_push in another by itself. A hand, though, gives way: a running model's
+// arms swing the hand's skin into the hip and thigh further than soft tissue gives (the template's
+// thigh is MakeHuman's average, not the runner's; the model's hand bones stay outside it), where a
+// real arm is stopped by the thigh. What a soft triangle's corners can no longer take
+// within max_push, the hand's arm takes: it is translated along the soft triangles' normals (their
+// sum), by the deepest such remainder, at most max_pass_hand_shift a pass and max_hand_shift a
+// frame, each vertex by its skin weight on the arm times how far along the arm it lies at rest (0
+// at the shoulder, 1 from the wrist on: a small swing of the whole arm rather than a break at the
+// wrist). The skin then leaves the hand's bones by as much; the translation is reported
+// (max_hand_shift), and contact off keeps the skin on them. Pairs left are counted (pairs_after).
+// The dents cost volume; skin_deformer.hpp gives it back.
 //
 // Only the first pass tests every triangle (bar pairs within one rigid part, rigid_parts); later
 // ones refit the hierarchy and test the triangles the last pass moved, which gives the same pairs
@@ -58,7 +67,7 @@
 namespace osimskin::deform {
 
 struct SkinContactOptions {
-  int max_passes = 12;
+  int max_passes = 16;
   double margin = 0.0003;        // m, how far past the other's plane a pushed corner goes
   double max_depth = 0.02;       // m: a corner further behind a plane did not enter there
   double max_pass_push = 0.002;  // m, a corner's push in one pass (deeper contacts take several)
@@ -70,6 +79,17 @@ struct SkinContactOptions {
   // dual quaternion skinning, the volume correction too, but not SCAPE's solve): two triangles
   // one body carries then cannot cross, and the first pass does not test them.
   bool rigid_parts = false;
+  // m: how far a yielding part's (a hand's) translation may run in a frame (0: never), and in a pass
+  double max_hand_shift = 0.05;
+  double max_pass_hand_shift = 0.006;
+};
+
+// The parts that are moved as wholes where a soft part cannot give enough (the arms, from the
+// hands): per vertex its part (-1: none) and how much of the part's translation it takes.
+struct YieldingParts {
+  int count = 0;
+  std::vector<int> part;
+  std::vector<double> weight;
 };
 
 struct SkinContactStats {
@@ -79,13 +99,16 @@ struct SkinContactStats {
   std::size_t moved_vertices = 0;
   double max_push = 0.0;         // m, the largest total push of a vertex
   double max_move = 0.0;         // m, the farthest a vertex moved (pushes and relaxation)
+  double max_hand_shift = 0.0;   // m, the largest translation of a yielding part (a hand) in the frame
 };
 
 class SkinContact {
  public:
   // firm: per vertex, whether it is on a firm part (firm_vertices below); digits: per triangle,
   // its group of digits or -1 (triangle_digit_groups below).
-  SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options = {});
+  // yielding: the parts moved as wholes (hand_parts below); none by default.
+  SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options = {},
+              YieldingParts yielding = {});
 
   // again: the skin is the last apply()'s output moved since only where the skinning moves it
   // (the volume correction's zones), so the triangles that apply() moved are no longer carried
@@ -96,6 +119,7 @@ class SkinContact {
  private:
   std::size_t find_pairs(Eigen::Ref<const MatrixX3dR> skin, bool first);
   void push(Eigen::Ref<MatrixX3dR> skin);
+  void shift_parts(Eigen::Ref<MatrixX3dR> skin);
   void relax(Eigen::Ref<MatrixX3dR> skin);
   void vertex_normal(Eigen::Ref<const MatrixX3dR> skin, int v);
   void mark_moved(int v);
@@ -106,6 +130,11 @@ class SkinContact {
   std::vector<int> first_groups_;  // the digits' groups, then each rigid part's (rigid_parts)
   std::vector<int> groups_;        // the first pass's: first_groups_ less what an earlier apply moved
   SkinContactOptions options_;
+  YieldingParts yielding_;
+  std::vector<int> part_start_, part_vertices_;  // each yielding part's vertices (CSR)
+  std::vector<Eigen::Vector3d> shift_sum_;        // per part: the pass's requests, summed
+  std::vector<double> shift_need_, shift_total_;  // per part: the pass's largest request, the frame's path
+  std::vector<Eigen::Vector3d> shift_;            // per part: the frame's translation
   std::vector<int> ring_start_, ring_;                // vertex neighbours (CSR)
   std::vector<int> vertex_start_, vertex_triangles_;  // triangles about each vertex (CSR)
   SelfIntersectionTree tree_;
@@ -128,5 +157,10 @@ std::vector<bool> firm_vertices(const osim::Model& model, const fit::FittedBody&
 // belongs to, or -1: every hand or finger body one group (the fingers of both hands may meet),
 // each toes body one. Pairs within a group are the quality measure's digits too.
 std::vector<int> triangle_digit_groups(const osim::Model& model, const fit::FittedBody& body);
+// The arms as yielding parts: each hand body (is_hand_body) whose parent is not one, the bodies
+// below it (fingers) and above it up to the first that carries another chain too (the torso); a
+// vertex takes its skin weight on them times its place along the arm at rest (the shoulder joint
+// 0, the wrist joint and beyond 1).
+YieldingParts hand_parts(const osim::Model& model, const fit::FittedBody& body);
 
 }  // namespace osimskin::deform

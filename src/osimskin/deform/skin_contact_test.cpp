@@ -14,6 +14,7 @@
 #include "osimskin/deform/skin_contact.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/deform/synthetic_body.hpp"
+#include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::deform {
@@ -112,6 +113,56 @@ TEST(SkinContact, AFirmPartDentsASoftOneAndKeepsItsShape) {
   EXPECT_LT(far_moved, 1e-12);
 }
 
+TEST(SkinContact, AHandBuriedDeeperThanTheTissueGivesMovesOutAsAWhole) {
+  // A firm sphere (a hand) 3 cm into a soft one that gives at most 1 cm.
+  const SimpleMesh soft = icosphere(4, 0.1), firm = icosphere(2, 0.02, {0.09, 0, 0});
+  const SimpleMesh both = concatenate(soft, firm);
+  const fit::FittedBody body = body_of(both);
+  const auto nv = static_cast<std::size_t>(both.vertices.rows());
+  std::vector<bool> is_firm(nv, false);
+  YieldingParts hand;
+  hand.count = 1;
+  hand.part.assign(nv, -1);
+  hand.weight.assign(nv, 0.0);
+  for (auto v = static_cast<std::size_t>(soft.vertices.rows()); v < nv; ++v) {
+    is_firm[v] = true;
+    hand.part[v] = 0;
+    hand.weight[v] = 1.0;
+  }
+  SkinContactOptions options;
+  options.max_push = 0.01;
+  const std::vector<int> no_digits(static_cast<std::size_t>(both.triangles.rows()), -1);
+  // Held in place, the hand stays buried.
+  {
+    MatrixX3dR skin = both.vertices;
+    SkinContact contact(body, is_firm, no_digits, options);
+    contact.apply(skin);
+    EXPECT_GT(contact.last_stats().pairs_after, 0u);
+    EXPECT_EQ(contact.last_stats().max_hand_shift, 0.0);
+  }
+  MatrixX3dR skin = both.vertices;
+  SkinContact contact(body, is_firm, no_digits, options, hand);
+  contact.apply(skin);
+  const SkinContactStats& stats = contact.last_stats();
+  EXPECT_EQ(stats.pairs_after, 0u);
+  EXPECT_EQ(count_self_intersections(skin, both.triangles), 0u);
+  // Moved out along +x as a whole, by what the soft sphere could not take (3 cm less its 1 cm),
+  // within the frame's bound, and the shift reported is the move.
+  const Eigen::RowVector3d shift = skin.row(soft.vertices.rows()) - both.vertices.row(soft.vertices.rows());
+  for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v) {
+    EXPECT_LT((skin.row(v) - both.vertices.row(v) - shift).norm(), 1e-12);
+  }
+  EXPECT_GT(shift.x(), 0.015);
+  EXPECT_LT(shift.x(), options.max_hand_shift + 1e-12);
+  EXPECT_LT(std::hypot(shift.y(), shift.z()), 0.2 * shift.x());
+  EXPECT_NEAR(stats.max_hand_shift, shift.norm(), 1e-12);
+  // Applied again to the same frame, the shift goes on from where it was (the frame's bound holds).
+  contact.apply(skin, true);
+  EXPECT_NEAR(contact.last_stats().max_hand_shift, shift.norm(), 1e-12);
+  hand.weight.pop_back();
+  EXPECT_THROW(SkinContact(body, is_firm, no_digits, options, hand), std::invalid_argument);
+}
+
 TEST(SkinContact, LeavesTheDigitsAndCountsWhatItCouldNotMend) {
   const SimpleMesh crossing = concatenate(box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
   const fit::FittedBody body = body_of(crossing);
@@ -179,6 +230,55 @@ TEST(SkinContact, HandsAndFeetOfARealModelAreFirmAndTheirDigitsGrouped) {
   EXPECT_NE(digits[2], digits[0]);
   EXPECT_EQ(digits[4], -1) << "the heel is no digit";
   EXPECT_EQ(digits[5], -1);
+}
+
+TEST(SkinContact, TheArmsOfARealModelYieldFromTheShoulderToTheHand) {
+  const osim::Model model = osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
+  fit::FittedBody body;
+  body.bind = osim::body_transforms(model, osim::default_coordinates(model));
+  const auto centre = [&](const char* name) {  // the rest position of the joint a body hangs from
+    const int b = model.body_index(name);
+    for (const osim::Joint& joint : model.joints) {
+      if (joint.child_body == b) return body.bind[static_cast<std::size_t>(b)].apply(joint.child_offset.translation);
+    }
+    return Eigen::Vector3d(Eigen::Vector3d::Constant(std::nan("")));
+  };
+  const Eigen::Vector3d shoulder = centre("humerus_l"), wrist = centre("hand_l");
+  // Vertices: on the torso; at the left shoulder; halfway down the left arm (forearm); at the left
+  // wrist and beyond (the hand); half torso, half upper arm a quarter down; the right hand.
+  const std::vector<std::pair<std::vector<std::pair<const char*, float>>, Eigen::Vector3d>> vertices{
+      {{{"torso", 1.0f}}, shoulder},
+      {{{"humerus_l", 1.0f}}, shoulder},
+      {{{"radius_l", 1.0f}}, 0.5 * (shoulder + wrist)},
+      {{{"hand_l", 1.0f}}, wrist + 0.05 * (wrist - shoulder)},
+      {{{"torso", 0.5f}, {"humerus_l", 0.5f}}, shoulder + 0.25 * (wrist - shoulder)},
+      {{{"hand_r", 1.0f}}, centre("hand_r")},
+  };
+  const auto n = static_cast<Eigen::Index>(vertices.size());
+  body.rest_vertices.resize(n, 3);
+  body.weight_bodies = MatrixX4iR::Constant(n, 4, -1);
+  body.weight_values = MatrixX4fR::Zero(n, 4);
+  for (Eigen::Index v = 0; v < n; ++v) {
+    const auto& [weights, position] = vertices[static_cast<std::size_t>(v)];
+    body.rest_vertices.row(v) = position.transpose();
+    for (std::size_t k = 0; k < weights.size(); ++k) {
+      body.weight_bodies(v, static_cast<Eigen::Index>(k)) = model.body_index(weights[k].first);
+      body.weight_values(v, static_cast<Eigen::Index>(k)) = weights[k].second;
+    }
+  }
+  const YieldingParts arms = hand_parts(model, body);
+  EXPECT_EQ(arms.count, 2);
+  EXPECT_EQ(arms.part[0], -1) << "the torso stays";
+  EXPECT_GE(arms.part[1], 0);
+  EXPECT_NEAR(arms.weight[1], 0.0, 1e-12) << "the shoulder joint is the pivot";
+  EXPECT_EQ(arms.part[2], arms.part[1]) << "the forearm is on the hand's arm";
+  EXPECT_NEAR(arms.weight[2], 0.5, 1e-9);
+  EXPECT_EQ(arms.part[3], arms.part[1]);
+  EXPECT_NEAR(arms.weight[3], 1.0, 1e-12) << "the hand moves whole";
+  EXPECT_NEAR(arms.weight[4], 0.125, 1e-6) << "half the weight, a quarter down the arm";
+  EXPECT_GE(arms.part[5], 0);
+  EXPECT_NE(arms.part[5], arms.part[1]) << "each arm its own part";
+  EXPECT_NEAR(arms.weight[5], 1.0, 1e-12);
 }
 
 TEST(SkinDeformer, ResolvesContactByDefaultWithDqsAndScapeNotLbs) {

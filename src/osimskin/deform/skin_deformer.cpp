@@ -89,7 +89,7 @@ SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body
   if (contact) {
     SkinContactOptions options;
     options.rigid_parts = method != Method::scape;
-    impl_->contact.emplace(body, firm_vertices(model, body), triangle_digit_groups(model, body), options);
+    impl_->contact.emplace(body, firm_vertices(model, body), triangle_digit_groups(model, body), options, hand_parts(model, body));
   }
 }
 
@@ -126,6 +126,7 @@ void SkinDeformer::deform(const double* q, Eigen::Ref<MatrixX3dR> out) {
       s.contact_stats.moved_vertices = std::max(s.contact_stats.moved_vertices, last.moved_vertices);
       s.contact_stats.max_push = std::max(s.contact_stats.max_push, last.max_push);
       s.contact_stats.max_move = std::max(s.contact_stats.max_move, last.max_move);
+      s.contact_stats.max_hand_shift = std::max(s.contact_stats.max_hand_shift, last.max_hand_shift);
     }
   }
 }
