@@ -208,33 +208,6 @@ void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dRowMajor> vertices, s
   }
 }
 
-template <class Take>
-void SelfIntersectionTree::visit(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, Take&& take) const {
-  if (nodes_.empty()) return;
-  auto corner = [&](int t, int c) -> Eigen::Vector3d { return vertices.row(triangles_(t, c)).transpose(); };
-  const Eigen::AlignedBox3d& bf = boxes_[static_cast<std::size_t>(f)];
-  const int fa = triangles_(f, 0), fb = triangles_(f, 1), fc = triangles_(f, 2);
-  stack_.assign(1, 0);
-  while (!stack_.empty()) {
-    const Node& node = nodes_[static_cast<std::size_t>(stack_.back())];
-    stack_.pop_back();
-    if (!node.box.intersects(bf)) continue;
-    if (node.left >= 0) {
-      stack_.push_back(node.left);
-      stack_.push_back(node.right);
-      continue;
-    }
-    for (int i = node.begin; i < node.end; ++i) {
-      const int g = order_[static_cast<std::size_t>(i)];
-      if (g == f || !take(g) || !boxes_[static_cast<std::size_t>(g)].intersects(bf)) continue;
-      const int ga = triangles_(g, 0), gb = triangles_(g, 1), gc = triangles_(g, 2);
-      if (ga == fa || ga == fb || ga == fc || gb == fa || gb == fb || gb == fc || gc == fa || gc == fb || gc == fc) continue;
-      if (!triangles_intersect(corner(f, 0), corner(f, 1), corner(f, 2), corner(g, 0), corner(g, 1), corner(g, 2))) continue;
-      found_.emplace_back(std::min(f, g), std::max(f, g));
-    }
-  }
-}
-
 void SelfIntersectionTree::test_pair(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, int g, std::span<const int> groups) const {
   if (!groups.empty() && groups[static_cast<std::size_t>(f)] >= 0 && groups[static_cast<std::size_t>(f)] == groups[static_cast<std::size_t>(g)]) return;
   if (!boxes_[static_cast<std::size_t>(f)].intersects(boxes_[static_cast<std::size_t>(g)])) return;
@@ -246,46 +219,74 @@ void SelfIntersectionTree::test_pair(Eigen::Ref<const MatrixX3dRowMajor> vertice
   found_.emplace_back(std::min(f, g), std::max(f, g));
 }
 
+void SelfIntersectionTree::mark_node_groups(std::span<const int> groups) const {
+  // A node's group: its triangles' one group, or -1 (bottom up: children come after parents).
+  node_group_.assign(nodes_.size(), -1);
+  if (groups.empty()) return;
+  for (std::size_t i = nodes_.size(); i-- > 0;) {
+    const Node& node = nodes_[i];
+    int group = -1;
+    if (node.left < 0) {
+      group = groups[static_cast<std::size_t>(order_[static_cast<std::size_t>(node.begin)])];
+      for (int k = node.begin + 1; k < node.end && group >= 0; ++k) {
+        if (groups[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])] != group) group = -1;
+      }
+    } else if (node_group_[static_cast<std::size_t>(node.left)] == node_group_[static_cast<std::size_t>(node.right)]) {
+      group = node_group_[static_cast<std::size_t>(node.left)];
+    }
+    node_group_[i] = group;
+  }
+}
+
+bool SelfIntersectionTree::within_one_group(int a, int b) const {
+  const int group = node_group_[static_cast<std::size_t>(a)];
+  return group >= 0 && group == node_group_[static_cast<std::size_t>(b)];
+}
+
+template <class Skip, class Test>
+void SelfIntersectionTree::traverse(Skip&& skip, Test&& test) const {
+  // The tree against itself (node pairs, each unordered pair of triangles met once): a node with
+  // itself is its children each with itself and with each other; two nodes whose boxes meet
+  // are the larger one's children against the other.
+  if (nodes_.empty()) return;
+  node_pairs_.assign(1, {0, 0});
+  while (!node_pairs_.empty()) {
+    const auto [a, b] = node_pairs_.back();
+    node_pairs_.pop_back();
+    if (skip(a, b)) continue;
+    const Node& na = nodes_[static_cast<std::size_t>(a)];
+    const Node& nb = nodes_[static_cast<std::size_t>(b)];
+    if (a == b) {
+      if (na.left < 0) {
+        for (int i = na.begin; i < na.end; ++i)
+          for (int k = i + 1; k < na.end; ++k) test(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)]);
+      } else {
+        node_pairs_.push_back({na.left, na.left});
+        node_pairs_.push_back({na.right, na.right});
+        node_pairs_.push_back({na.left, na.right});
+      }
+      continue;
+    }
+    if (!na.box.intersects(nb.box)) continue;
+    if (na.left < 0 && nb.left < 0) {
+      for (int i = na.begin; i < na.end; ++i)
+        for (int k = nb.begin; k < nb.end; ++k) test(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)]);
+    } else if (nb.left < 0 || (na.left >= 0 && na.end - na.begin >= nb.end - nb.begin)) {
+      node_pairs_.push_back({na.left, b});
+      node_pairs_.push_back({na.right, b});
+    } else {
+      node_pairs_.push_back({a, nb.left});
+      node_pairs_.push_back({a, nb.right});
+    }
+  }
+}
+
 std::size_t SelfIntersectionTree::all_pairs(Eigen::Ref<const MatrixX3dRowMajor> vertices, std::vector<std::pair<int, int>>* pairs,
                                             std::span<const int> groups) const {
   check_groups(groups);
   found_.clear();
-  // The tree against itself (node pairs, each unordered pair of triangles met once): a node with
-  // itself is its children each with itself and with each other; two nodes whose boxes meet
-  // are the larger one's children against the other.
-  if (!nodes_.empty()) {
-    node_pairs_.assign(1, {0, 0});
-    while (!node_pairs_.empty()) {
-      const auto [a, b] = node_pairs_.back();
-      node_pairs_.pop_back();
-      const Node& na = nodes_[static_cast<std::size_t>(a)];
-      const Node& nb = nodes_[static_cast<std::size_t>(b)];
-      if (a == b) {
-        if (na.left < 0) {
-          for (int i = na.begin; i < na.end; ++i)
-            for (int k = i + 1; k < na.end; ++k)
-              test_pair(vertices, order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)], groups);
-        } else {
-          node_pairs_.push_back({na.left, na.left});
-          node_pairs_.push_back({na.right, na.right});
-          node_pairs_.push_back({na.left, na.right});
-        }
-        continue;
-      }
-      if (!na.box.intersects(nb.box)) continue;
-      if (na.left < 0 && nb.left < 0) {
-        for (int i = na.begin; i < na.end; ++i)
-          for (int k = nb.begin; k < nb.end; ++k)
-            test_pair(vertices, order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)], groups);
-      } else if (nb.left < 0 || (na.left >= 0 && na.end - na.begin >= nb.end - nb.begin)) {
-        node_pairs_.push_back({na.left, b});
-        node_pairs_.push_back({na.right, b});
-      } else {
-        node_pairs_.push_back({a, nb.left});
-        node_pairs_.push_back({a, nb.right});
-      }
-    }
-  }
+  mark_node_groups(groups);
+  traverse([&](int a, int b) { return within_one_group(a, b); }, [&](int f, int g) { test_pair(vertices, f, g, groups); });
   std::sort(found_.begin(), found_.end());
   if (pairs) *pairs = found_;
   return found_.size();
@@ -295,17 +296,23 @@ std::size_t SelfIntersectionTree::pairs_with(Eigen::Ref<const MatrixX3dRowMajor>
                                              std::vector<std::pair<int, int>>& pairs, std::span<const int> groups) const {
   check_groups(groups);
   found_.clear();
-  for (int f : query) member_[static_cast<std::size_t>(f)] = 1;
-  // A pair of two queried triangles is taken from its smaller one only.
+  // The same traversal, through the nodes that hold a queried triangle only (marked from its leaf
+  // up), testing the pairs with one: a large query (an arm that moved) costs one walk, not one
+  // per triangle.
+  dirty_.assign(nodes_.size(), 0);
   for (int f : query) {
-    const int gf = groups.empty() ? -1 : groups[static_cast<std::size_t>(f)];
-    visit(vertices, f, [&](int g) {
-      return (!member_[static_cast<std::size_t>(g)] || g > f) && (gf < 0 || groups[static_cast<std::size_t>(g)] != gf);
-    });
+    member_[static_cast<std::size_t>(f)] = 1;
+    for (int node = leaf_of_[static_cast<std::size_t>(f)]; node >= 0 && !dirty_[static_cast<std::size_t>(node)]; node = parent_[static_cast<std::size_t>(node)]) {
+      dirty_[static_cast<std::size_t>(node)] = 1;
+    }
   }
+  mark_node_groups(groups);
+  traverse([&](int a, int b) { return (!dirty_[static_cast<std::size_t>(a)] && !dirty_[static_cast<std::size_t>(b)]) || within_one_group(a, b); },
+           [&](int f, int g) {
+             if (member_[static_cast<std::size_t>(f)] || member_[static_cast<std::size_t>(g)]) test_pair(vertices, f, g, groups);
+           });
   for (int f : query) member_[static_cast<std::size_t>(f)] = 0;
   std::sort(found_.begin(), found_.end());
-  found_.erase(std::unique(found_.begin(), found_.end()), found_.end());
   pairs = found_;
   return found_.size();
 }

@@ -62,8 +62,14 @@ class SelfIntersectionTree {
   Eigen::AlignedBox3d triangle_box(Eigen::Ref<const MatrixX3dRowMajor> vertices, Eigen::Index f) const;
   void check_groups(std::span<const int> groups) const;
   void test_pair(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, int g, std::span<const int> groups) const;
-  template <class Take>
-  void visit(Eigen::Ref<const MatrixX3dRowMajor> vertices, int f, Take&& take) const;
+  // The node pairs whose boxes meet, bar those skip(a, b) leaves out; test(f, g) for each pair of
+  // triangles in two leaves met (each unordered pair once).
+  template <class Skip, class Test>
+  void traverse(Skip&& skip, Test&& test) const;
+  // Per node, the one group all its triangles are in, or -1 (node_group_), for skipping node
+  // pairs within one group whole.
+  void mark_node_groups(std::span<const int> groups) const;
+  bool within_one_group(int a, int b) const;
 
   MatrixX3iRowMajor triangles_;
   Eigen::Index vertex_count_ = 0;
@@ -71,8 +77,8 @@ class SelfIntersectionTree {
   std::vector<int> order_;
   std::vector<Node> nodes_;
   std::vector<int> parent_, leaf_of_;  // per node (-1 at the root), per triangle
-  mutable std::vector<char> member_;
-  mutable std::vector<int> stack_;
+  mutable std::vector<char> member_, dirty_;
+  mutable std::vector<int> node_group_;
   mutable std::vector<std::pair<int, int>> found_, node_pairs_;
 };
 

@@ -301,6 +301,34 @@ TEST(QualitySelfIntersection, RefitAndPartialQueriesGiveTheFullCount) {
   std::vector<int> apart(both.triangles.rows(), -1);
   EXPECT_GT(tree.all_pairs(both.vertices, &refitted, apart), 0u);
   EXPECT_THROW(tree.all_pairs(both.vertices, &refitted, std::vector<int>(3, 0)), std::invalid_argument);
+  // Mixed groups (whole node pairs within one group are skipped) and a scattered query (the nodes
+  // above its triangles walked): the full count's pairs, less those within a group, and for the
+  // query those with one of its triangles.
+  const std::size_t n = count_self_intersections(both.vertices, both.triangles, &full);
+  ASSERT_GT(n, 0u);
+  // (by the side of y = 0, across both spheres, every fourth triangle in none)
+  std::vector<int> groups(both.triangles.rows(), -1);
+  for (int f = 0; f < 2 * half; ++f) {
+    const double y = both.vertices(both.triangles(f, 0), 1) + both.vertices(both.triangles(f, 1), 1) + both.vertices(both.triangles(f, 2), 1);
+    groups[static_cast<std::size_t>(f)] = f % 4 == 0 ? -1 : (y > 0.0 ? 1 : 2);
+  }
+  std::vector<int> scattered;
+  for (int f = 0; f < 2 * half; f += 7) scattered.push_back(f);
+  std::vector<char> queried(both.triangles.rows(), 0);
+  for (int f : scattered) queried[static_cast<std::size_t>(f)] = 1;
+  std::vector<std::pair<int, int>> expected_all, expected_query;
+  for (const auto& [f, g] : full) {
+    const int gf = groups[static_cast<std::size_t>(f)];
+    if (gf >= 0 && gf == groups[static_cast<std::size_t>(g)]) continue;
+    expected_all.emplace_back(f, g);
+    if (queried[static_cast<std::size_t>(f)] || queried[static_cast<std::size_t>(g)]) expected_query.emplace_back(f, g);
+  }
+  ASSERT_LT(expected_all.size(), full.size());
+  ASSERT_GT(expected_query.size(), 0u);
+  tree.all_pairs(both.vertices, &refitted, groups);
+  EXPECT_EQ(refitted, expected_all);
+  tree.pairs_with(both.vertices, scattered, partial, groups);
+  EXPECT_EQ(partial, expected_query);
 }
 
 TEST(QualitySoleHeight, MeasuresVerticalSoleOffsets) {
