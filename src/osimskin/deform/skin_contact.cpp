@@ -6,6 +6,7 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "osimskin/core/area_weighted_normals.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
 #include "osimskin/deform/procrustes.hpp"
 
@@ -451,16 +452,7 @@ void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
     if (crossing == 0 || pass == options_.max_passes) break;
     if (!normals_fresh) {
       // All normals once a frame (and the per-frame tallies), then only where the skin moved.
-      normals_.setZero();
-      for (Eigen::Index f = 0; f < triangles_.rows(); ++f) {
-        const Eigen::RowVector3d n =
-            (skin.row(triangles_(f, 1)) - skin.row(triangles_(f, 0))).cross(skin.row(triangles_(f, 2)) - skin.row(triangles_(f, 0)));
-        for (int k = 0; k < 3; ++k) normals_.row(triangles_(f, k)) += n;
-      }
-      for (Eigen::Index v = 0; v < normals_.rows(); ++v) {
-        const double len = normals_.row(v).norm();
-        if (len > 0.0) normals_.row(v) /= len;
-      }
+      unit_area_weighted_normals(skin, triangles_, normals_);
       std::fill(total_.begin(), total_.end(), 0.0);
       std::fill(relaxed_total_.begin(), relaxed_total_.end(), 0.0);
       start_ = skin;

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "osimskin/core/area_weighted_normals.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
 
 namespace osimskin::deform {
@@ -226,12 +227,7 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
     // dV/da for the field f_i n_i is sum_i f_i |N_i| / 6 (N_i the unnormalised area-weighted
     // normal, 6 dV/dv_i on a closed mesh); two steps take the quadratic term out.
     for (int step = 0; step < 2; ++step) {
-      normals_.setZero();
-      for (Eigen::Index f = 0; f < triangles_.rows(); ++f) {
-        const int a = triangles_(f, 0), b = triangles_(f, 1), c = triangles_(f, 2);
-        const Eigen::Vector3d n = (row(skin, b) - row(skin, a)).cross(row(skin, c) - row(skin, a));
-        for (int v : {a, b, c}) normals_.row(v) += n.transpose();
-      }
+      area_weighted_normal_sums(skin, triangles_, normals_);
       double slope = 0.0;
       for (int v : moving_vertices_) slope += whole_field_[static_cast<std::size_t>(v)] * normals_.row(v).norm() / 6.0;
       if (!(slope > 0.0)) break;

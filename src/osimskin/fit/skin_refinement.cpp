@@ -10,6 +10,7 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
 
+#include "osimskin/core/area_weighted_normals.hpp"
 #include "osimskin/core/cotangent_laplacian.hpp"
 
 namespace osimskin::fit {
@@ -190,12 +191,7 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std
     if (pass == 0) out.crossing_pairs_before = crossing;
     out.crossing_pairs_after = crossing;
     if (crossing == 0 || pass == kMaxPasses) break;
-    normals.setZero();
-    for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-      const Eigen::RowVector3d n = (vertices.row(triangles(f, 1)) - vertices.row(triangles(f, 0)))
-                                       .cross(vertices.row(triangles(f, 2)) - vertices.row(triangles(f, 0)));
-      for (int k = 0; k < 3; ++k) normals.row(triangles(f, k)) += n;
-    }
+    area_weighted_normal_sums(vertices, triangles, normals);
     for (std::size_t v = 0; v < nv; ++v) {
       const double len = normals.row(static_cast<Eigen::Index>(v)).norm();
       if (amount[v] > 0.0 && len > 0.0) {
