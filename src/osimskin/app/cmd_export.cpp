@@ -15,6 +15,7 @@
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/export/gltf_export.hpp"
@@ -301,8 +302,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
 namespace {
 
 void run_export(const ExportArgs& a, const GlobalOptions& g) {
-  std::string ext = a.out.extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = ascii_lower(a.out.extension().string());
   if (ext != ".obj" && ext != ".glb" && ext != ".gltf" && ext != ".html") {
     throw InputError(a.out.string(), "", "export writes .obj (one frame), .glb or .gltf (glTF 2.0) or .html (a web page)");
   }

@@ -7,6 +7,7 @@
 #include "osimskin/app/app.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
 #include "osimskin/io/storage.hpp"
@@ -23,9 +24,7 @@ using nlohmann::json;
 json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 std::string lower_extension(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e;
+  return ascii_lower(p.extension().string());
 }
 
 const char* point_kind(osim::PathPointKind k) {

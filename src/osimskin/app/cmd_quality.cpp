@@ -18,6 +18,7 @@
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/deform/quality.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
@@ -52,11 +53,6 @@ constexpr int kJointSamples = 9;
 // twist between the elbow's and the wrist's bodies is blended.
 constexpr int kCandySamples = 9;
 constexpr double kCandyMargin = 0.1;
-
-std::string lower(std::string s) {
-  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 bool contains_any(const std::string& lowered, std::initializer_list<const char*> words) {
   return std::any_of(words.begin(), words.end(), [&](const char* w) { return lowered.find(w) != std::string::npos; });
@@ -118,8 +114,8 @@ std::vector<JointSite> find_joint_sites(const osim::Model& model) {
   std::vector<JointSite> sites;
   for (const auto& role : roles) {
     for (std::size_t j = 0; j < model.joints.size(); ++j) {
-      const std::string child = lower(model.bodies[static_cast<std::size_t>(model.joints[j].child_body)].name);
-      if (!contains_any(child, role.body) && !contains_any(lower(model.joints[j].name), role.joint)) continue;
+      const std::string child = ascii_lower(model.bodies[static_cast<std::size_t>(model.joints[j].child_body)].name);
+      if (!contains_any(child, role.body) && !contains_any(ascii_lower(model.joints[j].name), role.joint)) continue;
       std::vector<bool> below(model.bodies.size(), false);
       below[static_cast<std::size_t>(model.joints[j].child_body)] = true;
       int first = -1, distal = -1;
@@ -128,7 +124,7 @@ std::vector<JointSite> find_joint_sites(const osim::Model& model) {
         if (!below[static_cast<std::size_t>(jk.parent_body)]) continue;
         below[static_cast<std::size_t>(jk.child_body)] = true;
         if (first < 0 && jk.parent_body == model.joints[j].child_body) first = static_cast<int>(k);
-        if (contains_any(lower(model.bodies[static_cast<std::size_t>(jk.child_body)].name), role.distal)) distal = static_cast<int>(k);
+        if (contains_any(ascii_lower(model.bodies[static_cast<std::size_t>(jk.child_body)].name), role.distal)) distal = static_cast<int>(k);
       }
       if (distal < 0) distal = first;
       if (distal < 0) continue;
@@ -146,8 +142,8 @@ std::vector<JointSite> find_joint_sites(const osim::Model& model) {
 }
 
 // Bones that lie close under the skin, where a few millimetres of skin decide containment.
-bool superficial_bone(std::string name) {
-  for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+bool superficial_bone(std::string_view original) {
+  const std::string name = ascii_lower(original);
   for (const char* w : {"tibia", "fibula", "patella", "skull", "jaw", "mandib", "foot", "calcn", "talus", "toe", "phalan",
                         "hand", "carp", "metac", "ulna", "radius", "clavic", "scapula", "lunate", "capitate", "hamate",
                         "pisiform", "scaphoid", "trapez", "triquetr", "thumb", "finger", "index", "middle", "ring", "little"}) {
@@ -285,7 +281,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   std::vector<std::size_t> forearms;  // into sites
   for (std::size_t i = 0; i < sites.size(); ++i) {
     const auto& d = model.joints[static_cast<std::size_t>(sites[i].distal_joint)];
-    if (sites[i].name.rfind("elbow", 0) == 0 && lower(model.bodies[static_cast<std::size_t>(d.child_body)].name).find("hand") != std::string::npos) {
+    if (sites[i].name.rfind("elbow", 0) == 0 && ascii_lower(model.bodies[static_cast<std::size_t>(d.child_body)].name).find("hand") != std::string::npos) {
       forearms.push_back(i);
     }
   }

@@ -103,11 +103,6 @@ bool has_display() {
   return (x != nullptr && *x != '\0') || (w != nullptr && *w != '\0');
 }
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
 std::string glfw_error_text;
 void on_glfw_error(int code, const char* text) { glfw_error_text = fmt::format("GLFW error 0x{:x}: {}", code, text); }
 
@@ -742,8 +737,8 @@ void Viewer::draw_controls() {
   }
   if (ImGui::CollapsingHeader("Muscles", ImGuiTreeNodeFlags_DefaultOpen)) {
     ImGui::InputTextWithHint("##search", "search muscles", search_, sizeof search_);
-    const std::string needle = lower(search_);
-    const auto matches = [&](const std::string& name) { return needle.empty() || lower(name).find(needle) != std::string::npos; };
+    const std::string needle = ascii_lower(search_);
+    const auto matches = [&](const std::string& name) { return needle.empty() || ascii_lower(name).find(needle) != std::string::npos; };
     if (ImGui::Button("isolate matches")) {
       for (std::size_t m = 0; m < shown_.size(); ++m) shown_[m] = matches(in_->model.muscles[m].name);
       rebuild_animation_ = true;
@@ -975,7 +970,7 @@ void Viewer::run_command(const viewer::ScriptCommand& c) {
   const auto number = [&](std::size_t k) { return std::stod(c.args[k]); };
   const auto bad = [&](const std::string& why) { throw InputError("", "--script", fmt::format("'{}': {}", c.text, why)); };
   const std::string& v = c.verb;
-  const std::string arg = c.args.empty() ? "" : lower(c.args[0]);
+  const std::string arg = c.args.empty() ? "" : ascii_lower(c.args[0]);
   if (v == "play") {
     playing_ = true;
     wait_frames_ = c.args.empty() ? 30 : std::max(1L, std::lround(number(0)));

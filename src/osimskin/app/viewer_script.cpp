@@ -40,11 +40,6 @@ const std::map<std::string, int>& named_keys() {
   return keys;
 }
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
 std::string verb_list() {
   std::string out;
   for (const auto& v : kVerbs) out += (out.empty() ? "" : ", ") + std::string(v.name);
@@ -54,7 +49,7 @@ std::string verb_list() {
 }  // namespace
 
 bool key_from_name(const std::string& name_in, int& key, int& mods) {
-  std::string name = lower(name_in);
+  std::string name = ascii_lower(name_in);
   mods = 0;
   if (name.rfind("shift+", 0) == 0) {
     mods = GLFW_MOD_SHIFT;
@@ -106,7 +101,7 @@ std::vector<ScriptCommand> parse_script(const std::string& text_in) {
       if (c.verb.empty()) continue;
       c.text = piece.substr(piece.find_first_not_of(" \t"));
       c.text.erase(c.text.find_last_not_of(" \t\r") + 1);
-      c.verb = lower(c.verb);
+      c.verb = ascii_lower(c.verb);
       const auto v = std::find_if(std::begin(kVerbs), std::end(kVerbs), [&](const Verb& x) { return c.verb == x.name; });
       if (v == std::end(kVerbs)) {
         throw InputError("", "--script", fmt::format("'{}': unknown command '{}'; expected one of {}", c.text, c.verb, verb_list()));

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -20,6 +21,9 @@ std::string_view trim(std::string_view s);
 
 // ASCII case-insensitive equality.
 bool iequals(std::string_view a, std::string_view b);
+
+// The text with ASCII letters in lower case (other bytes kept: names, extensions, XML flags).
+std::string ascii_lower(std::string_view s);
 
 // Hands out the lines of a text one at a time, without their terminators. A line ends at LF,
 // CRLF or a lone CR (files saved by old Mac tools), so the numbering matches an editor's; a

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "osimskin/core/parse.hpp"
 #include "osimskin/deform/kabsch.hpp"
 
 namespace osimskin::deform {
@@ -23,16 +24,14 @@ void apply_transform(const RigidTransform& x, Eigen::Ref<MatrixX3dR> points) {
 }
 
 bool is_foot_body(std::string_view name) {
-  std::string lower(name);
-  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string lower = ascii_lower(name);
   for (const char* key : {"calcn", "talus", "toe", "foot"})
     if (lower.find(key) != std::string::npos) return true;
   return false;
 }
 
 bool is_hand_body(std::string_view name) {
-  std::string lower(name);
-  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string lower = ascii_lower(name);
   return lower.find("hand") != std::string::npos;
 }
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "osimskin/core/area_weighted_normals.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/deform/mesh_volume.hpp"
 #include "osimskin/deform/procrustes.hpp"
 
@@ -50,8 +51,7 @@ std::vector<int> triangle_digit_groups(const osim::Model& model, const fit::Fitt
   // Hands (and fingers) are one group: the fingers of both hands may meet; each toes body its own.
   std::vector<int> group(model.bodies.size(), -1);
   for (std::size_t b = 1; b < model.bodies.size(); ++b) {
-    std::string name = model.bodies[b].name;
-    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const std::string name = ascii_lower(model.bodies[b].name);
     if (name.find("hand") != std::string::npos || name.find("finger") != std::string::npos) {
       group[b] = 0;
     } else if (name.find("toe") != std::string::npos) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::fit {
@@ -36,15 +37,10 @@ const char* role_name(Role role) {
 
 namespace {
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
 std::vector<std::string> tokens(const std::string& name) {
   std::vector<std::string> out;
   std::string cur;
-  for (char c : lower(name)) {
+  for (char c : ascii_lower(name)) {
     if (std::isalnum(static_cast<unsigned char>(c))) {
       cur += c;
     } else if (!cur.empty()) {
@@ -58,7 +54,7 @@ std::vector<std::string> tokens(const std::string& name) {
 
 // Role by the usual OpenSim (and MakeHuman) names; order matters (ulna_radius_hand is a forearm).
 Role role_from_name(const std::string& name) {
-  const std::string n = lower(name);
+  const std::string n = ascii_lower(name);
   auto has = [&](std::initializer_list<const char*> words) {
     for (const char* w : words) {
       if (n.find(w) != std::string::npos) return true;
@@ -98,7 +94,7 @@ Side side_from_name(const std::string& name) {
     if (w == "l" || w == "left" || w == "lt") return Side::left;
   }
   // MakeHuman: "upperleg01.R"; others: "femurR", "femur_r2".
-  const std::string n = lower(name);
+  const std::string n = ascii_lower(name);
   const auto dot = n.rfind('.');
   if (dot != std::string::npos && dot + 2 == n.size()) {
     if (n.back() == 'r') return Side::right;
@@ -156,7 +152,7 @@ Role next_in_chain(Role r) {
 BodyRole template_bone_role(const std::string& bone_name) {
   BodyRole out;
   out.role = role_from_name(bone_name);
-  const std::string n = lower(bone_name);
+  const std::string n = ascii_lower(bone_name);
   // MakeHuman specifics: root and spine05 are the pelvis, shoulder01 the shoulder girdle.
   if (n == "root" || n == "spine05") out.role = Role::pelvis;
   if (n.rfind("spine0", 0) == 0 && n != "spine05") out.role = Role::trunk;

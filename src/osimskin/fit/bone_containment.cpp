@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/fit/surface_distance.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
@@ -15,8 +16,8 @@
 namespace osimskin::fit {
 
 namespace {
-double margin_of(std::string name) {
-  for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+double margin_of(std::string_view original) {
+  const std::string name = ascii_lower(original);
   // Bones close under the skin: the skull and jaw (thin scalp and face), the shin, kneecap,
   // ankle and foot, the forearm and the collarbone.
   for (const char* w : {"skull", "jaw", "mandib", "head", "cranium", "patella", "tibia", "fibula", "talus", "calcn", "foot",

@@ -4,13 +4,13 @@
 
 #include <fmt/format.h>
 
+#include "osimskin/core/parse.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::fit {
 
 bool joint_centre_marker_name(const std::string& name) {
-  std::string s;
-  for (const char c : name) s.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+  const std::string s = ascii_lower(name);
   if (s.find("jointcent") != std::string::npos || s.find("joint_cent") != std::string::npos) return true;
   for (std::size_t i = s.find("jc"); i != std::string::npos; i = s.find("jc", i + 1)) {
     if (i + 2 == s.size() || !std::isalpha(static_cast<unsigned char>(s[i + 2]))) return true;

@@ -98,8 +98,7 @@ double child_double_required(const Document& doc, pugi::xml_node node, const cha
 bool child_bool(const Document& doc, pugi::xml_node node, const char* child, bool fallback) {
   const auto c = node.child(child);
   if (!c) return fallback;
-  std::string text(trim(c.text().get()));
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  const std::string text = ascii_lower(trim(c.text().get()));
   if (text.empty()) return fallback;
   if (text == "true" || text == "1") return true;
   if (text == "false" || text == "0") return false;

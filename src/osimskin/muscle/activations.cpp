@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/osim/motion.hpp"
 
 namespace osimskin::muscle {
@@ -20,11 +21,6 @@ struct Column {
   Kind kind = Kind::none;
   const char* style = "";
 };
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
 
 Column classify(const osim::Model& model, const std::string& label, bool bare_are_excitations) {
   Column c;
@@ -71,7 +67,7 @@ Column classify(const osim::Model& model, const std::string& label, bool bare_ar
 
 Activations activations_from_table(const osim::Model& model, const io::Table& table) {
   if (model.muscles.empty()) throw InputError(model.file.string(), "", "the model has no muscles to show activity of");
-  const std::string title = lower(table.file.filename().string() + " " + table.name);
+  const std::string title = ascii_lower(table.file.filename().string() + " " + table.name);
   const bool controls = title.find("control") != std::string::npos || title.find("excitation") != std::string::npos;
   std::vector<Column> columns;
   for (const auto& label : table.labels) columns.push_back(classify(model, label, controls));

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/io/xml.hpp"
 #include "osimskin/osim/kinematics.hpp"
@@ -24,11 +25,6 @@ namespace fs = std::filesystem;
 // Setup file
 
 namespace {
-
-std::string lowercase(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
 
 // A file property: empty when absent, empty or "Unassigned"; relative names resolve against
 // the setup file's folder (OpenSim runs the tool from there).
@@ -68,7 +64,7 @@ void read_tasks(const xml::Document& doc, pugi::xml_node task_set, IKSetup& setu
       t.apply = apply;
       t.weight = weight;
       if (const auto vt = xml::child_text(task, "value_type"); vt && !vt->empty()) {
-        const std::string v = lowercase(*vt);
+        const std::string v = ascii_lower(*vt);
         if (v == "default_value") {
           t.value_type = IKValueType::default_value;
         } else if (v == "manual_value") {

@@ -569,10 +569,7 @@ class Reader {
       if (std::string_view(b.name()) != "Body") fail(b, std::string("unsupported body type <") + b.name() + "> (expected <Body>)");
       body_nodes.push_back(b);
     }
-    auto is_ground = [](std::string n) {
-      std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
-      return n == "ground";
-    };
+    auto is_ground = [](std::string_view n) { return ascii_lower(n) == "ground"; };
     pugi::xml_node ground_node;
     for (auto b : body_nodes) {
       if (is_ground(xml::name_of(b))) ground_node = b;

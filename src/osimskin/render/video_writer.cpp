@@ -38,6 +38,7 @@ extern "C" {
 #include <fmt/ranges.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 
 namespace osimskin::render {
 
@@ -57,11 +58,6 @@ std::string av_error_text(int error) {
   std::array<char, AV_ERROR_MAX_STRING_SIZE> text{};
   av_strerror(error, text.data(), text.size());
   return text.data();
-}
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
 }
 
 // Exact rational for the frame rate: NTSC rates as N*1000/1001, anything else to 1/1000.
@@ -514,7 +510,7 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, double fps
     : impl_(std::make_unique<Impl>()) {
   Impl& w = *impl_;
   w.path = path;
-  const std::string extension = lower(path.extension().string());
+  const std::string extension = ascii_lower(path.extension().string());
   if (extension == ".mp4") {
     w.format = Format::Mp4;
   } else if (extension == ".gif") {
