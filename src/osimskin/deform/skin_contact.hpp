@@ -34,9 +34,9 @@
 // Fedkiw and Anderson, "Robust treatment of collisions, contact and friction for cloth
 // animation", SIGGRAPH 2002) instead of by an implicit surface per part. It cannot mend a part
 // buried deeper than max_push in another by itself. A hand, though, gives way: a running model's
-// arms swing the hand's skin into the hip and thigh further than soft tissue gives (the template's
-// thigh is MakeHuman's average, not the runner's; the model's hand bones stay outside it), where a
-// real arm is stopped by the thigh. What a soft triangle's corners can no longer take
+// arms swing the hand into the hip and thigh further than soft tissue gives (the hand's bones
+// themselves into the hip's skin in some frames; the template's hips are MakeHuman's average, not
+// the runner's), where a real arm is stopped by the hip. What a soft triangle's corners can no longer take
 // within max_push, the hand's arm takes: it is translated along the soft triangles' normals (their
 // sum), by the deepest such remainder, at most max_pass_hand_shift a pass and max_hand_shift a
 // frame, each vertex by its skin weight on the arm times how far along the arm it lies at rest (0
