@@ -80,7 +80,7 @@ struct SkinContactOptions {
   // one body carries then cannot cross, and the first pass does not test them.
   bool rigid_parts = false;
   // m: how far a yielding part's (a hand's) translation may run in a frame (0: never), and in a pass
-  double max_hand_shift = 0.05;
+  double max_hand_shift = 0.07;
   double max_pass_hand_shift = 0.006;
 };
 
