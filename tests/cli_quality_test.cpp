@@ -164,6 +164,44 @@ TEST(CliQuality, ContactLeavesNoCrossingOnTheWalk) {
   EXPECT_NE(bad.err.find("--contact"), std::string::npos) << bad.err;
 }
 
+// The run's arms swing the hands' bones into the hips' skin; with contact the arm gives way and no
+// pair is left (every 20th frame: measured 548 pairs before contact, none after; the arm moved up
+// to 3.9 cm in 10 of the 30 frames).
+TEST(CliQuality, ContactMovesTheBuriedHandsOutOnTheRun) {
+  const auto dir = test::scratch_dir("cli-quality-contact-run");
+  const auto fit = fit_into(dir, kHamner);
+  auto quality = [&](const std::string& options) {
+    const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
+                           " --deform dqs --every 20" + options);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  };
+  const auto on = quality(" -o " + quoted(dir / "q.json")), off = quality(" --contact off -o " + quoted(dir / "off.json"));
+  const auto& s = on["summary"]["dqs"];
+  EXPECT_EQ(s["self_intersections_max"], 0);
+  EXPECT_GT(s["contact"]["self_intersections_before_max"].get<int>(), 100);
+  EXPECT_GT(s["contact"]["hand_shift_max_m"].get<double>(), 0.01);
+  EXPECT_LE(s["contact"]["hand_shift_max_m"].get<double>(), 0.07 + 1e-9);  // the frame's bound
+  EXPECT_LT(s["volume_change_max"].get<double>(), 0.02);
+  EXPECT_GE(s["bone_containment_min"].get<double>(), 0.99);
+  // Without contact, frames where a hand's bones lie in the hip's skin (forced pairs).
+  std::ifstream in(dir / "off.json");
+  const auto full_off = nlohmann::json::parse(in);
+  int forced_frames = 0;
+  for (const auto& frame : full_off["per_frame"]["dqs"]) forced_frames += frame["self_intersections_forced"].get<int>() > 0;
+  EXPECT_GT(forced_frames, 5);
+  EXPECT_GT(off["summary"]["dqs"]["self_intersections_max"].get<int>(), 100);
+  std::ifstream in_on(dir / "q.json");
+  const auto full_on = nlohmann::json::parse(in_on);
+  int shifted = 0;
+  for (const auto& frame : full_on["per_frame"]["dqs"]) {
+    EXPECT_EQ(frame["self_intersections"], 0) << frame["frame"];
+    shifted += frame["hand_shift_m"].get<double>() > 0.0;
+  }
+  EXPECT_GT(shifted, 0);
+  EXPECT_LT(shifted, 30) << "the arms move only where a hand is buried";
+}
+
 // The skinning methods themselves (--contact off: contact's dents at a flexed elbow would read as
 // a smaller section).
 TEST(CliQuality, LbsCollapsesMoreThanDqsOnTheHamnerRun) {
