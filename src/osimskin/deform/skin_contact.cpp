@@ -139,16 +139,18 @@ SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, st
   if (yielding_.part.size() != nv || yielding_.weight.size() != nv) {
     throw std::invalid_argument("SkinContact: the yielding parts need one entry per vertex");
   }
+  // Each part's vertices that its shift moves (the shoulder's, weight 0, stay), as compressed rows.
+  const auto moves = [&](std::size_t v) { return yielding_.part[v] >= 0 && yielding_.weight[v] > 0.0; };
   part_start_.assign(static_cast<std::size_t>(yielding_.count) + 1, 0);
-  for (int p : yielding_.part) {
-    if (p >= 0) ++part_start_[static_cast<std::size_t>(p) + 1];
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (moves(v)) ++part_start_[static_cast<std::size_t>(yielding_.part[v]) + 1];
   }
   for (int p = 0; p < yielding_.count; ++p) part_start_[static_cast<std::size_t>(p) + 1] += part_start_[static_cast<std::size_t>(p)];
   part_vertices_.resize(static_cast<std::size_t>(part_start_.back()));
   {
     std::vector<int> fill(part_start_.begin(), part_start_.end() - 1);
     for (std::size_t v = 0; v < nv; ++v) {
-      if (yielding_.part[v] >= 0) part_vertices_[static_cast<std::size_t>(fill[static_cast<std::size_t>(yielding_.part[v])]++)] = static_cast<int>(v);
+      if (moves(v)) part_vertices_[static_cast<std::size_t>(fill[static_cast<std::size_t>(yielding_.part[v])]++)] = static_cast<int>(v);
     }
   }
   shift_sum_.assign(static_cast<std::size_t>(yielding_.count), Eigen::Vector3d::Zero());
