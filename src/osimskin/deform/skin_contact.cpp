@@ -92,11 +92,15 @@ YieldingParts hand_parts(const osim::Model& model, const fit::FittedBody& body) 
     if (!is_hand_body(model.bodies[child].name)) continue;
     const int part = out.count++;
     part_of_body[child] = part;
-    // The arm: up from the hand while each body carries only the next (to the shoulder).
+    // The arm: up from the hand while each body carries only the next (to the shoulder), short
+    // of the model's root body (an arm-only model's base).
+    const auto arm_body = [&](int up) {
+      if (up <= 0 || children[static_cast<std::size_t>(up)] != 1 || part_of_body[static_cast<std::size_t>(up)] >= 0) return false;
+      const int j = joint_of_body[static_cast<std::size_t>(up)];
+      return j >= 0 && model.joints[static_cast<std::size_t>(j)].parent_body > 0;
+    };
     int top = static_cast<int>(child);
-    for (int up = joint.parent_body; up > 0 && children[static_cast<std::size_t>(up)] == 1 && joint_of_body[static_cast<std::size_t>(up)] >= 0 &&
-                                     part_of_body[static_cast<std::size_t>(up)] < 0;
-         up = model.joints[static_cast<std::size_t>(joint_of_body[static_cast<std::size_t>(up)])].parent_body) {
+    for (int up = joint.parent_body; arm_body(up); up = model.joints[static_cast<std::size_t>(joint_of_body[static_cast<std::size_t>(up)])].parent_body) {
       part_of_body[static_cast<std::size_t>(up)] = part;
       top = up;
     }

@@ -279,6 +279,26 @@ TEST(SkinContact, TheArmsOfARealModelYieldFromTheShoulderToTheHand) {
   EXPECT_GE(arms.part[5], 0);
   EXPECT_NE(arms.part[5], arms.part[1]) << "each arm its own part";
   EXPECT_NEAR(arms.weight[5], 1.0, 1e-12);
+
+  // An arm-only model: the forearm-and-hand body and the upper arm yield, not the base it hangs
+  // from (the model's root, which carries the trunk's skin).
+  const osim::Model arm26 = osim::read_model(test::data("opensim-models/Models/Arm26/arm26.osim"));
+  fit::FittedBody arm;
+  arm.bind = osim::body_transforms(arm26, osim::default_coordinates(arm26));
+  const std::vector<const char*> names{"base", "r_humerus", "r_ulna_radius_hand"};
+  arm.rest_vertices = MatrixX3dR::Zero(3, 3);
+  arm.weight_bodies = MatrixX4iR::Constant(3, 4, -1);
+  arm.weight_values = MatrixX4fR::Zero(3, 4);
+  for (Eigen::Index v = 0; v < 3; ++v) {
+    ASSERT_GE(arm26.body_index(names[static_cast<std::size_t>(v)]), 0) << names[static_cast<std::size_t>(v)];
+    arm.weight_bodies(v, 0) = arm26.body_index(names[static_cast<std::size_t>(v)]);
+    arm.weight_values(v, 0) = 1.0f;
+  }
+  const YieldingParts arm_parts = hand_parts(arm26, arm);
+  EXPECT_EQ(arm_parts.count, 1);
+  EXPECT_EQ(arm_parts.part[0], -1) << "the base stays";
+  EXPECT_EQ(arm_parts.part[1], 0);
+  EXPECT_EQ(arm_parts.part[2], 0);
 }
 
 TEST(SkinDeformer, ResolvesContactByDefaultWithDqsAndScapeNotLbs) {
