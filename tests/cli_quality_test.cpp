@@ -33,6 +33,20 @@ std::filesystem::path fit_into(const std::filesystem::path& dir, const std::stri
   return fit;
 }
 
+// `osimskin --json quality MODEL MOTION --fit FIT OPTIONS`, expected to succeed; its JSON.
+nlohmann::json quality_json(const std::string& model, const std::string& motion, const std::filesystem::path& fit,
+                            const std::string& options) {
+  const auto r = run_cli("--json quality " + quoted(data(model)) + " " + quoted(data(motion)) + " --fit " + quoted(fit) + " " + options);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return nlohmann::json::parse(r.out);
+}
+
+// The whole output file `quality -o` wrote.
+nlohmann::json read_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
 TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
   const auto dir = test::scratch_dir("cli-quality-joints-gait");
   const auto fit = fit_into(dir, kGait);
@@ -130,12 +144,7 @@ TEST(CliQuality, VolumeKeptAtTheJointsByDefault) {
 TEST(CliQuality, ContactLeavesNoCrossingOnTheWalk) {
   const auto dir = test::scratch_dir("cli-quality-contact");
   const auto fit = fit_into(dir, kGait);
-  auto quality = [&](const std::string& options) {
-    const auto r = run_cli("--json quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) +
-                           " --every 50" + options);
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    return nlohmann::json::parse(r.out);
-  };
+  auto quality = [&](const std::string& options) { return quality_json(kGait, kWalk, fit, "--every 50" + options); };
   const auto on = quality(" --deform all -o " + quoted(dir / "q.json")), off = quality(" --deform dqs --contact off");
   for (const char* method : {"dqs", "scape"}) {
     const auto& s = on["summary"][method];
@@ -170,12 +179,7 @@ TEST(CliQuality, ContactLeavesNoCrossingOnTheWalk) {
 TEST(CliQuality, ContactMovesTheBuriedHandsOutOnTheRun) {
   const auto dir = test::scratch_dir("cli-quality-contact-run");
   const auto fit = fit_into(dir, kHamner);
-  auto quality = [&](const std::string& options) {
-    const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
-                           " --deform dqs --every 20" + options);
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    return nlohmann::json::parse(r.out);
-  };
+  auto quality = [&](const std::string& options) { return quality_json(kHamner, kRun, fit, "--deform dqs --every 20" + options); };
   const auto on = quality(" -o " + quoted(dir / "q.json")), off = quality(" --contact off -o " + quoted(dir / "off.json"));
   const auto& s = on["summary"]["dqs"];
   EXPECT_EQ(s["self_intersections_max"], 0);
@@ -185,14 +189,12 @@ TEST(CliQuality, ContactMovesTheBuriedHandsOutOnTheRun) {
   EXPECT_LT(s["volume_change_max"].get<double>(), 0.02);
   EXPECT_GE(s["bone_containment_min"].get<double>(), 0.99);
   // Without contact, frames where a hand's bones lie in the hip's skin (forced pairs).
-  std::ifstream in(dir / "off.json");
-  const auto full_off = nlohmann::json::parse(in);
+  const auto full_off = read_json(dir / "off.json");
   int forced_frames = 0;
   for (const auto& frame : full_off["per_frame"]["dqs"]) forced_frames += frame["self_intersections_forced"].get<int>() > 0;
   EXPECT_GT(forced_frames, 5);
   EXPECT_GT(off["summary"]["dqs"]["self_intersections_max"].get<int>(), 100);
-  std::ifstream in_on(dir / "q.json");
-  const auto full_on = nlohmann::json::parse(in_on);
+  const auto full_on = read_json(dir / "q.json");
   int shifted = 0;
   for (const auto& frame : full_on["per_frame"]["dqs"]) {
     EXPECT_EQ(frame["self_intersections"], 0) << frame["frame"];
