@@ -424,7 +424,8 @@ TEST(Vtp, EveryVtpInTheSharedDataReads) {
   for (const auto& entry : fs::recursive_directory_iterator(test::data_dir())) {
     if (entry.is_regular_file() && entry.path().extension() == ".vtp") files.push_back(entry.path());
   }
-  ASSERT_EQ(files.size(), 317u) << "the shared data should hold 317 .vtp files";
+  // 317 in the classic models, 33 more with the field models (MoBL-ARMS's geometry).
+  ASSERT_GE(files.size(), 350u) << "the shared data should hold at least 350 .vtp files";
   double seconds = 0.0;
   std::size_t triangles = 0;
   for (const auto& file : files) {
@@ -452,7 +453,10 @@ TEST(Vtp, EveryVtpInTheSharedDataReads) {
     const auto box = bounding_box(mesh);
     ASSERT_FALSE(box.isEmpty());
     EXPECT_LT(box.sizes().maxCoeff(), primitives.count(name) ? 3.0 : 1.0);
-    EXPECT_EQ(mesh.normals.rows(), 0) << "no shared .vtp has normals";
+    if (mesh.normals.rows() > 0) {  // MoBL-ARMS's meshes carry point normals; the classic ones none
+      EXPECT_EQ(mesh.normals.rows(), mesh.vertices.rows());
+      EXPECT_TRUE(mesh.normals.allFinite());
+    }
   }
   std::cout << "[ info     ] read " << files.size() << " .vtp files (" << triangles << " triangles) in "
             << seconds * 1000 << " ms\n";

@@ -826,6 +826,7 @@ TEST(SharedData, EveryFunctionInEveryModelReads) {
       if (tag == "TransformAxis") properties = {"function"};
       if (tag == "MovingPathPoint") properties = {"x_location", "y_location", "z_location"};
       if (tag == "CoordinateCouplerConstraint") properties = {"coupled_coordinates_function"};
+      if (tag == "Ligament") properties = {"force_length_curve"};  // MoBL-ARMS's shoulder ligaments
       for (const char* p : properties) {
         const auto fe = find_function_element(*doc, e, p);
         if (!fe) continue;
