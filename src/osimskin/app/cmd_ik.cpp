@@ -88,7 +88,7 @@ void run_ik(const IKArgs& a, const GlobalOptions& g) {
   }
 
   double rms_sum = 0.0, rms_max = 0.0, max_max = 0.0, iterations = 0.0;
-  std::size_t worst = 0, unconverged = 0;
+  std::size_t worst = 0, unconverged = 0, restarted = 0;
   for (std::size_t f = 0; f < run.frames.size(); ++f) {
     const auto& r = run.frames[f];
     rms_sum += r.rms_error;
@@ -99,6 +99,7 @@ void run_ik(const IKArgs& a, const GlobalOptions& g) {
     }
     iterations += r.iterations;
     unconverged += r.converged ? 0 : 1;
+    restarted += r.restarted ? 1 : 0;
   }
   const double frames = static_cast<double>(run.frames.size());
   const auto& worst_frame = run.frames[worst];
@@ -132,6 +133,7 @@ void run_ik(const IKArgs& a, const GlobalOptions& g) {
                 {"max_error_time", run.time[worst]},
                 {"iterations_mean", iterations / frames},
                 {"unconverged_frames", unconverged},
+                {"restarted_frames", restarted},  // a bound restart found a lower minimum (osim/ik.hpp)
                 {"warnings", solver.warnings()},
                 {"outputs", outputs},
                 {"seconds", seconds},

@@ -314,6 +314,9 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
   gy_ = Eigen::VectorXd::Zero(n);
   ss_ = Eigen::VectorXd::Zero(n);
   S_ = Eigen::MatrixXd::Zero(n, n);
+  s_before_restart_ = S_;
+  restart_start_ = q_;
+  restart_result_.q = q_;
   fixed_.assign(static_cast<std::size_t>(n), 0);
   row_scale_.assign(markers_.size(), 0.0);
   positions_.assign(markers_.size(), Eigen::Vector3d::Zero());
@@ -460,11 +463,39 @@ IKFrameResult IKSolver::solve_frame(std::size_t frame, const Eigen::VectorXd& in
 
 void IKSolver::solve_frame(std::size_t frame, const Eigen::VectorXd& initial, IKFrameResult& out) {
   check_frame(frame);
-  const Model& model = *model_;
-  if (static_cast<std::size_t>(initial.size()) != model.dof()) {
+  if (static_cast<std::size_t>(initial.size()) != model_->dof()) {
     throw std::invalid_argument(fmt::format("IKSolver::solve_frame: initial has {} values, the model {} coordinates",
-                                            initial.size(), model.dof()));
+                                            initial.size(), model_->dof()));
   }
+  solve_from(frame, initial, out);
+  out.restarted = false;
+  if (!options_.bound_restart) return;
+  restart_start_ = out.q;
+  bool at_bound = false;
+  for (std::size_t k = 0; k < free_.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    const double v = out.q[free_[k]];
+    if (v <= lower_[kk] || v >= upper_[kk]) {  // only finite bounds can be reached
+      restart_start_[free_[k]] = 0.5 * (lower_[kk] + upper_[kk]);
+      at_bound = true;
+    }
+  }
+  if (!at_bound) return;
+  s_before_restart_ = S_;
+  solve_from(frame, restart_start_, restart_result_);
+  const int iterations = out.iterations + restart_result_.iterations;
+  // A margin above round-off, so that two starts reaching one minimum do not swap.
+  if (restart_result_.goal < out.goal * (1.0 - 1e-9)) {
+    std::swap(out, restart_result_);
+    out.restarted = true;
+  } else {
+    S_ = s_before_restart_;
+  }
+  out.iterations = iterations;
+}
+
+void IKSolver::solve_from(std::size_t frame, const Eigen::VectorXd& initial, IKFrameResult& out) {
+  const Model& model = *model_;
   current_frame_ = frame;
   const double time = trc_->time[frame];
   q_ = initial;

@@ -23,6 +23,14 @@
 // iterated to a far tighter tolerance than OpenSim's accuracy (1e-5), so the solver reaches
 // OpenSim's optimum or a lower goal.
 //
+// A projected method can stop at a corner of the box that an interior-point method (OpenSim's
+// IPOPT) steps around: on the Rajagopal walk the default pose's elbow starts at its lower bound
+// and the first frame settled with the left arm at two bounds (elbow 0, arm rotation -90 deg),
+// a minimum 7.7 mm RMS worse than OpenSim's, which warm starts then carried for 78 frames. So a
+// frame whose solution holds any free coordinate at a bound is solved once more from that
+// solution with those coordinates moved to the middle of their ranges, and the lower goal is
+// kept (IKOptions::bound_restart).
+//
 // This is OpenSim 4.x's marker selection. OpenSim 3.x also tracked, at weight 1, the .trc
 // markers that had no applied task.
 //
@@ -112,6 +120,9 @@ struct IKOptions {
   // (NL2SOL's augmented model), which turns Gauss-Newton's linear convergence on problems with
   // large residuals into nearly superlinear convergence; carried from frame to frame.
   bool secant = true;
+  // Re-solve a frame whose solution holds a free coordinate at a bound from the middle of that
+  // coordinate's range, keeping the lower goal (see the top of this file).
+  bool bound_restart = true;
 };
 
 // One marker in use: a model marker that the .trc also names.
@@ -139,8 +150,9 @@ struct IKFrameResult {
   double max_error = 0.0;             // OpenSim's marker_error_max (m)
   int max_marker = -1;                // into IKSolver::markers(); -1 when no marker has data
   int markers_counted = 0;            // markers with data and weight > 0 this frame
-  int iterations = 0;
+  int iterations = 0;                 // both solves' when the frame was restarted
   bool converged = false;
+  bool restarted = false;             // the bound restart found the lower goal and was kept
 };
 
 class IKSolver {
@@ -167,7 +179,9 @@ class IKSolver {
   // default, couplers are re-applied). InputError when no marker counts in that frame (every
   // one missing). The second form reuses out.q's storage. With IKOptions::secant the solver
   // keeps its curvature estimate when the next call is for the same or the following frame
-  // (a warm start); the solution is the same to within the step tolerance either way.
+  // (a warm start); the solution is the same to within the step tolerance either way. With
+  // IKOptions::bound_restart a solution at a bound is tried again from mid-range (at most one
+  // more solve).
   IKFrameResult solve_frame(std::size_t frame, const Eigen::VectorXd& initial);
   void solve_frame(std::size_t frame, const Eigen::VectorXd& initial, IKFrameResult& out);
 
@@ -186,6 +200,8 @@ class IKSolver {
   // The reported errors at the point residual() last saw.
   void measure(IKFrameResult& out) const;
   void check_frame(std::size_t frame) const;
+  // One local solve from `initial` (solve_frame without the bound restart).
+  void solve_from(std::size_t frame, const Eigen::VectorXd& initial, IKFrameResult& out);
 
   const Model* model_;
   const io::MarkerTable* trc_;
@@ -209,6 +225,11 @@ class IKSolver {
   std::vector<Eigen::Vector3d> positions_;  // model marker positions in ground (per marker in use)
   std::size_t current_frame_ = 0;
   Eigen::LLT<Eigen::MatrixXd> llt_;
+  // The bound restart's start, result and the curvature estimate to put back when the restart
+  // is not kept (so that a frame it does not improve continues exactly as without it).
+  Eigen::VectorXd restart_start_;
+  IKFrameResult restart_result_;
+  Eigen::MatrixXd s_before_restart_;
 };
 
 // A whole time range, warm-started frame to frame.

@@ -203,6 +203,84 @@ TEST(IK, HamnerRunningSolvesWithMarkerErrorsNoWorseThanThePublishedSolution) {
   }
 }
 
+// The Rajagopal pipeline's walk (ik_setup_walk.xml as published; the model is OpenSim 4.6's
+// own Scale output, patella coordinates coupled to the knee angles, 29 free coordinates, 39
+// markers) against OpenSim 4.6's IK of it (opensim-live/ik_rajagopal_walk). Regression: the
+// first frame, from the default pose with the elbows at their lower bound, used to settle with
+// the left arm at two bounds, 1.7 mm RMS worse than OpenSim, and warm starts carried that
+// minimum up to 7.65 mm worse for 78 frames; the bound restart (ik.hpp) finds OpenSim's.
+// Tolerances: every frame's RMS marker error at most 0.5 mm above OpenSim's; started from
+// OpenSim's coordinates, our solver ends at our own solution (goal within 1e-9 relative), so
+// both found one minimum in every frame, OpenSim stopping short of it at its accuracy 1e-5
+// (its goal is 0.15-0.85 % above ours). Hence the coordinates agree only as far as OpenSim
+// converged: pelvis, trunk and legs within 0.5 deg in at least 80 % of frames and 1.5 deg in all
+// (we measure 85 %, 1.16 deg, the knees); the arms are not compared (pronation lies in a flat
+// valley where OpenSim stops near 50 deg and the minimum is at the 90 deg bound).
+TEST(IK, RajagopalWalkWithPatellaCouplersIsNeverWorseThanOpenSim) {
+  const IKSetup setup = read_ik_setup(test::data("opensim-models/Pipelines/Rajagopal/IK/ik_setup_walk.xml"));
+  const Model model = read_model(test::data("opensim-live/scale_rajagopal_walk/subject_scaled_walk.osim"));
+  const io::MarkerTable trc = io::read_trc(setup.marker_file);
+  ASSERT_EQ(model.couplers.size(), 2u);
+  IKSolver solver(model, trc, setup);
+  EXPECT_EQ(solver.free_coordinates().size(), 29u);
+  const IKRun run = solve_range(solver, setup.time_start, setup.time_end);
+  const io::Table errors = io::read_storage(test::data("opensim-live/ik_rajagopal_walk/walk_ik_marker_errors.sto"));
+  const Motion reference =
+      read_motion(model, test::data("opensim-live/ik_rajagopal_walk/ik_output_walk.mot"), AngleUnits::degrees);
+  ASSERT_EQ(run.frames.size(), 238u);
+  ASSERT_EQ(static_cast<std::size_t>(errors.values.rows()), run.frames.size());
+  ASSERT_EQ(reference.frames(), run.frames.size());
+
+  IKSolver from_opensim(model, trc, setup);
+  double ours_sum = 0.0, theirs_sum = 0.0, worst_excess = -1.0, worst_basin = 0.0, worst_angle = 0.0;
+  std::size_t worse = 0, restarted = 0, within_half_degree = 0;
+  std::string worst_angle_at;
+  for (std::size_t f = 0; f < run.frames.size(); ++f) {
+    const IKFrameResult& ours = run.frames[f];
+    EXPECT_NEAR(run.time[f], errors.time[f], 1e-9);
+    const double theirs_rms = errors.values(static_cast<Eigen::Index>(f), 1);
+    ours_sum += ours.rms_error;
+    theirs_sum += theirs_rms;
+    worst_excess = std::max(worst_excess, ours.rms_error - theirs_rms);
+    if (ours.rms_error > theirs_rms + 0.5e-3) ++worse;
+    restarted += ours.restarted ? 1 : 0;
+    EXPECT_TRUE(ours.converged) << "frame " << f;
+
+    const Eigen::VectorXd theirs_q = Eigen::Map<const Eigen::VectorXd>(reference.frame(f), static_cast<Eigen::Index>(model.dof()));
+    const IKFrameResult refined = from_opensim.solve_frame(run.frame_index[f], theirs_q);
+    worst_basin = std::max(worst_basin, std::abs(refined.goal / ours.goal - 1.0));
+
+    double frame_worst = 0.0;
+    for (std::size_t c = 0; c < model.dof(); ++c) {
+      const Coordinate& coord = model.coordinates[c];
+      if (coord.coupler >= 0 || coord.locked || coord.motion_type != MotionType::rotational) continue;
+      const std::string& n = coord.name;
+      if (n.starts_with("arm_") || n.starts_with("elbow_") || n.starts_with("pro_sup")) continue;
+      const double d = std::abs(ours.q[static_cast<Eigen::Index>(c)] - theirs_q[static_cast<Eigen::Index>(c)]) * kRadToDeg;
+      frame_worst = std::max(frame_worst, d);
+      if (d > worst_angle) {
+        worst_angle = d;
+        worst_angle_at = fmt::format("{} at t={:.2f}", n, run.time[f]);
+      }
+    }
+    if (frame_worst <= 0.5) ++within_half_degree;
+  }
+  const double frames = static_cast<double>(run.frames.size());
+  std::cout << fmt::format(
+      "Rajagopal walk IK: RMS mean {:.3f} mm (OpenSim {:.3f}), worst excess over OpenSim {:.3f} mm, {} frame(s) "
+      "restarted; refined from OpenSim's coordinates the goal is ours to {:.1e}; pelvis, trunk and legs within 0.5 deg "
+      "in {} of {} frames, worst {:.3f} deg ({}); {:.0f} frames/s\n",
+      1e3 * ours_sum / frames, 1e3 * theirs_sum / frames, 1e3 * worst_excess, restarted, worst_basin,
+      within_half_degree, run.frames.size(), worst_angle, worst_angle_at, frames / run.seconds);
+  EXPECT_EQ(worse, 0u);
+  EXPECT_LE(worst_excess, 0.5e-3);
+  EXPECT_LT(ours_sum, theirs_sum);
+  EXPECT_GE(restarted, 1u);
+  EXPECT_LE(worst_basin, 1e-9);
+  EXPECT_GE(static_cast<double>(within_half_degree), 0.8 * frames);
+  EXPECT_LE(worst_angle, 1.5) << worst_angle_at;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Objective and reported errors
 
