@@ -80,7 +80,7 @@ void info_model(const std::filesystem::path& file, const GlobalOptions& g) {
   for (const auto& c : m.coordinates) {
     json cj{{"name", c.name},
             {"joint", m.joints[c.joint].name},
-            {"motion_type", c.motion_type == osim::MotionType::rotational ? "rotational" : "translational"},
+            {"motion_type", osim::motion_type_name(c.motion_type)},
             {"default_value", c.default_value},
             {"range", json::array({range_or_null_guard(c.range_min), range_or_null_guard(c.range_max)})},
             {"clamped", c.clamped},
@@ -149,8 +149,9 @@ void info_model(const std::filesystem::path& file, const GlobalOptions& g) {
   for (const auto& c : m.coordinates) {
     const bool rot = c.motion_type == osim::MotionType::rotational;
     const double k = rot ? 180.0 / 3.14159265358979323846 : 1.0;
-    say(g, fmt::format("    {:<24} {:<13} default {:8.3f}{} range [{:.3f}, {:.3f}]{}{}{}", c.name, rot ? "rotational" : "translational",
-                       c.default_value * k, rot ? " deg" : " m  ", range_or_null_guard(c.range_min) * k,
+    const char* unit = rot ? " deg" : c.motion_type == osim::MotionType::translational ? " m  " : "    ";
+    say(g, fmt::format("    {:<24} {:<13} default {:8.3f}{} range [{:.3f}, {:.3f}]{}{}{}", c.name, osim::motion_type_name(c.motion_type),
+                       c.default_value * k, unit, range_or_null_guard(c.range_min) * k,
                        range_or_null_guard(c.range_max) * k, c.clamped ? " clamped" : "", c.locked ? " locked" : "",
                        c.coupler >= 0 ? " coupled to " + m.coordinates[m.couplers[c.coupler].independents[0]].name : ""));
   }

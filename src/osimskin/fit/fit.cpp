@@ -66,7 +66,7 @@ Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarg
   if (prior != nullptr && prior_weight > 0.0) {
     for (Eigen::Index k = 0; k < n; ++k) {
       const auto& coord = model.coordinates[static_cast<std::size_t>(free[k])];
-      if (coord.motion_type == osim::MotionType::rotational && model.joints[coord.joint].parent_body != 0) prior_cols.push_back(k);
+      if (coord.angular && model.joints[coord.joint].parent_body != 0) prior_cols.push_back(k);
     }
   }
   const double prior_sqrt = std::sqrt(prior_weight);
@@ -122,7 +122,7 @@ Eigen::VectorXd solve_pose(const osim::Model& model, const std::vector<PointTarg
       // mirrored minimum (the leg turned half a turn, the knee bent backwards).
       double over = 1.0;
       for (Eigen::Index k = 0; k < n; ++k) {
-        const bool translation = model.coordinates[static_cast<std::size_t>(free[k])].motion_type == osim::MotionType::translational;
+        const bool translation = !model.coordinates[static_cast<std::size_t>(free[k])].angular;
         over = std::max(over, std::abs(step[k]) / (translation ? 0.1 : 0.3));
       }
       step /= over;

@@ -279,6 +279,23 @@ TEST(IK, RajagopalWalkWithPatellaCouplersIsNeverWorseThanOpenSim) {
   EXPECT_LE(worst_basin, 1e-9);
   EXPECT_GE(static_cast<double>(within_half_degree), 0.8 * frames);
   EXPECT_LE(worst_angle, 1.5) << worst_angle_at;
+
+  // The patella's coupled coordinates are written as OpenSim writes them, in radians in a
+  // degrees file (OpenSim's column holds its knee angle in radians).
+  const io::Table ours_table = ik_motion_table(model, run);
+  const io::Table theirs_table = io::read_storage(test::data("opensim-live/ik_rajagopal_walk/ik_output_walk.mot"));
+  ASSERT_EQ(ours_table.labels, theirs_table.labels);
+  const auto column = [](const io::Table& t, const std::string& name) {
+    return static_cast<Eigen::Index>(std::find(t.labels.begin(), t.labels.end(), name) - t.labels.begin());
+  };
+  for (const char* side : {"r", "l"}) {
+    const std::string knee = fmt::format("knee_angle_{}", side), beta = knee + "_beta";
+    for (Eigen::Index f = 0; f < ours_table.values.rows(); ++f) {
+      EXPECT_NEAR(ours_table.values(f, column(ours_table, beta)), ours_table.values(f, column(ours_table, knee)) / kRadToDeg, 1e-12);
+      EXPECT_NEAR(theirs_table.values(f, column(theirs_table, beta)), theirs_table.values(f, column(theirs_table, knee)) / kRadToDeg,
+                  1e-7);
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -4,6 +4,15 @@
 
 namespace osimskin::osim {
 
+const char* motion_type_name(MotionType t) {
+  switch (t) {
+    case MotionType::rotational: return "rotational";
+    case MotionType::translational: return "translational";
+    case MotionType::coupled: return "coupled";
+  }
+  return "?";
+}
+
 const char* joint_type_name(JointType t) {
   switch (t) {
     case JointType::custom: return "CustomJoint";

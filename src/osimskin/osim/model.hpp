@@ -21,12 +21,19 @@ namespace osimskin::osim {
 
 using FunctionPtr = std::shared_ptr<const Function>;
 
-enum class MotionType { rotational, translational };
+// As OpenSim 4.x derives it from the joint (Coordinate::MotionType): a CustomJoint coordinate
+// that no axis follows one to one is coupled (the patella's, driven through splines). Only
+// rotational coordinates are written in degrees and converted when a file is in degrees.
+enum class MotionType { rotational, translational, coupled };
+const char* motion_type_name(MotionType);
 
 struct Coordinate {
   std::string name;
   int joint = -1;            // index into Model::joints
   MotionType motion_type = MotionType::rotational;
+  // Drives a rotation axis: an angle for the fit's priors and steps, whatever motion_type says
+  // of its units in files (a coupled knee translation spline's coordinate is still an angle).
+  bool angular = true;
   double default_value = 0.0;
   double range_min = -1e300, range_max = 1e300;
   bool clamped = false;

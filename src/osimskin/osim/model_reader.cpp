@@ -138,7 +138,10 @@ class Reader {
     std::string parent_frame, child_frame;  // absolute paths (4.x)
   };
   std::vector<PendingJoint> pending_joints_;
-  std::set<int> rotational_;  // coordinates that drive a CustomJoint rotation axis
+  // Per CustomJoint coordinate, its motion type as OpenSim derives it from the axes (read_spatial_transform).
+  enum class MotionKind { undefined, rotational, translational, coupled };
+  std::map<int, MotionKind> custom_motion_;
+  std::set<int> rotation_driving_;  // CustomJoint coordinates that turn a rotation axis
 
   [[noreturn]] void fail(pugi::xml_node node, const std::string& message) const { xml::fail(doc_, node, message); }
 
@@ -370,10 +373,7 @@ class Reader {
     }
     coord.clamped = xml::child_bool(doc_, c, "clamped", false);
     coord.locked = xml::child_bool(doc_, c, "locked", false);
-    if (const auto mt = xml::child_text(c, "motion_type")) {
-      if (*mt == "translational") coord.motion_type = MotionType::translational;
-      // "coupled" and "rotational" are both angles here unless the joint says otherwise.
-    }
+    // A 3.x <motion_type> is ignored, as in OpenSim 4.x: the joint decides (below).
     return coord;
   }
 
@@ -420,10 +420,22 @@ class Reader {
       joint.translations[slot].axis = a;
       joint.translations[slot].coordinate = coords[coord];
       m_.coordinates[coords[coord]].motion_type = MotionType::translational;
+      m_.coordinates[coords[coord]].angular = false;
     };
     if (type == "CustomJoint") {
       joint.type = JointType::custom;
       read_spatial_transform(j, joint);
+      for (const int ci : coords) {
+        // A coordinate no axis follows (Undefined in OpenSim) is, like a coupled one, never
+        // converted from degrees.
+        const auto it = custom_motion_.find(ci);
+        const MotionKind kind = it == custom_motion_.end() ? MotionKind::undefined : it->second;
+        m_.coordinates[ci].angular = rotation_driving_.count(ci) > 0 ||
+                                     (kind == MotionKind::undefined && m_.coordinates[ci].angular);
+        m_.coordinates[ci].motion_type = kind == MotionKind::rotational      ? MotionType::rotational
+                                         : kind == MotionKind::translational ? MotionType::translational
+                                                                             : MotionType::coupled;
+      }
     } else if (type == "PinJoint") {
       joint.type = JointType::pin;
       need(1);
@@ -502,15 +514,19 @@ class Reader {
       if (coord_names.size() == 1) {
         const int ci = find_joint_coordinate(joint, coord_names[0], ta);
         out.coordinate = ci;
-        // A coordinate that turns any rotation axis is an angle, even if it also drives
-        // translations (the knee's coupled translations are splines of the knee angle).
-        if (i < 3) {
-          m_.coordinates[ci].motion_type = MotionType::rotational;
-          rotational_.insert(ci);
-        } else if (!rotational_.count(ci)) {
-          m_.coordinates[ci].motion_type = MotionType::translational;
-        }
+        if (i < 3) rotation_driving_.insert(ci);
         if (function) {
+          // OpenSim's CustomJoint::constructCoordinates: an axis that follows the coordinate
+          // one to one (a LinearFunction of slope +-1) makes it rotational or translational (the
+          // last such axis decides); any other function makes it coupled unless a pure axis
+          // already decided. Only rotational coordinates are in degrees in a file.
+          const auto* linear = dynamic_cast<const LinearFunction*>(function.get());
+          MotionKind& kind = custom_motion_[ci];
+          if (linear && std::abs(linear->slope()) == 1.0) {
+            kind = i < 3 ? MotionKind::rotational : MotionKind::translational;
+          } else if (kind == MotionKind::undefined) {
+            kind = MotionKind::coupled;
+          }
           out.function = std::move(function);
         } else {
           // The property's default is Constant(0) (TransformAxis::constructProperties): the axis

@@ -43,6 +43,35 @@ TEST(ModelReader, EveryModelInTheSharedDataLoadsOrIsRefusedClearly) {
   EXPECT_EQ(refused, 0u);
 }
 
+// OpenSim 4.x's Coordinate::MotionType, derived from the joint as CustomJoint does it: an axis
+// that is a LinearFunction of slope +-1 decides rotational or translational; a coordinate that
+// only drives splines, multipliers or scaled lines is coupled (and is never read or written in
+// degrees). It decides units only: `angular` still says whether it turns a rotation axis.
+TEST(ModelReader, MotionTypesFollowOpenSimsCustomJointRule) {
+  const Model raj = read_model(test::data("opensim-models/Models/Rajagopal/Rajagopal2016.osim"));
+  const Coordinate& knee = raj.coordinates[static_cast<std::size_t>(raj.coordinate_index("knee_angle_r"))];
+  const Coordinate& beta = raj.coordinates[static_cast<std::size_t>(raj.coordinate_index("knee_angle_r_beta"))];
+  EXPECT_EQ(knee.motion_type, MotionType::rotational);  // rotation1 is 1*q, the rest splines
+  EXPECT_EQ(beta.motion_type, MotionType::coupled);     // the patella: splines and a multiplier only
+  EXPECT_TRUE(beta.angular);
+  EXPECT_EQ(raj.coordinates[static_cast<std::size_t>(raj.coordinate_index("pelvis_tx"))].motion_type,
+            MotionType::translational);
+  // RRA's adjusted model wraps the pelvis translations in MultiplierFunctions: coupled for OpenSim,
+  // still lengths.
+  const Model rra =
+      read_model(test::data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/subject01_simbody_adjusted.osim"));
+  const Coordinate& tx = rra.coordinates[static_cast<std::size_t>(rra.coordinate_index("pelvis_tx"))];
+  EXPECT_EQ(tx.motion_type, MotionType::coupled);
+  EXPECT_FALSE(tx.angular);
+  EXPECT_STREQ(motion_type_name(MotionType::coupled), "coupled");
+  // Other joint types say it themselves.
+  const Model gait = read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
+  for (const auto& c : gait.coordinates) {
+    EXPECT_NE(c.motion_type, MotionType::coupled) << c.name;
+    EXPECT_EQ(c.angular, c.motion_type == MotionType::rotational) << c.name;
+  }
+}
+
 TEST(ModelReader, Gait2392In4xLayout) {
   const Model m = read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
   EXPECT_TRUE(m.layout_4x);
