@@ -524,10 +524,14 @@ struct Renderer::Impl {
 
   void set_shadow_indices(GpuMesh& m, std::span<const float> p, std::span<const std::uint32_t> t) {
     std::vector<std::uint32_t> simple(t.size());
-    const std::size_t target = std::max<std::size_t>(3, (t.size() / 8) / 3 * 3);
-    float error = 0.0f;
-    simple.resize(meshopt_simplify(simple.data(), t.data(), t.size(), p.data(), p.size() / 3, 3 * sizeof(float), target,
-                                   0.02f, 0, &error));
+    // A mesh of lines or points only (OpenSim's axes.vtp, line.vtp) has no triangle to simplify;
+    // meshoptimizer asserts on a target above the index count.
+    if (t.size() >= 3) {
+      const std::size_t target = std::min(t.size(), std::max<std::size_t>(3, (t.size() / 8) / 3 * 3));
+      float error = 0.0f;
+      simple.resize(meshopt_simplify(simple.data(), t.data(), t.size(), p.data(), p.size() / 3, 3 * sizeof(float), target,
+                                     0.02f, 0, &error));
+    }
     if (simple.empty()) simple.assign(t.begin(), t.end());
     if (m.shadow_vao == 0) {
       glGenVertexArrays(1, &m.shadow_vao);

@@ -121,6 +121,28 @@ TEST(Renderer, ACubeCoversItsProjectedSquare) {
   EXPECT_NEAR(m.y1 + 1, std::max(a.y(), b.y()), 1.5);
 }
 
+// Regression (render aborted in mesh simplification): a bone mesh with no triangles, as OpenSim's
+// own Geometry/axes.vtp, line.vtp and outline.vtp are, draws nothing and does not abort.
+TEST(Renderer, ABoneMeshWithNoTrianglesDrawsNothing) {
+  const auto gl = GlContext::create_headless();
+  Renderer r(kW, kH, 1);
+  const std::vector<float> p = {0.0f, 1.0f, 0.0f, 0.0f, 1.5f, 0.0f};
+  MeshDraw d;
+  d.mesh = r.add_mesh(p, {}, {});
+  View v;
+  v.viewport = {0, 0, kW, kH};
+  v.camera.eye = {4, 1, 0};
+  v.camera.target = {0, 1, 0};
+  v.floor = false;
+  v.meshes.push_back(d);
+  r.begin_frame();
+  r.draw(v);
+  std::vector<std::uint8_t> rgba(kW * kH * 4);
+  r.read_pixels(rgba);
+  const Mask m = mask_of(rgba, [](int red, int green, int blue) { return red < 250 || green < 250 || blue < 250; });
+  EXPECT_EQ(m.count, 0);
+}
+
 TEST(Renderer, TheSkinCoversTheFrameWhereItsVerticesProject) {
   const Gait2392& g = gait2392();
   const auto gl = GlContext::create_headless();
