@@ -2,9 +2,6 @@
 // from a bounded queue by one encoder thread; see video_writer.hpp for formats and guarantees.
 #include "osimskin/render/video_writer.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -37,6 +34,7 @@ extern "C" {
 
 #include <fmt/ranges.h>
 
+#include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 
@@ -80,24 +78,6 @@ void quieten_ffmpeg_once() {
   });
 }
 
-// A new empty file beside `out` whose name no other writer holds (O_EXCL), as
-// write_file_atomically does for streams.
-fs::path create_temporary_beside(const fs::path& out, const fs::path& folder) {
-  static std::atomic<unsigned> counter{0};
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const fs::path candidate = folder / fmt::format(".{}.tmp.{}.{}", out.filename().string(),
-                                                    static_cast<long>(::getpid()), counter.fetch_add(1));
-    const int fd = ::open(candidate.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd >= 0) {
-      ::close(fd);
-      return candidate;
-    }
-    if (errno == EEXIST) continue;
-    throw_input(out, "", "cannot create a file in the folder '{}': {} (expected a writable folder)", folder.string(),
-                std::generic_category().message(errno));
-  }
-  throw_input(out, "", "cannot find a free temporary file name in the folder '{}'", folder.string());
-}
 
 }  // namespace
 
@@ -139,10 +119,7 @@ struct VideoWriter::Impl {
   ~Impl() {
     stop_worker(/*discard=*/true);
     release_ffmpeg();
-    if (!finished && !temporary.empty()) {
-      std::error_code ignored;
-      fs::remove(temporary, ignored);
-    }
+    if (!finished && !temporary.empty()) discard_temporary(temporary);
   }
 
   [[noreturn]] void fail(const char* what, int error_code) const {
@@ -479,31 +456,15 @@ struct VideoWriter::Impl {
       move_into_place();
     } catch (...) {
       release_ffmpeg();
-      std::error_code ignored;
-      fs::remove(temporary, ignored);
+      discard_temporary(temporary);
       finished = true;  // nothing left to clean up, and no second try
       throw;
     }
     finished = true;
   }
 
-  void move_into_place() {
-    // Data on disk before the rename, so a crash cannot leave a truncated file under the name.
-    const int fd = ::open(temporary.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0 || ::fsync(fd) != 0) {
-      const int e = errno;
-      if (fd >= 0) ::close(fd);
-      throw_input(path, "", "cannot flush the written data to disk: {}", std::generic_category().message(e));
-    }
-    ::close(fd);
-    std::error_code ec;
-    // A replaced file keeps its permissions.
-    if (const auto status = fs::status(path, ec); !ec && fs::is_regular_file(status)) {
-      fs::permissions(temporary, status.permissions(), fs::perm_options::replace, ec);
-    }
-    fs::rename(temporary, path, ec);
-    if (ec) throw_input(path, "", "cannot move the written file into place: {}", ec.message());
-  }
+  // Data on disk before the rename, so a crash cannot leave a truncated file under the name.
+  void move_into_place() { commit_temporary(temporary, path); }
 };
 
 VideoWriter::VideoWriter(const fs::path& path, int width, int height, double fps, VideoOptions options)
@@ -547,17 +508,20 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, double fps
   w.fps = fps;
   w.rate = frame_rate(fps);
 
-  if (path.empty() || !path.has_filename()) throw_in_file(path, "not a file name (expected a path to the output file)");
-  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  // A symbolic link is written through to its target; a device or FIFO is refused (a muxer
+  // seeks back to finish an MP4, and a rename would replace the device).
+  const OutputPath target = resolve_output_path(path);
+  if (target.write_through) throw_in_file(path, "is a device or FIFO (expected a path to a regular file for a video)");
+  w.path = target.path;
+  const fs::path folder = w.path.has_parent_path() ? w.path.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
     throw_input(path, "", "cannot write: the folder '{}' does not exist (expected an existing folder)",
                 folder.string());
   }
-  if (fs::is_directory(path, ec)) throw_in_file(path, "is a folder (expected a path to the output file)");
 
   quieten_ffmpeg_once();
-  w.temporary = create_temporary_beside(path, folder);  // removed by ~Impl if anything below throws
+  w.temporary = create_temporary_beside(w.path, folder);  // removed by ~Impl if anything below throws
   w.open(options);
   w.worker = std::thread([&w] { w.run(); });
 }
