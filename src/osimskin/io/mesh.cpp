@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/input_file.hpp"
 #include "osimskin/io/obj.hpp"
 #include "osimskin/io/stl.hpp"
 #include "osimskin/io/vtp.hpp"
@@ -20,18 +21,7 @@ Eigen::AlignedBox3d bounding_box(const MatrixX3dR& vertices) {
 Eigen::AlignedBox3d bounding_box(const TriangleMesh& mesh) { return bounding_box(mesh.vertices); }
 
 std::string read_file_bytes(const std::filesystem::path& file) {
-  std::error_code ec;
-  // An ifstream opens a directory on Linux and then fails to read: say what is wrong instead.
-  if (std::filesystem::is_directory(file, ec)) throw_in_file(file, "is a directory, expected a file");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw_in_file(file, "cannot open the file (does it exist and is it readable?)");
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw_in_file(file, "cannot determine the file's size");
-  in.seekg(0, std::ios::beg);
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  if (size > 0 && !in.read(bytes.data(), size)) throw_in_file(file, "cannot read the file");
-  return bytes;
+  return read_input_file(file, "a mesh file (.vtp, .stl or .obj)");
 }
 
 TriangleMesh read_mesh(const std::filesystem::path& file) {

@@ -15,6 +15,7 @@
 
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/input_file.hpp"
 #include "osimskin/core/parse.hpp"
 
 namespace osimskin::io {
@@ -394,14 +395,8 @@ Table parse_storage(std::string_view text, const fs::path& name_for_errors) {
 }
 
 Table read_storage(const fs::path& file) {
-  std::error_code ec;
-  if (fs::is_directory(file, ec)) throw_in_file(file, "is a folder (expected an OpenSim .sto/.mot file)");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw_in_file(file, "cannot open the file (expected a readable OpenSim .sto/.mot file)");
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  if (in.bad()) throw_in_file(file, "reading the file failed");
-  return parse_storage(contents.view(), file);
+  const std::string contents = read_input_file(file, "an OpenSim .sto/.mot file");
+  return parse_storage(contents, file);
 }
 
 namespace {

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/input_file.hpp"
 #include "osimskin/core/parse.hpp"
 
 namespace osimskin::io {
@@ -385,14 +386,8 @@ MarkerTable parse_trc(std::string_view text, const fs::path& name_for_errors) {
 }
 
 MarkerTable read_trc(const fs::path& file) {
-  std::error_code ec;
-  if (fs::is_directory(file, ec)) throw_in_file(file, "is a folder (expected a .trc marker file)");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw_in_file(file, "cannot open the file (expected a readable .trc marker file)");
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  if (in.bad()) throw_in_file(file, "reading the file failed");
-  return parse_trc(contents.view(), file);
+  const std::string contents = read_input_file(file, "a .trc marker file");
+  return parse_trc(contents, file);
 }
 
 }  // namespace osimskin::io

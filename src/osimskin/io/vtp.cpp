@@ -43,6 +43,8 @@ constexpr Scalar kScalars[] = {
 // zlib's deflate cannot compress better than about 1032:1, so a block header that claims more
 // is lying; the bound keeps a forged header from making us allocate gigabytes.
 constexpr std::uint64_t kMaxInflateRatio = 1032;
+// The most a mesh's binary arrays may decode to: 256 MiB, 40 times the largest shared bone mesh.
+constexpr std::uint64_t kMaxDecodedBytes = std::uint64_t{256} << 20;
 
 struct Context {
   explicit Context(const xml::Document& d) : doc(d) {}
@@ -632,7 +634,9 @@ TriangleMesh parse_vtp(std::string_view bytes, const std::filesystem::path& name
   } else if (header != "UInt32") {
     fail(ctx, root, "header_type must be UInt32 or UInt64, got \"" + std::string(header) + "\"");
   }
-  ctx.budget = (static_cast<std::uint64_t>(bytes.size()) + 1) * kMaxInflateRatio;
+  // What a file of this size can decode to, and never more than kMaxDecodedBytes (a 1 GiB zlib
+  // block in a small file was an out-of-memory exit 1).
+  ctx.budget = std::min((static_cast<std::uint64_t>(bytes.size()) + 1) * kMaxInflateRatio, kMaxDecodedBytes);
   ctx.compressor = root.attribute("compressor").value();  // checked only where binary data needs it
   if (has_appended) {
     ctx.appended_node = root.child("AppendedData");
