@@ -47,6 +47,8 @@ void write_fit_obj(const std::filesystem::path& file, const osim::Model& model, 
 }
 
 void run_fit(const FitArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"--scale-set", a.scale_set}, {"--body-map", a.body_map}},
+                     {{"-o", a.out}, {"--report", a.report}, {"--obj", a.obj}});
   const osim::Model model = load_model(a.model, a.scale_set);
   fit::FitOptions options;
   options.template_name = a.template_name;
@@ -58,7 +60,7 @@ void run_fit(const FitArgs& a, const GlobalOptions& g) {
   const fit::FitResult result = fit::fit_body(model, options);
   fit::write_fit(a.out, result.body, result.report);
   if (!a.report.empty()) {
-    write_file_atomically(a.report, [&](std::ostream& out) { out << result.report.dump(2) << '\n'; });
+    write_file_atomically(a.report, [&](std::ostream& out) { out << result.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n'; });
   }
   if (!a.obj.empty()) write_fit_obj(a.obj, model, result);
   const auto& r = result.report;

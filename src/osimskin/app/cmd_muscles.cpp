@@ -80,7 +80,7 @@ void write_areas(const MusclesArgs& a, const osim::Model& model, const GlobalOpt
     empty += areas[m].vertices.empty() ? 1 : 0;
   }
   const nlohmann::json out{{"max_dist_m", a.max_dist}, {"falloff", a.falloff}, {"vertex_count", body.vertex_count()}, {"muscles", list}};
-  write_file_atomically(a.areas_out, [&](std::ostream& o) { o << out.dump() << '\n'; });
+  write_file_atomically(a.areas_out, [&](std::ostream& o) { o << out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n'; });
   if (g.json) {
     print_json({{"areas", a.areas_out.string()}, {"muscles", areas.size()}, {"empty", empty}});
   } else {
@@ -89,6 +89,9 @@ void write_areas(const MusclesArgs& a, const osim::Model& model, const GlobalOpt
 }
 
 void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}, {"--activations", a.activations},
+                      {"--fit", a.fit}},
+                     {{"--lengths", a.lengths_out}, {"--areas", a.areas_out}});
   const auto t0 = std::chrono::steady_clock::now();
   const osim::Model model = load_model(a.model, a.scale_set);
   if (model.muscles.empty()) throw InputError(a.model.string(), "", "the model has no muscles (no force with a GeometryPath)");

@@ -220,6 +220,7 @@ BoneCloud load_bones(const osim::Model& model, const std::filesystem::path& mode
 }
 
 void run_quality(const QualityArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}, {"--fit", a.fit}}, {{"-o", a.out}});
   const auto t0 = std::chrono::steady_clock::now();
   if (a.every < 1) throw InputError("", "", "--every must be at least 1");
   const osim::Model model = load_model(a.model, a.scale_set);
@@ -509,7 +510,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   if (!a.out.empty()) {
     nlohmann::json full = result;
     full["per_frame"] = per_frame;
-    write_file_atomically(a.out, [&](std::ostream& out) { out << full.dump(1) << '\n'; });
+    write_file_atomically(a.out, [&](std::ostream& out) { out << full.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n'; });
   }
   if (g.json) {
     nlohmann::json j = result;

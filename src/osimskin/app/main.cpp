@@ -22,7 +22,10 @@ void warn(const GlobalOptions& g, const std::string& line) {
   if (!g.quiet) std::cerr << "warning: " << line << '\n';
 }
 
-void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << '\n'; }
+// Names from a file may hold bytes that are not UTF-8: replaced (U+FFFD), never an exception.
+void print_json(const nlohmann::json& j) {
+  std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+}
 
 }  // namespace osimskin::app
 
@@ -56,16 +59,17 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    // The same prefix as every other error; the words may quote what was typed, escaped.
+    std::cerr << "osimskin: error: " << printable(e.what()) << "\nRun with --help for more information.\n";
     return 2;
   } catch (const InputError& e) {
-    std::cerr << "osimskin: error: " << e.what() << '\n';
+    std::cerr << "osimskin: error: " << e.what() << '\n';  // already printable
     return 2;
   } catch (const std::bad_alloc&) {
     std::cerr << "osimskin: internal error: out of memory\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "osimskin: internal error: " << e.what() << '\n';
+    std::cerr << "osimskin: internal error: " << printable(e.what()) << '\n';
     return 1;
   }
   return 0;

@@ -6,11 +6,18 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <fmt/format.h>
 
 namespace osimskin {
 
+// `text` made safe to print: control bytes (NUL included; tab and line break kept) and bytes
+// that are not valid UTF-8 become \xNN, so that a message quoting a hostile file is neither cut
+// short nor raw binary on the terminal, and is valid UTF-8 in JSON.
+std::string printable(std::string_view text);
+
+// InputError::what() is printable(): composed of file, where and message, each escaped.
 class InputError : public std::runtime_error {
  public:
   // file: the offending file (may be empty for command-line input); where: "line 12",

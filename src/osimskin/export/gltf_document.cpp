@@ -139,7 +139,7 @@ nlohmann::json Document::finished_json(bool embed_base64) const {
 }
 
 std::string Document::glb() const {
-  std::string text = finished_json(false).dump();
+  std::string text = finished_json(false).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   text.resize(pad4(text.size()), ' ');  // the JSON chunk is padded with spaces
   const std::size_t total = 12 + 8 + text.size() + 8 + bin_.size();
   std::string out;
@@ -156,7 +156,7 @@ std::string Document::glb() const {
   return out;
 }
 
-std::string Document::gltf_embedded() const { return finished_json(true).dump(1); }
+std::string Document::gltf_embedded() const { return finished_json(true).dump(1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
 std::string base64(std::string_view bytes) {
   static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

@@ -1023,7 +1023,7 @@ void write_fit(const std::filesystem::path& file, const FittedBody& body, const 
   }
   header["bind"] = bind;
   header["report"] = report;
-  const std::string text = header.dump();
+  const std::string text = header.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   write_file_atomically(file, [&](std::ostream& out) {
     out.write(kFitMagic, sizeof kFitMagic);
     const std::uint64_t n = text.size();

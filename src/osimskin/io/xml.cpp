@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/input_file.hpp"
 #include "osimskin/core/parse.hpp"
 
 namespace osimskin::xml {
@@ -15,14 +16,39 @@ std::size_t line_at_offset(const std::string& source, std::ptrdiff_t offset) {
   const auto end = source.begin() + std::min<std::ptrdiff_t>(offset, static_cast<std::ptrdiff_t>(source.size()));
   return 1 + static_cast<std::size_t>(std::count(source.begin(), end, '\n'));
 }
+
+// The encoding the XML declaration names (`<?xml version="1.0" encoding="ISO-8859-1"?>`), as
+// pugixml should read it: models written on Windows declare Latin-1 and hold accented names in
+// it, which read as UTF-8 became invalid UTF-8 in JSON, glTF and the page.
+pugi::xml_encoding declared_encoding(const std::string& source, const std::filesystem::path& file) {
+  const std::string head = source.substr(0, std::min<std::size_t>(source.size(), 256));
+  if (head.rfind("<?xml", 0) != 0) return pugi::encoding_utf8;
+  const std::size_t end = head.find("?>");
+  const std::size_t at = head.find("encoding", 0);
+  if (at == std::string::npos || (end != std::string::npos && at > end)) return pugi::encoding_utf8;
+  const std::size_t open = head.find_first_of("\"'", at);
+  if (open == std::string::npos) return pugi::encoding_utf8;
+  const std::size_t close = head.find(head[open], open + 1);
+  if (close == std::string::npos) return pugi::encoding_utf8;
+  const std::string name = ascii_lower(head.substr(open + 1, close - open - 1));
+  if (name == "utf-8" || name == "utf8" || name == "us-ascii" || name == "ascii") return pugi::encoding_utf8;
+  if (name == "iso-8859-1" || name == "iso8859-1" || name == "latin1" || name == "latin-1" || name == "l1" ||
+      name == "windows-1252" || name == "cp1252") {
+    return pugi::encoding_latin1;  // windows-1252's 0x80-0x9f extras read as control characters
+  }
+  if (name.rfind("utf-16", 0) == 0 || name.rfind("utf-32", 0) == 0) return pugi::encoding_auto;  // by the BOM
+  throw_at_line(file, 1, "the XML declaration names the encoding \"" + head.substr(open + 1, close - open - 1) +
+                             "\" (expected UTF-8 or ISO-8859-1)");
+}
+
 }  // namespace
 
 std::unique_ptr<Document> parse(std::string source, const std::filesystem::path& file) {
   auto doc = std::make_unique<Document>();
   doc->file = file;
   doc->source = std::move(source);
-  const auto result = doc->doc.load_buffer(doc->source.data(), doc->source.size(),
-                                           pugi::parse_default, pugi::encoding_utf8);
+  const auto result = doc->doc.load_buffer(doc->source.data(), doc->source.size(), pugi::parse_default,
+                                           declared_encoding(doc->source, file));
   if (!result) {
     throw_at_line(file, line_at_offset(doc->source, result.offset),
                   std::string("not well-formed XML: ") + result.description());
@@ -31,11 +57,7 @@ std::unique_ptr<Document> parse(std::string source, const std::filesystem::path&
 }
 
 std::unique_ptr<Document> load(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw_in_file(file, "cannot open the file (does it exist and is it readable?)");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return parse(std::move(buffer).str(), file);
+  return parse(read_input_file(file, "an XML file (an OpenSim model or setup)"), file);
 }
 
 std::string element_path(pugi::xml_node node) {

@@ -162,6 +162,25 @@ TEST(ModelReader, BadInputNamesTheElement) {
   EXPECT_NE(error_of(unconnected).find("not connected"), std::string::npos);
 }
 
+// Regression: a model that declares ISO-8859-1 and has an accented name was read as UTF-8, and
+// `info --json`, the glTF and the page then exited 1 on invalid UTF-8.
+TEST(ModelReader, TheDeclaredEncodingIsHonoured) {
+  const auto model_named = [](const std::string& body) {
+    return "<OpenSimDocument Version=\"40000\"><Model name=\"m\"><Ground name=\"ground\"/><BodySet><objects><Body name=\"" + body +
+           "\"><mass>1</mass></Body></objects></BodySet><JointSet><objects><PinJoint name=\"p\"><socket_parent_frame>/ground"
+           "</socket_parent_frame><socket_child_frame>/bodyset/" + body +
+           "</socket_child_frame><coordinates><Coordinate name=\"q\"/></coordinates></PinJoint></objects></JointSet></Model>"
+           "</OpenSimDocument>";
+  };
+  const Model latin = parse_model("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n" + model_named("F\xe9mur"), "latin1.osim");
+  EXPECT_EQ(latin.bodies[1].name, "F\xc3\xa9mur");  // now UTF-8
+  const Model utf8 = parse_model("<?xml version=\"1.0\" encoding='UTF-8'?>\n" + model_named("F\xc3\xa9mur"), "utf8.osim");
+  EXPECT_EQ(utf8.bodies[1].name, "F\xc3\xa9mur");
+  const std::string e = error_of("<?xml version=\"1.0\" encoding=\"Shift_JIS\"?>\n" + model_named("b"));
+  EXPECT_NE(e.find("expected UTF-8 or ISO-8859-1"), std::string::npos) << e;
+  EXPECT_NE(e.find("bad.osim:1"), std::string::npos) << e;
+}
+
 // Joints other than CustomJoint follow Simbody's mobilizers.
 TEST(ModelReader, PinFreeAndPlanarJointsMoveAsSimbodyDefinesThem) {
   const std::string xml =
