@@ -302,6 +302,9 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
 namespace {
 
 void run_export(const ExportArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}, {"--fit", a.fit},
+                      {"--activations", a.activations}},
+                     {{"-o", a.out}, {"--bones", a.bones}});
   const std::string ext = ascii_lower(a.out.extension().string());
   if (ext != ".obj" && ext != ".glb" && ext != ".gltf" && ext != ".html") {
     throw InputError(a.out.string(), "", "export writes .obj (one frame), .glb or .gltf (glTF 2.0) or .html (a web page)");

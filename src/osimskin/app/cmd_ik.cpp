@@ -50,6 +50,8 @@ std::pair<double, double> parse_time_range(const std::string& text, double start
 }
 
 void run_ik(const IKArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"MARKERS", a.markers}, {"--setup", a.setup}},
+                     {{"-o", a.motion_out}, {"--errors", a.errors_out}});
   const auto t0 = std::chrono::steady_clock::now();
   osim::IKSetup setup;
   if (!a.setup.empty()) {

@@ -21,6 +21,8 @@ struct KinematicsArgs {
 };
 
 void run_kinematics(const KinematicsArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}},
+                     {{"--bodies", a.bodies_out}, {"--markers", a.markers_out}, {"--joint-centers", a.joints_out}});
   const auto t0 = std::chrono::steady_clock::now();
   const osim::Model model = load_model(a.model, a.scale_set);
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);

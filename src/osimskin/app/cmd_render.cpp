@@ -1,5 +1,7 @@
 // `osimskin render MODEL MOTION [--activations ACT] [--fit FIT] -o OUT`: the skin (and the
 // OpenSim-style skeleton) rendered headless to an MP4, a GIF, a PNG or a folder of PNGs.
+#include <optional>
+
 #include <fmt/format.h>
 
 #include "osimskin/app/app.hpp"
@@ -18,7 +20,7 @@ struct RenderArgs {
   std::string size = "1280x720", layout = "side-by-side", camera = "follow", deform = "dqs", volume = "auto", contact = "auto";
   std::string time, frames, muscles, colour_mode = "map", colour_map = "heat", scale = "force";
   double fps = 30.0, speed = 1.0, max_measure = 14000.0, max_dist = 0.08;
-  long frame = -1;
+  std::optional<long> frame;  // any value given, negative ones too, is checked against the motion
   int crf = 20, samples = 4;
   bool falloff = false, markers = false, joints = false, no_legend = false, no_caption = false;
   bool degrees = false, radians = false, subdivide = false;
@@ -31,7 +33,7 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
   s.speed = a.speed;
   s.crf = a.crf;
   s.samples = a.samples;
-  if (a.frame >= 0) s.frame = a.frame;
+  if (a.frame) s.frame = *a.frame;
   if (!a.time.empty()) s.time_range = parse_range(a.time, "--time");
   if (!a.frames.empty()) {
     const auto r = parse_range(a.frames, "--frames");
@@ -58,6 +60,9 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
 }
 
 void run_render(const RenderArgs& a, const GlobalOptions& g) {
+  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--activations", a.activations}, {"--fit", a.fit},
+                      {"--scale-set", a.scale_set}},
+                     {{"-o", a.out}});
   if (a.max_measure <= 0.0) throw InputError("", "--max-measure", "C_maxMeasure must be a positive force in N");
   if (a.max_dist <= 0.0) throw InputError("", "--max-dist", "C_maxDist must be a positive distance in m");
   // Options are checked before the (slower) loading.

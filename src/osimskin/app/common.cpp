@@ -7,6 +7,37 @@
 
 namespace osimskin::app {
 
+namespace {
+
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::error_code ec;
+  if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec)) return std::filesystem::equivalent(a, b, ec);
+  const auto ca = std::filesystem::weakly_canonical(a, ec);
+  if (ec) return false;
+  const auto cb = std::filesystem::weakly_canonical(b, ec);
+  return !ec && ca == cb;
+}
+
+}  // namespace
+
+void check_output_paths(std::initializer_list<NamedPath> inputs, std::initializer_list<NamedPath> outputs) {
+  for (auto out = outputs.begin(); out != outputs.end(); ++out) {
+    if (out->path.empty()) continue;
+    for (const NamedPath& in : inputs) {
+      if (!in.path.empty() && same_file(out->path, in.path)) {
+        throw InputError(out->path.string(), out->name,
+                         fmt::format("is also the input {} (expected a new file: writing it would destroy the input)", in.name));
+      }
+    }
+    for (auto other = outputs.begin(); other != out; ++other) {
+      if (!other->path.empty() && same_file(out->path, other->path)) {
+        throw InputError(out->path.string(), out->name,
+                         fmt::format("is also the output {} (expected a separate file for each output)", other->name));
+      }
+    }
+  }
+}
+
 osim::Model load_model(const std::filesystem::path& model_file, const std::filesystem::path& scale_set) {
   osim::Model model = osim::read_model(model_file);
   if (!scale_set.empty()) osim::apply_scale_set(model, osim::read_scale_set(scale_set), scale_set);

@@ -2,12 +2,25 @@
 #pragma once
 
 #include <filesystem>
+#include <initializer_list>
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
 
 namespace osimskin::app {
+
+// A named path on the command line: the option or argument it came from, and the path.
+struct NamedPath {
+  const char* name;
+  const std::filesystem::path& path;
+};
+
+// Refuses (InputError, exit 2) an output that is one of the inputs, or two outputs on one file,
+// before anything is read or written: comparing resolved paths (symbolic links followed, `..`
+// folded) and, for files that exist, the file itself (a hard link is the same file). Empty paths
+// are not given and pass.
+void check_output_paths(std::initializer_list<NamedPath> inputs, std::initializer_list<NamedPath> outputs);
 
 // Reads a model and, when `scale_set` is not empty, applies that ScaleSet to it.
 osim::Model load_model(const std::filesystem::path& model, const std::filesystem::path& scale_set);
