@@ -94,9 +94,14 @@ TEST(CliRender, BadInputIsRefusedWithExitTwoAndNoFile) {
       {"-o '" + (dir / "a.png").string() + "'", "holds one frame"},
       {"-o '" + (dir / "a.webm").string() + "'", ".mp4, .gif or .png"},
       {"--frame 99999 -o '" + (dir / "a.png").string() + "'", "outside the motion"},
+      {"--frame -1 -o '" + (dir / "a.png").string() + "'", "frame -1 is outside the motion"},  // was "give --frame N"
       {"--time 50:60 -o '" + (dir / "a.mp4").string() + "'", "does not overlap"},
       {"--muscles nosuchmuscle -o '" + (dir / "a.mp4").string() + "'", "nosuchmuscle"},
       {"-o '" + (dir / "missing" / "a.mp4").string() + "'", "does not exist"},
+      // Regression: these grew memory without bound until the process died (exit 1).
+      {"--speed 1e-9 -o '" + (dir / "a.mp4").string() + "'", "not a playback speed"},
+      {"--fps 1e9 -o '" + (dir / "a.mp4").string() + "'", "not a rate"},
+      {"--fps 1000 --speed 0.001 -o '" + (dir / "a.mp4").string() + "'", "output frames"},
   };
   for (const auto& c : cases) {
     const auto r = run_cli("render " + walk() + " " + c.args);

@@ -23,6 +23,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+constexpr double kMaxFps = 1000.0, kMinSpeed = 1e-3, kMaxSpeed = 1e3;
+constexpr double kMaxOutputFrames = 1e6;  // 9 hours at 30 frames/s
+
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 enum class OutputKind { mp4, gif, png, folder };
@@ -63,6 +66,20 @@ std::vector<double> output_times(const osim::Motion& motion, const RenderSetting
     end = std::min(end, last);
   }
   if (end < start) throw InputError("", s.frame_range ? "--frames" : "--time", "the range ends before it starts");
+  // Bounded so that a mistyped rate or speed is refused, not rendered until memory runs out.
+  if (!(s.fps > 0.0 && s.fps <= kMaxFps)) {
+    throw InputError("", "--fps", fmt::format("{} is not a rate in (0, {:g}] frames per second", s.fps, kMaxFps));
+  }
+  if (!(s.speed >= kMinSpeed && s.speed <= kMaxSpeed)) {
+    throw InputError("", "--speed", fmt::format("{} is not a playback speed in [{:g}, {:g}]", s.speed, kMinSpeed, kMaxSpeed));
+  }
+  const double frames = std::floor((end - start) * s.fps / s.speed) + 1.0;
+  if (frames > kMaxOutputFrames) {
+    throw InputError("", "--fps",
+                     fmt::format("{:g} s at {:g} frames/s and speed {:g} makes {:.0f} output frames; at most {:g} are "
+                                 "rendered (lower --fps, raise --speed or give --time)",
+                                 end - start, s.fps, s.speed, frames, kMaxOutputFrames));
+  }
   return osim::frame_times(start, end, s.fps, s.speed);
 }
 
