@@ -28,30 +28,38 @@ struct IKCase {
   io::MarkerTable trc;
 };
 
+IKCase load_case(const char* setup, const char* model) {
+  IKCase k;
+  k.setup = osim::read_ik_setup(data(setup));
+  k.model = osim::read_model(data(model));
+  k.trc = io::read_trc(k.setup.marker_file);
+  return k;
+}
+
 const IKCase& gait2354() {
-  static const IKCase c = [] {
-    IKCase k;
-    k.setup = osim::read_ik_setup(data("opensim-models/Pipelines/Gait2354_Simbody/subject01_Setup_IK.xml"));
-    k.model = osim::read_model(data("opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody.osim"));
-    k.trc = io::read_trc(k.setup.marker_file);
-    return k;
-  }();
+  static const IKCase c = load_case("opensim-models/Pipelines/Gait2354_Simbody/subject01_Setup_IK.xml",
+                                    "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody.osim");
   return c;
 }
 
 const IKCase& hamner() {
-  static const IKCase c = [] {
-    IKCase k;
-    k.setup = osim::read_ik_setup(data("opensim-models/Pipelines/Hamner/Setup_IK.xml"));
-    k.model = osim::read_model(data("opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim"));
-    k.trc = io::read_trc(k.setup.marker_file);
-    return k;
-  }();
+  static const IKCase c = load_case("opensim-models/Pipelines/Hamner/Setup_IK.xml",
+                                    "opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim");
   return c;
 }
 
-void solve_range(benchmark::State& state, const IKCase& c) {
-  osim::IKSolver solver(c.model, c.trc, c.setup);
+// The Rajagopal pipeline's walk (patella couplers, 29 free coordinates, 39 markers, 238 frames)
+// on OpenSim 4.6's scaled model; OpenSim's IK tool takes 10.78 s (45 ms a frame) on this machine.
+const IKCase& rajagopal_walk() {
+  static const IKCase c = load_case("opensim-models/Pipelines/Rajagopal/IK/ik_setup_walk.xml",
+                                    "opensim-live/scale_rajagopal_walk/subject_scaled_walk.osim");
+  return c;
+}
+
+void solve_range(benchmark::State& state, const IKCase& c, bool bound_restart = true) {
+  osim::IKOptions options;
+  options.bound_restart = bound_restart;
+  osim::IKSolver solver(c.model, c.trc, c.setup, options);
   const auto [first, last] = solver.frame_range(c.setup.time_start, c.setup.time_end);
   const std::size_t frames = last - first + 1;
   double iterations = 0.0, rms = 0.0;
@@ -73,6 +81,10 @@ void solve_range(benchmark::State& state, const IKCase& c) {
 
 void BM_IK_Gait2354(benchmark::State& state) { solve_range(state, gait2354()); }
 void BM_IK_HamnerRunning(benchmark::State& state) { solve_range(state, hamner()); }
+void BM_IK_RajagopalWalk(benchmark::State& state) { solve_range(state, rajagopal_walk()); }
+// Without the bound restart: what it costs (it solves again every frame with a coordinate at a bound).
+void BM_IK_HamnerRunning_NoBoundRestart(benchmark::State& state) { solve_range(state, hamner(), false); }
+void BM_IK_RajagopalWalk_NoBoundRestart(benchmark::State& state) { solve_range(state, rajagopal_walk(), false); }
 
 void BM_MarkerJacobians_Hamner(benchmark::State& state) {
   const IKCase& c = hamner();
@@ -92,6 +104,9 @@ void BM_MarkerJacobians_Hamner(benchmark::State& state) {
 
 BENCHMARK(BM_IK_Gait2354)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_IK_HamnerRunning)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IK_HamnerRunning_NoBoundRestart)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IK_RajagopalWalk)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IK_RajagopalWalk_NoBoundRestart)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MarkerJacobians_Hamner);
 
 }  // namespace

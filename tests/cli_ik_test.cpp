@@ -91,6 +91,40 @@ TEST(CliIK, Gait2354WritesAMotionThatReadsBackAndAJsonSummary) {
   EXPECT_NE(out.find("wrote"), std::string::npos) << out;
 }
 
+// OpenSim's Rajagopal pipeline walk through the command, as a user runs it: the model (OpenSim
+// 4.6's Scale output) named on the command line, the setup as published. Every frame's RMS
+// marker error is at most 0.5 mm above OpenSim 4.6's (opensim-live/ik_rajagopal_walk), and the
+// JSON says that a bound restart (osim/ik.hpp) was needed for it.
+TEST(CliIK, RajagopalWalkIsNeverWorseThanOpenSimInAnyFrame) {
+  const auto dir = test::scratch_dir("cli_ik_rajagopal");
+  const fs::path model = test::data("opensim-live/scale_rajagopal_walk/subject_scaled_walk.osim");
+  const fs::path trc = test::data("opensim-models/Pipelines/Rajagopal/ExpData/motion_capture_walk.trc");
+  const fs::path setup = test::data("opensim-models/Pipelines/Rajagopal/IK/ik_setup_walk.xml");
+  std::string out, err;
+  ASSERT_EQ(run_cli("--json ik " + quoted(model) + " " + quoted(trc) + " --setup " + quoted(setup) + " -o " +
+                        quoted(dir / "walk_ik.mot") + " --errors " + quoted(dir / "errors.sto"),
+                    dir, &out, &err),
+            0)
+      << err;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  EXPECT_EQ(j.at("frames").get<int>(), 238);
+  EXPECT_GE(j.at("restarted_frames").get<int>(), 1);
+  EXPECT_EQ(j.at("unconverged_frames").get<int>(), 0);
+  const io::Table ours = io::read_storage(dir / "errors.sto");
+  const io::Table theirs = io::read_storage(test::data("opensim-live/ik_rajagopal_walk/walk_ik_marker_errors.sto"));
+  ASSERT_EQ(ours.rows(), theirs.rows());
+  double ours_mean = 0.0, theirs_mean = 0.0;
+  for (Eigen::Index f = 0; f < ours.values.rows(); ++f) {
+    EXPECT_LE(ours.values(f, 1), theirs.values(f, 1) + 0.5e-3) << "t = " << ours.time[static_cast<std::size_t>(f)];
+    ours_mean += ours.values(f, 1) / static_cast<double>(ours.rows());
+    theirs_mean += theirs.values(f, 1) / static_cast<double>(theirs.rows());
+  }
+  EXPECT_LT(ours_mean, theirs_mean);
+  EXPECT_NEAR(j.at("rms_error_mean").get<double>(), ours_mean, 1e-9);
+  EXPECT_EQ(io::read_storage(dir / "walk_ik.mot").labels,
+            io::read_storage(test::data("opensim-live/ik_rajagopal_walk/ik_output_walk.mot")).labels);
+}
+
 TEST(CliIK, BadInputExitsWithTwoAndSaysWhy) {
   const auto dir = test::scratch_dir("cli_ik_bad");
   const fs::path model = test::data((kPipeline / "OutputReference/subject01_simbody.osim").string());
