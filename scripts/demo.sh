@@ -4,5 +4,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-scripts/build.sh
+# The program alone: the tests, benchmarks and fuzzers are the test script's to build.
+OSIMSKIN_TARGET=osimskin_cli scripts/build.sh
 exec build/osimskin demo -o osimskin-demo "$@"
