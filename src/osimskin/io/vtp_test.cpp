@@ -858,7 +858,7 @@ TEST(VtpMalformed, Structure) {
   EXPECT_NO_THROW(parse_vtp(replaced("byte_order", "compressor=\"vtkLZ4DataCompressor\" byte_order"), "ok.vtp"));
   // Files that do not exist.
   expect_input_error([] { read_vtp("/nonexistent/femur.vtp"); }, "cannot open");
-  expect_input_error([] { read_vtp(test::data("opensim-models/Geometry")); }, "directory");
+  expect_input_error([] { read_vtp(test::data("opensim-models/Geometry")); }, "is a folder");
 }
 
 TEST(VtpMalformed, EveryTruncationOfACompressedFileIsAnInputError) {

@@ -72,7 +72,9 @@ const ActivationCase kCases[] = {
     ActivationCase{"arm26_controls_double_pendulum_name", "opensim-models/Models/Arm26/arm26.osim",
                    "opensim-core/Applications/Analyze/tests/resources/DoublePendulum_controls.sto", 6, true},
     ActivationCase{"leg6dof9musc_cmc_states", "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/RRA/leg6dof9musc_RRA_adjusted.osim",
-                   "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false}};
+                   "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false},
+    ActivationCase{"moco_running_solution", "field-models/opensim-core-moco-test-running/subject_20dof18musc_running.osim",
+                   "field-models/opensim-core-moco-test-running/running_solution_full_stride.sto", 18, false}};
 
 INSTANTIATE_TEST_SUITE_P(
     SharedData, EveryActivationFile, ::testing::ValuesIn(kCases),

@@ -134,13 +134,15 @@ TEST(Renderer, ABoneMeshWithNoTrianglesDrawsNothing) {
   v.camera.eye = {4, 1, 0};
   v.camera.target = {0, 1, 0};
   v.floor = false;
+  std::vector<std::uint8_t> without(kW * kH * 4), with(kW * kH * 4);
+  r.begin_frame();
+  r.draw(v);
+  r.read_pixels(without);
   v.meshes.push_back(d);
   r.begin_frame();
   r.draw(v);
-  std::vector<std::uint8_t> rgba(kW * kH * 4);
-  r.read_pixels(rgba);
-  const Mask m = mask_of(rgba, [](int red, int green, int blue) { return red < 250 || green < 250 || blue < 250; });
-  EXPECT_EQ(m.count, 0);
+  r.read_pixels(with);
+  EXPECT_EQ(with, without);  // the same picture as with no mesh at all
 }
 
 TEST(Renderer, TheSkinCoversTheFrameWhereItsVerticesProject) {
