@@ -177,8 +177,11 @@ void info_model(const std::filesystem::path& file, const GlobalOptions& g) {
 
 void info_table(const std::filesystem::path& file, const GlobalOptions& g) {
   const io::Table t = io::read_storage(file);
-  std::string reason;
-  const bool degrees = osim::table_looks_in_degrees(t, &reason);
+  // Without a model, the same decision `kinematics` makes, from the columns that look like
+  // coordinate values.
+  const osim::UnitsDecision units = osim::decide_angle_units(t, nullptr);
+  const bool degrees = units.in_degrees;
+  const std::string& reason = units.reason;
   const double start = t.rows() ? t.time.front() : 0.0, end = t.rows() ? t.time.back() : 0.0;
   const double rate = t.rows() > 1 && end > start ? static_cast<double>(t.rows() - 1) / (end - start) : 0.0;
   json header = json::object();

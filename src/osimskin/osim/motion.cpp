@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/core/parse.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::osim {
@@ -41,37 +42,100 @@ int coordinate_for_label(const Model& model, std::string_view label) {
   return -1;
 }
 
-bool table_looks_in_degrees(const io::Table& table, std::string* reason) {
-  if (table.header_in_degrees && *table.header_in_degrees) {
-    if (reason) *reason = "degrees: the header says inDegrees=yes";
-    return true;
+namespace {
+
+// A column that may tell the units, with the coordinate it holds (null without a model).
+struct Evidence {
+  Eigen::Index column = 0;
+  const Coordinate* coordinate = nullptr;
+};
+
+bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
+
+// Without a model: whether a label looks like the value of an independent rotational coordinate.
+bool label_looks_like_rotational_value(std::string_view label) {
+  if (label.find('|') != std::string_view::npos || label.find('.') != std::string_view::npos) return false;
+  std::string_view name = label;
+  if (label.find('/') != std::string_view::npos) {
+    if (starts_with(label, "/forceset/") || !ends_with(label, "/value")) return false;
+    name = label.substr(0, label.size() - std::string_view("/value").size());
+    name = name.substr(name.rfind('/') + 1);
   }
-  // Without a model, translations are recognised by OpenSim's naming (pelvis_tx, ..._ty, ..._tz).
-  double max_abs = 0.0;
-  std::string where;
-  for (Eigen::Index c = 0; c < table.values.cols(); ++c) {
-    const std::string& label = table.labels[static_cast<std::size_t>(c)];
-    if (ends_with(label, "_tx") || ends_with(label, "_ty") || ends_with(label, "_tz") ||
-        label.find("/pelvis_t") != std::string::npos) {
+  if (name.empty() || ends_with(name, "_u") || ends_with(name, "_tx") || ends_with(name, "_ty") ||
+      ends_with(name, "_tz") || ends_with(name, "_beta") || starts_with(name, "lambda_") || starts_with(name, "gamma_")) {
+    return false;
+  }
+  const std::string lower = ascii_lower(name);
+  for (const char* word : {"force", "torque", "moment"}) {
+    if (lower.find(word) != std::string::npos) return false;
+  }
+  return true;
+}
+
+std::vector<Evidence> evidence_columns(const io::Table& table, const Model* model) {
+  std::vector<Evidence> out;
+  for (std::size_t col = 0; col < table.labels.size(); ++col) {
+    const std::string& label = table.labels[col];
+    if (!model) {
+      if (label_looks_like_rotational_value(label)) out.push_back({static_cast<Eigen::Index>(col), nullptr});
       continue;
     }
-    for (Eigen::Index r = 0; r < table.values.rows(); ++r) {
-      const double v = std::abs(table.values(r, c));
-      if (std::isfinite(v) && v > max_abs) {
-        max_abs = v;
-        where = label;
+    const int c = coordinate_for_label(*model, label);
+    if (c < 0) continue;
+    const Coordinate& coord = model->coordinates[static_cast<std::size_t>(c)];
+    if (coord.motion_type != MotionType::rotational || !coord.opensim_rotational || coord.coupler >= 0) continue;
+    out.push_back({static_cast<Eigen::Index>(col), &coord});
+  }
+  return out;
+}
+
+}  // namespace
+
+UnitsDecision decide_angle_units(const io::Table& table, const Model* model, AngleUnits units) {
+  if (units == AngleUnits::degrees) return {true, "degrees (--degrees)"};
+  if (units == AngleUnits::radians) return {false, "radians (--radians)"};
+  const std::vector<Evidence> evidence = evidence_columns(table, model);
+  const char* what = model ? "independent rotational coordinate" : "column that looks like a rotational coordinate";
+  // Headers in the shared data lie only the other way; a degree file with small angles is
+  // indistinguishable from radians, so "yes" is trusted.
+  if (table.header_in_degrees && *table.header_in_degrees) return {true, "degrees: the header says inDegrees=yes"};
+
+  double max_abs = 0.0;
+  std::string max_label;
+  std::size_t samples = 0, out_of_range_rad = 0, out_of_range_deg = 0;
+  for (const Evidence& e : evidence) {
+    const auto column = table.values.col(e.column);
+    const bool has_range = e.coordinate && e.coordinate->range_max - e.coordinate->range_min < 1e6;
+    for (Eigen::Index r = 0; r < column.size(); ++r) {
+      const double v = column[r];
+      if (!std::isfinite(v)) continue;
+      if (std::abs(v) > max_abs) {
+        max_abs = std::abs(v);
+        max_label = table.labels[static_cast<std::size_t>(e.column)];
       }
+      if (!has_range) continue;
+      ++samples;
+      constexpr double margin = 0.1;
+      if (v < e.coordinate->range_min - margin || v > e.coordinate->range_max + margin) ++out_of_range_rad;
+      const double d = v * kDegToRad;
+      if (d < e.coordinate->range_min - margin || d > e.coordinate->range_max + margin) ++out_of_range_deg;
     }
   }
+  const char* header = table.header_in_degrees ? "says inDegrees=no" : "does not say";
   if (max_abs > kRadiansImplausible) {
-    if (reason) {
-      *reason = fmt::format("degrees: the header {}, but {} reaches {:.4g}, which is not an angle in radians",
-                            table.header_in_degrees ? "says inDegrees=no" : "does not say", where, max_abs);
-    }
-    return true;
+    return {true, fmt::format("degrees: the header {}, but {} {} reaches {:.4g}, which is not an angle in radians", header,
+                              what, max_label, max_abs)};
   }
-  if (reason) *reason = table.header_in_degrees ? "radians: the header says inDegrees=no" : "radians: the header does not say and no value exceeds a full turn";
-  return false;
+  if (!table.header_in_degrees && samples > 0 && out_of_range_rad > out_of_range_deg && out_of_range_rad > samples / 100) {
+    return {true, fmt::format("degrees: the header does not say, and read as radians {} of {} values of independent "
+                              "rotational coordinates leave their range (as degrees: {})",
+                              out_of_range_rad, samples, out_of_range_deg)};
+  }
+  if (evidence.empty()) {
+    return {false, fmt::format("radians: the header {} and no {} tells otherwise (there is none)", header, what)};
+  }
+  return {false, fmt::format("radians: the header {} and no {} goes beyond a full turn (largest: {} {:.4g})", header, what,
+                             max_label, max_abs)};
 }
 
 Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits units) {
@@ -101,64 +165,9 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
                 model.coordinates.size() > 1 ? ", ..." : "");
   }
 
-  // Degrees or radians: the header, checked against the rotational values.
-  double max_abs = 0.0;
-  std::string max_label;
-  std::size_t out_of_range_rad = 0, out_of_range_deg = 0, samples = 0;
-  for (std::size_t c = 0; c < dof; ++c) {
-    const auto& coord = model.coordinates[c];
-    if (motion.column_of[c] < 0 || coord.motion_type != MotionType::rotational) continue;
-    const auto column = table.values.col(motion.column_of[c]);
-    const bool has_range = coord.range_max - coord.range_min < 1e6;
-    for (Eigen::Index r = 0; r < column.size(); ++r) {
-      const double v = column[r];
-      if (!std::isfinite(v)) continue;
-      if (std::abs(v) > max_abs) {
-        max_abs = std::abs(v);
-        max_label = coord.name;
-      }
-      if (has_range) {
-        ++samples;
-        constexpr double margin = 0.1;
-        if (v < coord.range_min - margin || v > coord.range_max + margin) ++out_of_range_rad;
-        const double d = v * kDegToRad;
-        if (d < coord.range_min - margin || d > coord.range_max + margin) ++out_of_range_deg;
-      }
-    }
-  }
-  switch (units) {
-    case AngleUnits::degrees:
-      motion.in_degrees = true;
-      motion.units_decision = "degrees (--degrees)";
-      break;
-    case AngleUnits::radians:
-      motion.in_degrees = false;
-      motion.units_decision = "radians (--radians)";
-      break;
-    case AngleUnits::automatic:
-      if (table.header_in_degrees && *table.header_in_degrees) {
-        // Headers in the shared data lie only the other way; a degree file with tiny angles is
-        // indistinguishable from radians, so "yes" is trusted.
-        motion.in_degrees = true;
-        motion.units_decision = "degrees: the header says inDegrees=yes";
-      } else if (max_abs > kRadiansImplausible) {
-        motion.in_degrees = true;
-        motion.units_decision = fmt::format("degrees: the header {}, but {} reaches {:.4g}, which is not an angle in radians",
-                                            table.header_in_degrees ? "says inDegrees=no" : "does not say",
-                                            max_label, max_abs);
-      } else if (!table.header_in_degrees && samples > 0 && out_of_range_rad > out_of_range_deg &&
-                 out_of_range_rad > samples / 100) {
-        motion.in_degrees = true;
-        motion.units_decision = fmt::format(
-            "degrees: the header does not say, and read as radians {} of {} values leave their coordinate's range "
-            "(as degrees: {})", out_of_range_rad, samples, out_of_range_deg);
-      } else {
-        motion.in_degrees = false;
-        motion.units_decision = table.header_in_degrees ? "radians: the header says inDegrees=no and the values agree"
-                                                        : "radians: the header does not say and the values fit radians";
-      }
-      break;
-  }
+  const UnitsDecision decision = decide_angle_units(table, &model, units);
+  motion.in_degrees = decision.in_degrees;
+  motion.units_decision = decision.reason;
 
   const std::size_t frames = table.rows();
   motion.time = table.time;
@@ -175,7 +184,8 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
       motion.q.col(static_cast<Eigen::Index>(c)).setConstant(coord.default_value);
       continue;
     }
-    const double factor = (coord.motion_type == MotionType::rotational && motion.in_degrees) ? kDegToRad : 1.0;
+    const bool converted = coord.motion_type == MotionType::rotational && coord.opensim_rotational;
+    const double factor = converted && motion.in_degrees ? kDegToRad : 1.0;
     std::size_t bad = 0;
     for (std::size_t r = 0; r < frames; ++r) {
       double v = table.values(static_cast<Eigen::Index>(r), col);

@@ -3,9 +3,12 @@
 // Columns map to coordinates by name in every style OpenSim writes: `pelvis_tilt`,
 // `/jointset/ground_pelvis/pelvis_tilt/value`, 3.x states `pelvis_tilt` (speeds `_u`,
 // `/speed` are skipped). Rotational values are converted to radians after deciding whether the
-// file is in degrees: from the header (inDegrees), checked against the values, since headers lie
-// (see ../shared/data/README.md). Coupled coordinates absent from the file are computed from
-// their CoordinateCouplerConstraint; other absent coordinates hold their default value.
+// file is in degrees (decide_angle_units: the header's inDegrees, unless the independent
+// rotational coordinates' values prove it wrong, since headers lie; see
+// ../shared/data/README.md). As OpenSim converts only coordinates whose MotionType is
+// Rotational, a column of a coordinate it calls Coupled is read as written.
+// Coupled coordinates absent from the file are computed from their CoordinateCouplerConstraint;
+// other absent coordinates hold their default value.
 #pragma once
 
 #include <optional>
@@ -59,8 +62,24 @@ void sample_motion(const Motion& motion, double t, std::span<double> q);
 // start + k * speed / fps. InputError (where "--fps"/"--speed") for non-positive values.
 std::vector<double> frame_times(double start, double end, double fps, double speed = 1.0);
 
-// Degrees-or-radians decision alone, for `info` on a table without a model: true if the header
-// says inDegrees=yes, or says nothing and the values look like degrees.
-bool table_looks_in_degrees(const io::Table& table, std::string* reason);
+struct UnitsDecision {
+  bool in_degrees = false;
+  std::string reason;  // in words, for `info`, `kinematics` and --json
+};
+
+// Whether a table's rotational columns hold degrees: the one decision that `info` and every
+// motion reader share. `units` other than automatic is the user's word and stands. Otherwise
+// inDegrees=yes stands (a degree file of small angles looks like radians); inDegrees=no or no
+// such line stands unless a value of an independent rotational coordinate goes beyond a full
+// turn (2 pi + 0.1), which no angle in radians of a joint does; with no inDegrees line and a
+// model, also when, read as radians, more of those values leave their coordinate's range than
+// read as degrees (and over 1 % do).
+// Only columns of coordinate values are evidence. With a model: columns naming an independent
+// (not coupled), rotational coordinate that OpenSim converts. Without one (model == nullptr,
+// `info` on a table): columns whose label looks like such a coordinate's value (a bare name or
+// <path>/<name>/value) and not like a translation (_tx, _ty, _tz), a coupled patella coordinate
+// (_beta), a speed (_u, /speed), a muscle state (a `.` or `|` in the label, /forceset/...), a
+// force, torque or moment, or a Moco multiplier or slack (lambda_*, gamma_*).
+UnitsDecision decide_angle_units(const io::Table& table, const Model* model, AngleUnits units = AngleUnits::automatic);
 
 }  // namespace osimskin::osim
