@@ -80,6 +80,45 @@ TEST(KinematicsOracle, Gait2392BodyKinematicsMatchOpenSimThoughTheHeaderSaysRadi
   expect_body_kinematics(model, motion, oracle, 1e-6, 1e-5);
 }
 
+// OpenCap's walk on the Lai-Arnold model (patella couplers) against OpenSim 4.6's
+// BodyKinematics (opensim-live/laiarnold_walk): every body of every frame within 1e-6 m and
+// 1e-5 deg. walk.mot says inDegrees=yes, yet its knee_angle_*_beta columns hold radians, as
+// OpenSim writes the columns of coordinates it calls Coupled.
+TEST(KinematicsOracle, LaiArnoldWalkBodyKinematicsMatchOpenSim) {
+  const Model model = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  const Motion motion = read_motion(model, test::data("field-models/opencap-processing/walk.mot"));
+  EXPECT_TRUE(motion.in_degrees) << motion.units_decision;
+  for (const auto& w : motion.warnings) EXPECT_EQ(w.find("disagrees"), std::string::npos) << w;
+  const io::Table oracle = io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_BodyKinematics_pos_global.sto"));
+  expect_body_kinematics(model, motion, oracle, 1e-6, 1e-5);
+}
+
+// The same walk with its patella columns corrupted (an offset of 0.3 rad on the right, the
+// values in degrees on the left): the bodies are where OpenSim's assembly puts them all the
+// same, because the dependent coordinates follow their couplers, and one warning per coupler
+// says which coordinate disagreed and by how much.
+TEST(KinematicsOracle, LaiArnoldBodiesMatchOpenSimWhateverThePatellaColumnsHold) {
+  const Model model = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  io::Table walk = io::read_storage(test::data("field-models/opencap-processing/walk.mot"));
+  const int right = walk.column("knee_angle_r_beta"), left = walk.column("knee_angle_l_beta");
+  ASSERT_GE(right, 0);
+  ASSERT_GE(left, 0);
+  walk.values.col(right).array() += 0.3;
+  walk.values.col(left) *= 180.0 / std::numbers::pi;
+  const auto corrupted = test::scratch_dir("laiarnold_patella") / "walk_corrupted_patella.mot";
+  io::write_storage(corrupted, walk);
+  const Motion motion = read_motion(model, corrupted);
+  const io::Table oracle = io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_BodyKinematics_pos_global.sto"));
+  expect_body_kinematics(model, motion, oracle, 1e-6, 1e-5);
+  std::size_t right_warnings = 0, left_warnings = 0;
+  for (const auto& w : motion.warnings) {
+    if (w.find("knee_angle_r_beta") != std::string::npos && w.find("by up to 0.3 rad") != std::string::npos) ++right_warnings;
+    if (w.find("knee_angle_l_beta") != std::string::npos && w.find("disagrees") != std::string::npos) ++left_warnings;
+  }
+  EXPECT_EQ(right_warnings, 1u);
+  EXPECT_EQ(left_warnings, 1u);
+}
+
 TEST(KinematicsOracle, DoublePendulumPointKinematicsMatchOpenSim) {
   const Model model = read_model(test::data("opensim-core/Applications/Analyze/tests/resources/double_pendulum.osim"));
   const Motion motion = read_motion(model, test::data("opensim-models/Tutorials/Point_Kinematics_Example/double_pendulum_run.sto"));

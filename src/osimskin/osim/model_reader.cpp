@@ -740,10 +740,13 @@ class Reader {
   }
 
   void read_constraints() {
-    std::map<std::string, int> ignored;
+    std::vector<std::string> not_enforced;  // constraints OpenSim enforces and osimskin does not
     for (auto c : objects(model_node_.child("ConstraintSet")).children()) {
+      if (c.type() != pugi::node_element) continue;
       if (std::string_view(c.name()) != "CoordinateCouplerConstraint") {
-        ++ignored[c.name()];
+        if (xml::child_bool(doc_, c, "isEnforced", !xml::child_bool(doc_, c, "isDisabled", false))) {
+          not_enforced.push_back(fmt::format("{} \"{}\" ({})", c.name(), xml::name_of(c), xml::where(doc_, c)));
+        }
         continue;
       }
       CouplerConstraint cc;
@@ -771,8 +774,10 @@ class Reader {
       m_.coordinates[cc.dependent].coupler = static_cast<int>(m_.couplers.size());
       m_.couplers.push_back(std::move(cc));
     }
-    for (const auto& [type, n] : ignored) {
-      m_.warnings.push_back(fmt::format("ConstraintSet: {} {} read but not enforced (kinematics follow the motion file)", n, type));
+    for (const auto& c : not_enforced) {
+      m_.warnings.push_back(fmt::format("ConstraintSet: {} is not enforced: osimskin places the bodies from the coordinates "
+                                        "alone, where OpenSim's assembly would move them to satisfy it",
+                                        c));
     }
     // Dependency order: a coupler whose independent is itself dependent goes after that one.
     std::vector<CouplerConstraint> ordered;

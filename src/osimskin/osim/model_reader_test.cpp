@@ -93,6 +93,22 @@ TEST(ModelReader, CouplersAndWrapObjectsAreRead) {
   EXPECT_NEAR(q[beta], -1.0, 1e-12);  // LinearFunction 1 0
 }
 
+// Constraints other than couplers are not enforced: each one OpenSim would enforce is named in
+// a warning (the bouncing block's two PointOnLineConstraints), couplers are not.
+TEST(ModelReader, ConstraintsThatAreNotEnforcedAreNamed) {
+  const Model block = read_model(test::data("opensim-models/Models/BouncingBlock/bouncing_block.osim"));
+  std::size_t named = 0;
+  for (const auto& w : block.warnings) {
+    if (w.find("not enforced") == std::string::npos) continue;
+    EXPECT_NE(w.find("PointOnLineConstraint"), std::string::npos) << w;
+    named += w.find("\"lock_block_to_y_axis\"") != std::string::npos || w.find("\"lock_foot_to_y_axis\"") != std::string::npos;
+  }
+  EXPECT_EQ(named, 2u);
+  const Model lai = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  EXPECT_EQ(lai.couplers.size(), 2u);
+  for (const auto& w : lai.warnings) EXPECT_EQ(w.find("not enforced"), std::string::npos) << w;
+}
+
 TEST(ModelReader, TwoPointOhEraFilesLoad) {
   const Model m = read_model(test::data("opensim-core/Applications/Scale/tests/resources/gait2354_simbody.osim"));
   EXPECT_EQ(m.version, 20302);

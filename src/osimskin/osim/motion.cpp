@@ -138,6 +138,45 @@ UnitsDecision decide_angle_units(const io::Table& table, const Model* model, Ang
                              max_label, max_abs)};
 }
 
+namespace {
+
+// As OpenSim's assembly leaves them: every dependent coordinate from its coupler, every frame,
+// whatever the file holds; one warning per coupler whose file column disagrees.
+void apply_couplers_to_frames(const Model& model, const io::Table& table, Motion& motion) {
+  // The file's values are written with finite precision; beyond this they disagree.
+  constexpr double kAgree = 1e-5;
+  for (const auto& cc : model.couplers) {
+    const auto dep = static_cast<Eigen::Index>(cc.dependent);
+    double worst = 0.0;
+    std::size_t worst_frame = 0, disagreeing = 0;
+    for (Eigen::Index r = 0; r < motion.q.rows(); ++r) {
+      auto row = motion.q.row(r);
+      const double computed = cc.scale_factor * cc.function->value(row[cc.independents[0]]);
+      if (motion.column_of[cc.dependent] >= 0) {
+        const double diff = std::abs(row[dep] - computed);
+        if (diff > kAgree || !std::isfinite(diff)) ++disagreeing;
+        if (diff > worst || (!std::isfinite(diff) && std::isfinite(worst))) {
+          worst = diff;
+          worst_frame = static_cast<std::size_t>(r);
+        }
+      }
+      row[dep] = computed;
+    }
+    if (disagreeing == 0) continue;
+    const Coordinate& coord = model.coordinates[cc.dependent];
+    const bool rotational = coord.motion_type == MotionType::rotational;
+    motion.warnings.push_back(fmt::format(
+        "{} (column {}) disagrees with coupler {} ({} = f({})) in {} of {} frames, by up to {:.6g} {}{} at t = {:.6g} s; "
+        "as OpenSim's assembly does, the coupler's values are used",
+        coord.name, table.labels[static_cast<std::size_t>(motion.column_of[cc.dependent])], cc.name, coord.name,
+        model.coordinates[cc.independents[0]].name, disagreeing, motion.q.rows(), worst, rotational ? "rad" : "m",
+        rotational ? fmt::format(" ({:.6g} deg)", worst * 180.0 / std::numbers::pi) : std::string(),
+        motion.time[worst_frame]));
+  }
+}
+
+}  // namespace
+
 Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits units) {
   Motion motion;
   const std::size_t dof = model.dof();
@@ -184,6 +223,7 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
       motion.q.col(static_cast<Eigen::Index>(c)).setConstant(coord.default_value);
       continue;
     }
+    if (coord.coupler >= 0) motion.coupled_filled.push_back(coord.name);
     const bool converted = coord.motion_type == MotionType::rotational && coord.opensim_rotational;
     const double factor = converted && motion.in_degrees ? kDegToRad : 1.0;
     std::size_t bad = 0;
@@ -200,14 +240,7 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
                                             table.labels[col], bad));
     }
   }
-  // Coupled coordinates that the file lacks follow their independent coordinate.
-  for (const auto& cc : model.couplers) {
-    if (motion.column_of[cc.dependent] >= 0) continue;
-    for (std::size_t r = 0; r < frames; ++r) {
-      auto row = motion.q.row(static_cast<Eigen::Index>(r));
-      row[cc.dependent] = cc.scale_factor * cc.function->value(row[cc.independents[0]]);
-    }
-  }
+  apply_couplers_to_frames(model, table, motion);
   return motion;
 }
 

@@ -7,8 +7,11 @@
 // rotational coordinates' values prove it wrong, since headers lie; see
 // ../shared/data/README.md). As OpenSim converts only coordinates whose MotionType is
 // Rotational, a column of a coordinate it calls Coupled is read as written.
-// Coupled coordinates absent from the file are computed from their CoordinateCouplerConstraint;
-// other absent coordinates hold their default value.
+//
+// As OpenSim's assembly leaves them, the dependent coordinate of every enforced
+// CoordinateCouplerConstraint is computed from its function every frame, whatever the file
+// holds for it (one warning when the file's column disagrees). Other absent coordinates hold
+// their default value.
 #pragma once
 
 #include <optional>
@@ -34,7 +37,7 @@ struct Motion {
   std::string units_decision;      // why, in words (reported by `info` and `--json`)
   std::vector<int> column_of;      // per coordinate: table column, -1 if absent
   std::vector<std::string> missing_coordinates;  // not in the file and not coupled: default used
-  std::vector<std::string> coupled_filled;       // computed from couplers
+  std::vector<std::string> coupled_filled;       // dependent coordinates computed from their couplers
   std::vector<std::string> unmatched_columns;    // columns that name no coordinate
   std::vector<std::string> warnings;
 

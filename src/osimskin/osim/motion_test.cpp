@@ -1,5 +1,5 @@
 // How a motion table is read against a model: the degrees-or-radians decision that `info` and
-// every reader share.
+// every reader share, and the dependent coordinates that follow their couplers.
 #include "osimskin/osim/motion.hpp"
 
 #include <cmath>
@@ -59,7 +59,7 @@ TEST(AngleUnits, InfoWithoutAModelDecidesAsKinematicsWithTheModel) {
 
 // A Moco solution of the Rajagopal-type walk (inDegrees=no, /jointset/.../value labels) whose
 // coupled column knee_angle_l_beta was written in degrees (up to 72.5): a dependent coordinate
-// is no evidence, so the file is radians.
+// is no evidence, so the file is radians, and the coupler gives knee_angle_l_beta its value.
 TEST(AngleUnits, ACoupledColumnInDegreesDoesNotMakeAMocoSolutionDegrees) {
   const Model model = read_model(test::data("opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim"));
   io::Table table = io::read_storage(test::data("opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto"));
@@ -73,6 +73,16 @@ TEST(AngleUnits, ACoupledColumnInDegreesDoesNotMakeAMocoSolutionDegrees) {
   EXPECT_FALSE(decide_angle_units(table, nullptr).in_degrees) << decide_angle_units(table, nullptr).reason;
   const Motion motion = motion_from_table(model, table);
   EXPECT_FALSE(motion.in_degrees);
+  const int knee = model.coordinate_index("knee_angle_l"), dependent = model.coordinate_index("knee_angle_l_beta");
+  const auto& coupler = model.couplers[static_cast<std::size_t>(model.coordinates[static_cast<std::size_t>(dependent)].coupler)];
+  double worst = 0.0;
+  for (std::size_t f = 0; f < motion.frames(); ++f) {
+    const double expected = coupler.scale_factor * coupler.function->value(motion.frame(f)[knee]);
+    worst = std::max(worst, std::abs(motion.frame(f)[dependent] - expected));
+  }
+  EXPECT_LE(worst, 1e-12);
+  ASSERT_EQ(motion.warnings.size(), 1u);
+  EXPECT_NE(motion.warnings[0].find("knee_angle_l_beta"), std::string::npos) << motion.warnings[0];
 }
 
 // Speeds are no evidence either: a table of small angles whose speed columns reach 12 rad/s.
