@@ -74,6 +74,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
       std::size_t base = 1;
       for (std::size_t b = 0; b < model.bodies.size(); ++b) {
         for (const auto& geo : model.bodies[b].geometry) {
+          if (!geo.visible) continue;  // OpenSim does not draw it
           const auto file = io::find_geometry_file(geo.mesh_file, a.model.parent_path(), g.geometry_dirs, data_dir);
           if (!file) {
             warn(g, "bone mesh " + geo.mesh_file + " not found");

@@ -55,13 +55,15 @@ void info_model(const std::filesystem::path& file, const GlobalOptions& g) {
   j["gravity"] = vec(m.gravity);
   json bodies = json::array();
   json missing = json::array();
+  json hidden = json::array();  // geometry the model marks invisible: not drawn, fitted or measured
   for (const auto& b : m.bodies) {
     json geometry = json::array();
     for (const auto& geo : b.geometry) {
       const auto found = io::find_geometry_file(geo.mesh_file, file.parent_path(), g.geometry_dirs, data_dir);
       geometry.push_back({{"mesh_file", geo.mesh_file}, {"scale_factors", vec(geo.scale_factors)},
-                          {"path", found ? json(found->string()) : json(nullptr)}});
-      if (!found) missing.push_back({{"body", b.name}, {"mesh_file", geo.mesh_file}});
+                          {"visible", geo.visible}, {"path", found ? json(found->string()) : json(nullptr)}});
+      if (!geo.visible) hidden.push_back({{"body", b.name}, {"mesh_file", geo.mesh_file}});
+      if (!found && geo.visible) missing.push_back({{"body", b.name}, {"mesh_file", geo.mesh_file}});
     }
     bodies.push_back({{"name", b.name}, {"mass", b.mass}, {"mass_center", vec(b.mass_center)},
                       {"joint", b.joint >= 0 ? json(m.joints[b.joint].name) : json(nullptr)}, {"geometry", geometry}});
@@ -128,6 +130,7 @@ void info_model(const std::filesystem::path& file, const GlobalOptions& g) {
   }
   j["couplers"] = couplers;
   j["missing_geometry"] = missing;
+  j["hidden_geometry"] = hidden;
   j["warnings"] = m.warnings;
 
   if (g.json) {
@@ -168,6 +171,10 @@ void info_model(const std::filesystem::path& file, const GlobalOptions& g) {
   }
   for (const auto& w : m.wrap_objects) {
     say(g, fmt::format("  wrap object {} ({}) on {}", w.name, osim::wrap_type_name(w.type), m.bodies[w.body].name));
+  }
+  for (const auto& hg : hidden) {
+    say(g, fmt::format("  geometry {} of body {} is hidden (visible=false): not drawn, fitted or measured",
+                       hg["mesh_file"].get<std::string>(), hg["body"].get<std::string>()));
   }
   for (const auto& mg : missing) {
     warn(g, fmt::format("geometry {} of body {} not found", mg["mesh_file"].get<std::string>(), mg["body"].get<std::string>()));

@@ -201,6 +201,7 @@ BoneCloud load_bones(const osim::Model& model, const std::filesystem::path& mode
   BoneCloud cloud;
   for (std::size_t b = 1; b < model.bodies.size(); ++b) {  // ground's geometry (a floor, a treadmill) is no bone
     for (const auto& geo : model.bodies[b].geometry) {
+      if (!geo.visible) continue;  // hidden geometry (a phantom scapula block) is no bone
       const auto file = io::find_geometry_file(geo.mesh_file, model_file.parent_path(), g.geometry_dirs, data_dir);
       if (!file) continue;
       const io::TriangleMesh mesh = io::read_mesh(*file);

@@ -38,6 +38,7 @@ BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodi
     if (b <= 0 || b >= static_cast<int>(model.bodies.size())) continue;
     std::vector<std::pair<Eigen::Vector3d, double>> points;
     for (const auto& g : model.bodies[b].geometry) {
+      if (!g.visible) continue;  // hidden geometry (a phantom scapula block) is no bone
       const auto file = io::find_geometry_file(g.mesh_file, model.file.parent_path(), {}, data_dir);
       if (!file) continue;
       try {

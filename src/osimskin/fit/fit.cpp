@@ -357,6 +357,7 @@ std::optional<double> skeleton_height(const osim::Model& model, const Eigen::Vec
   bool any = false;
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
     for (const auto& g : model.bodies[b].geometry) {
+      if (!g.visible) continue;  // hidden geometry (a phantom scapula block) is no bone
       const auto file = io::find_geometry_file(g.mesh_file, model.file.parent_path(), {}, data_dir);
       if (!file) continue;
       try {

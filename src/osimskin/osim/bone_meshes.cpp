@@ -9,6 +9,10 @@ BoneMeshes load_bone_meshes(const Model& model, const std::filesystem::path& mod
   BoneMeshes out;
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
     for (const MeshGeometry& geo : model.bodies[b].geometry) {
+      if (!geo.visible) {
+        ++out.hidden;
+        continue;
+      }
       const auto file = io::find_geometry_file(geo.mesh_file, model_dir, extra_dirs, data_dir);
       if (!file) {
         out.missing.push_back(geo.mesh_file);

@@ -22,9 +22,10 @@ struct BoneMesh {
 struct BoneMeshes {
   std::vector<BoneMesh> meshes;
   std::vector<std::string> missing;  // mesh files not found (the model still draws without them)
+  std::size_t hidden = 0;            // meshes the model marks invisible: not loaded
 };
 
-// Looks every mesh up with io::find_geometry_file (beside the model, its Geometry folder, the
+// Looks every visible mesh up with io::find_geometry_file (beside the model, its Geometry folder, the
 // extra folders, the shared data's OpenSim geometry); unreadable files throw InputError.
 BoneMeshes load_bone_meshes(const Model& model, const std::filesystem::path& model_dir,
                             const std::vector<std::filesystem::path>& extra_dirs, const std::filesystem::path& data_dir);

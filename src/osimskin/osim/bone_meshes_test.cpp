@@ -41,6 +41,48 @@ TEST(BoneMeshes, Gait2392BonesLoadAndSitOnTheirBodies) {
   EXPECT_NE(top.find("skull"), std::string::npos) << top;
 }
 
+// OpenCap's Lai-Arnold model hides the blocks of its phantom scapula bodies
+// (<Appearance><visible>false</visible>): the reader marks exactly those two invisible and
+// the bone meshes, which the fit, contact and the renderer use, leave them out.
+TEST(BoneMeshes, GeometryTheModelHidesIsNotLoaded) {
+  const auto file = test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim");
+  const Model model = read_model(file);
+  std::vector<std::string> hidden;
+  std::size_t visible = 0;
+  for (const auto& body : model.bodies) {
+    for (const auto& g : body.geometry) {
+      if (g.visible) {
+        ++visible;
+      } else {
+        hidden.push_back(body.name + ":" + g.mesh_file);
+      }
+    }
+  }
+  EXPECT_EQ(hidden, (std::vector<std::string>{"scapulaPhantom_r:block.vtp", "scapulaPhantom_l:block.vtp"}));
+  EXPECT_GT(visible, 70u);
+  const BoneMeshes bones = load_bone_meshes(model, file.parent_path(), {}, test::data_dir());
+  EXPECT_EQ(bones.hidden, 2u);
+  EXPECT_EQ(bones.meshes.size() + bones.missing.size(), visible);
+  for (const BoneMesh& b : bones.meshes) {
+    EXPECT_NE(b.mesh_file, "block.vtp");
+    EXPECT_EQ(model.bodies[static_cast<std::size_t>(b.body)].name.find("scapulaPhantom"), std::string::npos) << b.mesh_file;
+  }
+  for (const auto& m : bones.missing) EXPECT_NE(m, "block.vtp");
+}
+
+// 3.x files hide a DisplayGeometry with display_preference 0, which OpenSim 4 turns into
+// visible = false (the Moco walk's tali).
+TEST(BoneMeshes, A3xDisplayPreferenceOfZeroHidesTheMesh) {
+  const Model model = read_model(test::data("opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim"));
+  std::vector<std::string> hidden;
+  for (const auto& body : model.bodies) {
+    for (const auto& g : body.geometry) {
+      if (!g.visible) hidden.push_back(g.mesh_file);
+    }
+  }
+  EXPECT_EQ(hidden, (std::vector<std::string>{"r_talus.vtp", "l_talus.vtp"}));
+}
+
 TEST(SampleMotion, InterpolatesLinearlyAndHoldsTheEnds) {
   const auto file = test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim");
   const Model model = read_model(file);

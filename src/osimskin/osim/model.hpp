@@ -71,6 +71,10 @@ struct MeshGeometry {
   std::string mesh_file;
   Eigen::Vector3d scale_factors = Eigen::Vector3d::Ones();
   RigidTransform offset;  // the mesh's frame in its body
+  // false for geometry the model hides (<Appearance><visible>false</visible>, or a 3.x
+  // display_preference of 0), e.g. OpenCap's phantom scapula blocks: OpenSim does not draw it,
+  // so neither the renderer, the fit, contact nor the quality measures use it.
+  bool visible = true;
 };
 
 struct Body {

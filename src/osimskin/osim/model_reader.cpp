@@ -275,6 +275,10 @@ class Reader {
       p.geometry.mesh_file = file;
       p.geometry.scale_factors = scale;
       p.geometry.offset = x;
+      // OpenSim 4 turns a DisplayGeometry's display_preference into Appearance's representation,
+      // and representation 0 into visible = false.
+      p.geometry.visible = std::string_view(node.name()) != "DisplayGeometry" || !node.child("display_preference") ||
+                           xml::child_double(doc_, node, "display_preference", 4.0) != 0.0;
       pending_geometry_.push_back(p);
     };
     bool any = false;
@@ -707,6 +711,19 @@ class Reader {
     }
   }
 
+  // Geometry::generateDecorations draws nothing when Appearance's visible is false; files older
+  // than 30505 said so with representation 0 (Appearance::updateFromXMLNode). A <visible> on
+  // the geometry itself is read too.
+  bool geometry_visible(pugi::xml_node g) const {
+    const auto appearance = g.child("Appearance");
+    if (appearance.child("visible")) return xml::child_bool(doc_, appearance, "visible", true);
+    if (appearance && m_.version < 30505 && appearance.child("representation") &&
+        xml::child_double(doc_, appearance, "representation", 3.0) == 0.0) {
+      return false;
+    }
+    return xml::child_bool(doc_, g, "visible", true);
+  }
+
   void resolve_geometry() {
     for (auto& p : pending_geometry_) {
       if (p.legacy) {
@@ -717,6 +734,7 @@ class Reader {
       g.mesh_file = xml::child_text(p.node, "mesh_file").value_or("");
       if (g.mesh_file.empty()) continue;
       g.scale_factors = xml::child_vec3(doc_, p.node, "scale_factors", Eigen::Vector3d::Ones());
+      g.visible = geometry_visible(p.node);
       const std::string mesh_path = p.owner_path + "/" + xml::name_of(p.node);
       ResolvedFrame f;
       if (const auto s = xml::child_text(p.node, "socket_frame"); s && !s->empty()) {
