@@ -9,7 +9,11 @@ namespace osimskin::app {
 
 osim::Model load_model(const std::filesystem::path& model_file, const std::filesystem::path& scale_set) {
   osim::Model model = osim::read_model(model_file);
-  if (!scale_set.empty()) osim::apply_scale_set(model, osim::read_scale_set(scale_set), scale_set);
+  if (!scale_set.empty()) {
+    const osim::ScaleSet scales = osim::read_scale_set(scale_set);
+    model.warnings.insert(model.warnings.end(), scales.warnings.begin(), scales.warnings.end());
+    osim::apply_scale_set(model, scales, scale_set);
+  }
   return model;
 }
 

@@ -138,4 +138,28 @@ std::vector<std::string> child_words(pugi::xml_node node, const char* child) {
 
 std::string name_of(pugi::xml_node node) { return node.attribute("name").value(); }
 
+pugi::xml_node root_data_element(const Document& doc, std::string_view expected, std::vector<std::string>& warnings) {
+  const pugi::xml_node root = doc.doc.document_element();
+  const std::string wanted(expected);
+  if (!root) throw_in_file(doc.file, "expected an OpenSim document with a <" + wanted + "> element, found no element");
+  pugi::xml_node element = root;
+  if (std::string_view(root.name()) == "OpenSimDocument") {
+    element = root.find_child([](pugi::xml_node n) { return n.type() == pugi::node_element; });
+    if (!element) fail(doc, root, "expected a <" + wanted + "> element inside <OpenSimDocument>, found none");
+  }
+  // Documents of these kinds are never a misspelling of one another.
+  static constexpr std::string_view kKinds[] = {
+      "Model",      "InverseKinematicsTool", "ScaleTool", "AnalyzeTool", "InverseDynamicsTool", "CMCTool", "RRATool",
+      "ForwardTool", "ExternalLoads",        "MarkerSet", "ScaleSet",    "IKTaskSet",           "MocoStudy"};
+  const std::string_view found = element.name();
+  if (found != expected && std::find(std::begin(kKinds), std::end(kKinds), found) != std::end(kKinds)) {
+    fail(doc, element, "expected an OpenSim <" + wanted + "> document, found a <" + std::string(found) + "> one");
+  }
+  if (found != expected) {
+    warnings.push_back(doc.file.string() + ": " + where(doc, element) + ": the element is <" + element.name() + ">, not <" +
+                       wanted + ">; read as <" + wanted + ">, as OpenSim does, because it is the document's first element");
+  }
+  return element;
+}
+
 }  // namespace osimskin::xml

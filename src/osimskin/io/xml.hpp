@@ -58,6 +58,15 @@ std::vector<double> doubles_of(const Document& doc, pugi::xml_node node);
 // Whitespace-separated words of a child element (e.g. <coordinates>hip_flexion_r</coordinates>).
 std::vector<std::string> child_words(pugi::xml_node node, const char* child);
 
+// The object element of an OpenSim document, found as OpenSim's XMLDocument::getRootDataElement
+// finds it: by position, the first element inside <OpenSimDocument> (or the root element of a
+// file without that wrapper, as before OpenSim 1.6), whatever its name. When its name is not
+// `expected` (OpenSim's own IK test spells it <InverseKinemtaticsTool>), a warning naming the
+// file, the line and both names is appended to `warnings`. InputError when there is no element,
+// or when it is another kind of OpenSim document (<ScaleTool> given as an IK setup, a <Model>...),
+// which OpenSim would read as nothing useful.
+pugi::xml_node root_data_element(const Document& doc, std::string_view expected, std::vector<std::string>& warnings);
+
 // The element's "name" attribute ("" if none).
 std::string name_of(pugi::xml_node node);
 

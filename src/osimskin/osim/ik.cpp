@@ -98,11 +98,9 @@ std::map<std::string, double> IKSetup::marker_weights() const {
 
 IKSetup read_ik_setup(const fs::path& file) {
   const auto doc = xml::load(file);
-  const pugi::xml_node root = doc->doc.document_element();
-  const pugi::xml_node tool =
-      std::string_view(root.name()) == "InverseKinematicsTool" ? root : root.child("InverseKinematicsTool");
-  if (!tool) xml::fail(*doc, root, "expected an <InverseKinematicsTool> element (an OpenSim IK setup file)");
   IKSetup s;
+  // As OpenSim's Object(file): the tool is the document's first element, whatever its name.
+  const pugi::xml_node tool = xml::root_data_element(*doc, "InverseKinematicsTool", s.warnings);
   s.file = file;
   s.name = xml::name_of(tool);
   const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
@@ -141,11 +139,7 @@ IKSetup read_ik_setup(const fs::path& file) {
       fs::path other(referenced);
       if (other.is_relative()) other = folder / other;
       const auto tasks_doc = xml::load(other);
-      const pugi::xml_node tasks_root = tasks_doc->doc.document_element();
-      const pugi::xml_node inner =
-          std::string_view(tasks_root.name()) == "IKTaskSet" ? tasks_root : tasks_root.child("IKTaskSet");
-      if (!inner) xml::fail(*tasks_doc, tasks_root, "expected an <IKTaskSet> element");
-      read_tasks(*tasks_doc, inner, s);
+      read_tasks(*tasks_doc, xml::root_data_element(*tasks_doc, "IKTaskSet", s.warnings), s);
     } else {
       read_tasks(*doc, task_set, s);
     }

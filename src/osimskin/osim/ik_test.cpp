@@ -4,6 +4,8 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <iterator>
+#include <map>
 #include <numbers>
 #include <random>
 
@@ -561,6 +563,50 @@ TEST(IKSetup, ResolvesFilesAgainstTheSetupAndReadsATaskSetFile) {
   EXPECT_EQ(s.coordinate_tasks[0].value_type, IKValueType::manual_value);
   EXPECT_EQ(s.coordinate_tasks[0].value, 0.25);
   EXPECT_TRUE(s.coordinate_tasks[0].apply);
+}
+
+// OpenSim takes a tool's element by position (XMLDocument::getRootDataElement), so its own IK
+// test's setup, which spells it <InverseKinemtaticsTool>, runs: the gait2354 setup so spelt
+// reads exactly as the original, with one warning naming both spellings; so does one without
+// the <OpenSimDocument> wrapper (pre-1.6), and a task set file whose element is misnamed.
+TEST(IKSetup, TheToolElementIsTakenByPositionAsOpenSimDoes) {
+  const auto original_file = test::data((kGait2354 / "subject01_Setup_IK.xml").string());
+  std::ifstream in(original_file);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto replaced = [](std::string s, const std::string& from, const std::string& to) {
+    for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+    return s;
+  };
+  const std::string misspelt = replaced(text, "InverseKinematicsTool", "InverseKinemtaticsTool");
+  ASSERT_NE(misspelt, text);
+  const auto dir = test::scratch_dir("ik_setup_by_position");
+  std::ofstream(dir / "misspelt.xml") << misspelt;
+  // File names resolve against each setup's own folder, so only their names are compared.
+  const IKSetup original = read_ik_setup(original_file);
+  IKSetup s = read_ik_setup(dir / "misspelt.xml");
+  EXPECT_EQ(s.name, original.name);
+  EXPECT_EQ(s.marker_file.filename(), original.marker_file.filename());
+  EXPECT_EQ(s.time_start, original.time_start);
+  EXPECT_EQ(s.time_end, original.time_end);
+  EXPECT_EQ(s.marker_weights(), original.marker_weights());
+  EXPECT_EQ(s.coordinate_tasks.size(), original.coordinate_tasks.size());
+  std::size_t named = 0;
+  for (const auto& w : s.warnings) {
+    named += w.find("<InverseKinemtaticsTool>") != std::string::npos && w.find("<InverseKinematicsTool>") != std::string::npos &&
+             w.find("misspelt.xml") != std::string::npos && w.find("line ") != std::string::npos;
+  }
+  EXPECT_EQ(named, 1u);
+
+  std::ofstream(dir / "tasks.xml") << "<OpenSimDocument Version=\"30000\"><IKTaskSets name=\"t\"><objects>"
+                                      "<IKMarkerTask name=\"A\"><weight>2</weight></IKMarkerTask></objects></IKTaskSets>"
+                                      "</OpenSimDocument>";
+  std::ofstream(dir / "bare.xml") << "<InverseKinemtaticsTool name=\"bare\"><time_range>0 1</time_range>"
+                                     "<IKTaskSet file=\"tasks.xml\"/></InverseKinemtaticsTool>";
+  s = read_ik_setup(dir / "bare.xml");
+  EXPECT_EQ(s.name, "bare");
+  EXPECT_EQ(s.time_end, 1.0);
+  EXPECT_EQ(s.marker_weights(), (std::map<std::string, double>{{"A", 2.0}}));
+  EXPECT_EQ(s.warnings.size(), 2u);
 }
 
 TEST(IKSetup, MalformedSetupsNameTheElement) {

@@ -1022,13 +1022,7 @@ class Reader {
 
 void add_marker_set(Model& model, const std::filesystem::path& file) {
   const auto doc = xml::load(file);
-  pugi::xml_node set = doc->doc.child("OpenSimDocument").child("MarkerSet");
-  if (!set) set = doc->doc.child("MarkerSet");
-  if (!set) {
-    const auto first = doc->doc.first_child();
-    if (first) xml::fail(*doc, first, "expected a MarkerSet (<OpenSimDocument><MarkerSet><objects><Marker>...)");
-    throw_in_file(file, "expected a MarkerSet");
-  }
+  const pugi::xml_node set = xml::root_data_element(*doc, "MarkerSet", model.warnings);
   for (auto mk : set.child("objects").children("Marker")) {
     Marker marker;
     marker.name = xml::name_of(mk);

@@ -1,5 +1,6 @@
 // The model reader on every .osim in the shared data, on both layouts, and on bad input.
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <numbers>
 
@@ -107,6 +108,31 @@ TEST(ModelReader, ConstraintsThatAreNotEnforcedAreNamed) {
   const Model lai = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
   EXPECT_EQ(lai.couplers.size(), 2u);
   for (const auto& w : lai.warnings) EXPECT_EQ(w.find("not enforced"), std::string::npos) << w;
+}
+
+// A marker set file is read by position as OpenSim reads it: a misnamed element still gives its
+// markers (with a warning naming it), another kind of document is refused naming the file.
+TEST(ModelReader, MarkerSetFilesAreReadByPosition) {
+  const auto dir = test::scratch_dir("marker_set_by_position");
+  std::ofstream(dir / "markers.xml") << "<OpenSimDocument Version=\"40000\"><Markerset name=\"m\"><objects>"
+                                        "<Marker name=\"NEW\"><socket_parent_frame>/bodyset/pelvis</socket_parent_frame>"
+                                        "<location>0.1 0.2 0.3</location></Marker></objects></Markerset></OpenSimDocument>";
+  Model m = read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
+  const std::size_t warnings = m.warnings.size();
+  add_marker_set(m, dir / "markers.xml");
+  const int added = m.marker_index("NEW");
+  ASSERT_GE(added, 0);
+  EXPECT_EQ(m.markers[static_cast<std::size_t>(added)].location, Eigen::Vector3d(0.1, 0.2, 0.3));
+  ASSERT_EQ(m.warnings.size(), warnings + 1);
+  EXPECT_NE(m.warnings.back().find("<Markerset>"), std::string::npos) << m.warnings.back();
+  std::ofstream(dir / "tool.xml") << "<OpenSimDocument Version=\"40000\"><ScaleTool name=\"s\"/></OpenSimDocument>";
+  try {
+    add_marker_set(m, dir / "tool.xml");
+    ADD_FAILURE() << "a ScaleTool was read as a marker set";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tool.xml"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("ScaleTool"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ModelReader, TwoPointOhEraFilesLoad) {

@@ -7,14 +7,8 @@ namespace osimskin::osim {
 
 ScaleSet read_scale_set(const std::filesystem::path& file) {
   const auto doc = xml::load(file);
-  pugi::xml_node set = doc->doc.child("OpenSimDocument").child("ScaleSet");
-  if (!set) set = doc->doc.child("ScaleSet");
-  if (!set) {
-    const auto first = doc->doc.first_child();
-    if (first) xml::fail(*doc, first, "expected a ScaleSet (<OpenSimDocument><ScaleSet><objects><Scale>...)");
-    throw_in_file(file, "expected a ScaleSet");
-  }
   ScaleSet out;
+  const pugi::xml_node set = xml::root_data_element(*doc, "ScaleSet", out.warnings);
   for (auto s : set.child("objects").children("Scale")) {
     const auto segment = xml::child_text(s, "segment").value_or("");
     if (segment.empty()) xml::fail(*doc, s, "a Scale needs a <segment> (the body name)");

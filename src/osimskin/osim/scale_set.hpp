@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -14,8 +15,11 @@ namespace osimskin::osim {
 
 struct ScaleSet {
   std::map<std::string, Eigen::Vector3d> factors;  // body name -> x y z factors (applied entries only)
+  std::vector<std::string> warnings;
 };
 
+// Reads the document's first element as the ScaleSet, as OpenSim does (a warning when it has
+// another name).
 ScaleSet read_scale_set(const std::filesystem::path& file);
 
 // Scales, per body, component-wise: joint frame translations (the parent frame by the parent
