@@ -189,30 +189,55 @@ HeaderState read_header(LineCursor& lines, Table& table) {
                 ".sto/.mot header ending with a line reading endheader)");
 }
 
-// Splits the label line: on tabs when it has any (labels may then contain spaces), else on
-// runs of spaces. Every column must have a label; the first is the time column's.
-std::vector<std::string_view> split_labels(std::string_view line, const fs::path& file, std::size_t line_number) {
-  line = trim(line);
+// The label line split as OpenSim splits it. Storage, which reads version 0 and 1 files, splits
+// on any run of spaces and tabs (strtok with " \t\r\n"); STOFileAdapter, which reads version 2
+// and later, splits on tabs alone, trims each label and drops empty ones, so its labels may
+// hold spaces. When the rule for the file's version gives a label count that does not fit the
+// first row but the other rule does, the other is used, with a warning. Every column must have
+// a label; the first is the time column's.
+std::vector<std::string_view> split_on_tabs(std::string_view line) {
   std::vector<std::string_view> cells;
-  if (line.find('\t') != std::string_view::npos) {
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t tab = line.find('\t', start);
-      cells.push_back(unquote(line.substr(start, tab == std::string_view::npos ? std::string_view::npos : tab - start)));
-      if (tab == std::string_view::npos) break;
-      start = tab + 1;
-    }
-  } else {
-    std::size_t pos = 0;
-    for (std::string_view token = next_token(line, pos); !token.empty(); token = next_token(line, pos)) {
-      cells.push_back(unquote(token));
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t tab = line.find('\t', start);
+    const std::string_view cell = trim(line.substr(start, tab == std::string_view::npos ? std::string_view::npos : tab - start));
+    if (!cell.empty()) cells.push_back(unquote(cell));
+    if (tab == std::string_view::npos) break;
+    start = tab + 1;
+  }
+  return cells;
+}
+
+std::vector<std::string_view> split_on_blanks(std::string_view line) {
+  std::vector<std::string_view> cells;
+  std::size_t pos = 0;
+  for (std::string_view token = next_token(line, pos); !token.empty(); token = next_token(line, pos)) {
+    cells.push_back(unquote(token));
+  }
+  return cells;
+}
+
+std::vector<std::string_view> split_labels(std::string_view line, Table& table, std::size_t line_number,
+                                           std::optional<std::size_t> first_row_cells) {
+  line = trim(line);
+  const bool adapter = table.version >= 2;
+  std::vector<std::string_view> cells = adapter ? split_on_tabs(line) : split_on_blanks(line);
+  if (first_row_cells && cells.size() != *first_row_cells) {
+    std::vector<std::string_view> other = adapter ? split_on_blanks(line) : split_on_tabs(line);
+    if (other.size() == *first_row_cells) {
+      table.warnings.push_back(fmt::format(
+          "line {}: split on {} the labels do not fit the rows' {} cells, as OpenSim's {} would split them; split on {}",
+          line_number, adapter ? "tabs" : "spaces and tabs", *first_row_cells,
+          adapter ? "STOFileAdapter (version 2 and later)" : "Storage (version 1 and earlier)",
+          adapter ? "spaces and tabs" : "tabs only"));
+      cells = std::move(other);
     }
   }
   for (std::size_t i = 0; i < cells.size(); ++i) {
     if (cells[i].empty()) {
-      throw_at_line(file, line_number,
+      throw_at_line(table.file, line_number,
                     fmt::format("column {} of the label line has no label (expected one label per "
-                                "tab-separated column, the first naming time)",
+                                "column, the first naming time)",
                                 i + 1));
     }
   }
@@ -291,7 +316,13 @@ Table parse_storage(std::string_view text, const fs::path& name_for_errors) {
     }
   } while (trim(line).empty());
   const std::size_t label_line = lines.number();
-  const std::vector<std::string_view> cells = split_labels(line, file, label_line);
+  std::optional<std::size_t> first_row_cells;
+  {
+    LineCursor peek = lines;
+    std::string_view row;
+    if (peek.next_nonblank(row)) first_row_cells = count_tokens(trim(row));
+  }
+  const std::vector<std::string_view> cells = split_labels(line, table, label_line, first_row_cells);
   // A header without a label line: the first row would silently become the labels.
   if (std::all_of(cells.begin(), cells.end(), [](std::string_view cell) { return parse_double(cell).has_value(); })) {
     throw_at_line(file, label_line,

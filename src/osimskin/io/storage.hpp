@@ -8,8 +8,11 @@
 //  - old SIMM blocks (name, datacolumns, datarows, otherdata, range lines);
 //  - key=value lines in any order, no version line, free-text description lines, lines padded
 //    with trailing tabs or wrapped in double quotes, leading blank lines, CRLF or CR endings.
-// Labels are split on tabs when the label line has any (so labels may hold spaces), else on
-// spaces; data cells are split on any run of tabs and spaces.
+// Labels are split as OpenSim splits them: for version 0 and 1 files (OpenSim's Storage) on any
+// run of tabs and spaces, so `time<TAB>v1 v2` is three labels; for version 2 and later
+// (STOFileAdapter) on tabs alone, empty labels dropped, so labels may hold spaces. When that
+// rule does not fit the first row's cell count and the other does, the other is used (with a
+// warning). Data cells are split on any run of tabs and spaces.
 //
 // Values are returned exactly as written: no unit conversion. `header_in_degrees` only reports
 // what the header claims, which is often wrong (files that say inDegrees=no yet hold degrees,

@@ -289,6 +289,40 @@ TEST(Storage, SplitsLabelsOnSpacesWhenTheLineHasNoTabs) {
   EXPECT_EQ(t.values(1, 1), 4.0);
 }
 
+// OpenSim's own storage test file testDiff.sto (OpenSim/Common/Test), byte for byte: a version 0
+// header, whitespace lines after endheader, a label line mixing a tab and a space, rows mixing
+// them too. Storage splits labels on spaces and tabs alike: time, v1, v2.
+TEST(Storage, SplitsAVersion1LabelLineOnTabsAndSpacesAsOpenSimsStorageDoes) {
+  const Table t = parse_storage("testStorage\nnRows=2\nnColumns=3\nendheader\n\t\t\n\t\t  \n \ntime\tv1 v2\n1.\t10\t20.\n2. 20\t\t40\n",
+                                "testDiff.sto");
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"v1", "v2"}));
+  EXPECT_EQ(t.time, (std::vector<double>{1.0, 2.0}));
+  EXPECT_EQ(t.values(0, 0), 10.0);
+  EXPECT_EQ(t.values(0, 1), 20.0);
+  EXPECT_EQ(t.values(1, 0), 20.0);
+  EXPECT_EQ(t.values(1, 1), 40.0);
+  EXPECT_TRUE(t.warnings.empty()) << ::testing::PrintToString(t.warnings);
+  // A doubled tab separates two labels, not an empty one.
+  EXPECT_EQ(parse_storage("endheader\ntime\t\ta\n0\t1\n", "tabs.sto").labels, (std::vector<std::string>{"a"}));
+}
+
+// STOFileAdapter (version 2 and later) splits labels on tabs alone and drops empty ones, so a
+// label may hold a space; where the version's rule does not fit the rows and the other does
+// (a version 1 file whose labels hold spaces), the other is used and a warning says so.
+TEST(Storage, SplitsAVersion2LabelLineOnTabsAloneAsSTOFileAdapterDoes) {
+  const Table v2 = parse_storage("version=2\nDataType=double\nendheader\ntime\tABC DEF\tc\t\n0\t1\t2\n", "v2.sto");
+  EXPECT_EQ(v2.labels, (std::vector<std::string>{"ABC DEF", "c"}));
+  EXPECT_TRUE(v2.warnings.empty()) << ::testing::PrintToString(v2.warnings);
+  const Table v1 = parse_storage("version=1\nendheader\ntime\thip flexion\tknee\n0\t1\t2\n", "v1.sto");
+  EXPECT_EQ(v1.labels, (std::vector<std::string>{"hip flexion", "knee"}));
+  ASSERT_EQ(v1.warnings.size(), 1u);
+  EXPECT_NE(v1.warnings[0].find("line 3"), std::string::npos) << v1.warnings[0];
+  EXPECT_NE(v1.warnings[0].find("Storage"), std::string::npos) << v1.warnings[0];
+  const Table spaced = parse_storage("version=3\nendheader\ntime a b\n0 1 2\n", "spaced.sto");
+  EXPECT_EQ(spaced.labels, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(spaced.warnings.size(), 1u);
+}
+
 TEST(Storage, ReadsLoneCarriageReturnLineEndings) {
   const Table t = parse_storage("walk\rversion=1\rendheader\rtime\tq\r0\t1\r1\t2\r", "cr.sto");
   EXPECT_EQ(t.name, "walk");
@@ -363,7 +397,7 @@ TEST(Storage, RefusesMalformedTablesNamingTheLine) {
   EXPECT_NE(e.find("bad.sto:3:"), std::string::npos) << e;
   EXPECT_NE(e.find("found numbers"), std::string::npos) << e;
 
-  e = error_of("x\nendheader\ntime\t\ta\n0\t1\n");
+  e = error_of("x\nendheader\ntime\t\"\"\ta\n0\t1\t2\n");
   EXPECT_NE(e.find("bad.sto:3: column 2 of the label line has no label"), std::string::npos) << e;
 
   e = error_of("DataType=Mat33\nendheader\ntime\ta\n0\t1\n");
