@@ -99,6 +99,11 @@ UnitsDecision decide_angle_units(const io::Table& table, const Model* model, Ang
   // Headers in the shared data lie only the other way; a degree file with small angles is
   // indistinguishable from radians, so "yes" is trusted.
   if (table.header_in_degrees && *table.header_in_degrees) return {true, "degrees: the header says inDegrees=yes"};
+  // Storage's constructor: "Motion files from SIMM are in degrees".
+  if (!table.header_in_degrees && table.version < 1 && ascii_lower(table.file.extension().string()) == ".mot") {
+    return {true, "degrees: a .mot file with neither a version nor an inDegrees line, which OpenSim's Storage reads as "
+                  "degrees (SIMM motion files)"};
+  }
 
   double max_abs = 0.0;
   std::string max_label;

@@ -72,8 +72,9 @@ struct UnitsDecision {
 
 // Whether a table's rotational columns hold degrees: the one decision that `info` and every
 // motion reader share. `units` other than automatic is the user's word and stands. Otherwise
-// inDegrees=yes stands (a degree file of small angles looks like radians); inDegrees=no or no
-// such line stands unless a value of an independent rotational coordinate goes beyond a full
+// inDegrees=yes stands (a degree file of small angles looks like radians), and so does OpenSim's
+// rule that a .mot file with neither a version nor an inDegrees line is in degrees (SIMM's
+// motion files); inDegrees=no or no such line stands unless a value of an independent rotational coordinate goes beyond a full
 // turn (2 pi + 0.1), which no angle in radians of a joint does; with no inDegrees line and a
 // model, also when, read as radians, more of those values leave their coordinate's range than
 // read as degrees (and over 1 % do).

@@ -100,6 +100,12 @@ TEST(AngleUnits, SpeedsForcesAndActivationsAreNoEvidence) {
   // ... while one angle beyond a full turn makes the header's "no" wrong.
   const io::Table degrees = io::parse_storage("q\ninDegrees=no\nendheader\ntime\thip_flexion_r\n0\t0.5\n0.01\t35\n", "deg.sto");
   EXPECT_TRUE(decide_angle_units(degrees, nullptr).in_degrees);
+  // OpenSim's Storage reads a .mot file that has neither a version nor an inDegrees line as
+  // degrees, however small its angles; a .sto file so written is radians.
+  const std::string small = "q\nnRows=2\nnColumns=2\nendheader\ntime\thip_flexion_r\n0\t0.5\n0.01\t0.6\n";
+  EXPECT_TRUE(decide_angle_units(io::parse_storage(small, "simm.mot"), nullptr).in_degrees);
+  EXPECT_FALSE(decide_angle_units(io::parse_storage(small, "simm.sto"), nullptr).in_degrees);
+  EXPECT_FALSE(decide_angle_units(io::parse_storage("version=1\n" + small, "v1.mot"), nullptr).in_degrees);
   // The user's word stands over everything.
   EXPECT_FALSE(decide_angle_units(degrees, nullptr, AngleUnits::radians).in_degrees);
   EXPECT_TRUE(decide_angle_units(table, nullptr, AngleUnits::degrees).in_degrees);
