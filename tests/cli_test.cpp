@@ -45,6 +45,42 @@ TEST(Cli, InfoMotionReportsRowsColumnsTimesAndUnits) {
   EXPECT_TRUE(j["in_degrees"].get<bool>());  // the header says no; the values say degrees
 }
 
+// A Moco solution and CMC states hold speeds beyond a full turn per second; info, which has no
+// model, and kinematics, which has one, both read them as the radians their headers say.
+TEST(Cli, InfoCallsMocoSolutionsAndCmcStatesWhatKinematicsReadsThemAs) {
+  const std::pair<const char*, const char*> pairs[] = {
+      {"field-models/opensim-core-moco-test-running/running_solution_full_stride.sto",
+       "field-models/opensim-core-moco-test-running/subject_20dof18musc_running.osim"},
+      {"opensim-models/Tutorials/Design_to_Reduce_Metabolic_Cost/CMC/ResultsCMC/walk_subject_states.sto",
+       "opensim-models/Tutorials/Working_with_Static_Optimization/subject01.osim"},
+  };
+  for (const auto& [motion, model] : pairs) {
+    const auto info = run_cli("--json info '" + data(motion).string() + "'");
+    ASSERT_EQ(info.exit_code, 0) << info.err;
+    const auto kin = run_cli("--json kinematics '" + data(model).string() + "' '" + data(motion).string() + "'");
+    ASSERT_EQ(kin.exit_code, 0) << kin.err;
+    const auto i = nlohmann::json::parse(info.out), k = nlohmann::json::parse(kin.out);
+    EXPECT_FALSE(i["in_degrees"].get<bool>()) << motion << ": " << i["units_decision"];
+    EXPECT_FALSE(k["in_degrees"].get<bool>()) << motion << ": " << k["units_decision"];
+  }
+}
+
+// Geometry the model hides (OpenCap's phantom scapula blocks) is listed as hidden, not missing.
+TEST(Cli, InfoModelListsHiddenGeometry) {
+  const auto r = run_cli("--json info '" +
+                         data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["hidden_geometry"].size(), 2u) << j["hidden_geometry"].dump();
+  for (const auto& h : j["hidden_geometry"]) EXPECT_EQ(h["mesh_file"], "block.vtp");
+  for (const auto& m : j["missing_geometry"]) EXPECT_NE(m["mesh_file"], "block.vtp");
+  for (const auto& b : j["bodies"]) {
+    for (const auto& geo : b["geometry"]) {
+      EXPECT_EQ(geo["visible"].get<bool>(), b["name"].get<std::string>().find("scapulaPhantom") == std::string::npos) << b["name"];
+    }
+  }
+}
+
 TEST(Cli, InfoTrcReportsFramesMarkersUnitsRate) {
   const auto r = run_cli("--json info '" + data("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
