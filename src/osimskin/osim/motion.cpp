@@ -128,8 +128,10 @@ UnitsDecision decide_angle_units(const io::Table& table, const Model* model, Ang
   }
   const char* header = table.header_in_degrees ? "says inDegrees=no" : "does not say";
   if (max_abs > kRadiansImplausible) {
-    return {true, fmt::format("degrees: the header {}, but {} {} reaches {:.4g}, which is not an angle in radians", header,
-                              what, max_label, max_abs)};
+    const std::string who = model ? fmt::format("independent rotational coordinate {}", max_label)
+                                  : fmt::format("{} (which looks like a rotational coordinate)", max_label);
+    return {true, fmt::format("degrees: the header {}, but {} reaches {:.4g}, which is not an angle in radians", header, who,
+                              max_abs)};
   }
   if (!table.header_in_degrees && samples > 0 && out_of_range_rad > out_of_range_deg && out_of_range_rad > samples / 100) {
     return {true, fmt::format("degrees: the header does not say, and read as radians {} of {} values of independent "
