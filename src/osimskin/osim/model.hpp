@@ -39,6 +39,11 @@ struct Coordinate {
   bool clamped = false;
   bool locked = false;
   int coupler = -1;          // index into Model::couplers when this coordinate is dependent
+  // OpenSim's MotionType is Rotational, so its file columns are converted between degrees and
+  // radians. A CustomJoint coordinate that no axis moves by a LinearFunction of slope +-1 is
+  // Coupled there instead (the patella's knee_angle_r_beta, MoBL's wrist flexion) and its
+  // columns hold radians whatever inDegrees says; translations are never converted.
+  bool opensim_rotational = true;
 };
 
 enum class JointType { custom, pin, weld, slider, universal, ball, free, planar, gimbal };
@@ -73,6 +78,10 @@ struct MeshGeometry {
   std::string mesh_file;
   Eigen::Vector3d scale_factors = Eigen::Vector3d::Ones();
   RigidTransform offset;  // the mesh's frame in its body
+  // false for geometry the model hides (<Appearance><visible>false</visible>, or a 3.x
+  // display_preference of 0), e.g. OpenCap's phantom scapula blocks: OpenSim does not draw it,
+  // so neither the renderer, the fit, contact nor the quality measures use it.
+  bool visible = true;
 };
 
 struct Body {

@@ -278,6 +278,10 @@ class Reader {
       p.geometry.mesh_file = file;
       p.geometry.scale_factors = scale;
       p.geometry.offset = x;
+      // OpenSim 4 turns a DisplayGeometry's display_preference into Appearance's representation,
+      // and representation 0 into visible = false.
+      p.geometry.visible = std::string_view(node.name()) != "DisplayGeometry" || !node.child("display_preference") ||
+                           xml::child_double(doc_, node, "display_preference", 4.0) != 0.0;
       pending_geometry_.push_back(p);
     };
     bool any = false;
@@ -541,10 +545,32 @@ class Reader {
         out.constant = function->value(0.0);
       }
     }
+    set_opensim_motion_types(joint);
     // OpenSim replaces the unused axes so that each triple is independent; the unused axes carry
     // zero motion unless a constant is given. Mirror constructIndependentAxes for nonzero constants.
     fix_independent_axes(joint.rotations);
     fix_independent_axes(joint.translations);
+  }
+
+  // CustomJoint::constructCoordinates: over the six axes in order, an axis that moves the
+  // coordinate by a LinearFunction of slope +-1 makes it Rotational (axes 1-3) or Translational
+  // (4-6), the last such axis winning; any other function makes it Coupled unless an earlier
+  // axis decided. Only Rotational coordinates have their file columns converted from degrees.
+  void set_opensim_motion_types(const Joint& joint) {
+    for (int ci : joint.coordinates) {
+      enum class Type { undefined, rotational, translational, coupled } type = Type::undefined;
+      for (int i = 0; i < 6; ++i) {
+        const TransformAxis& a = i < 3 ? joint.rotations[i] : joint.translations[i - 3];
+        if (a.coordinate != ci || !a.function) continue;
+        const double slope = a.function->type_name() == "LinearFunction" ? a.function->derivative(0.0, 1) : 0.0;
+        if (slope == 1.0 || slope == -1.0) {
+          type = i < 3 ? Type::rotational : Type::translational;
+        } else if (type == Type::undefined) {
+          type = Type::coupled;
+        }
+      }
+      m_.coordinates[ci].opensim_rotational = type == Type::rotational;
+    }
   }
 
   static void fix_independent_axes(std::array<TransformAxis, 3>& t) {
@@ -701,6 +727,19 @@ class Reader {
     }
   }
 
+  // Geometry::generateDecorations draws nothing when Appearance's visible is false; files older
+  // than 30505 said so with representation 0 (Appearance::updateFromXMLNode). A <visible> on
+  // the geometry itself is read too.
+  bool geometry_visible(pugi::xml_node g) const {
+    const auto appearance = g.child("Appearance");
+    if (appearance.child("visible")) return xml::child_bool(doc_, appearance, "visible", true);
+    if (appearance && m_.version < 30505 && appearance.child("representation") &&
+        xml::child_double(doc_, appearance, "representation", 3.0) == 0.0) {
+      return false;
+    }
+    return xml::child_bool(doc_, g, "visible", true);
+  }
+
   void resolve_geometry() {
     for (auto& p : pending_geometry_) {
       if (p.legacy) {
@@ -711,6 +750,7 @@ class Reader {
       g.mesh_file = xml::child_text(p.node, "mesh_file").value_or("");
       if (g.mesh_file.empty()) continue;
       g.scale_factors = xml::child_vec3(doc_, p.node, "scale_factors", Eigen::Vector3d::Ones());
+      g.visible = geometry_visible(p.node);
       const std::string mesh_path = p.owner_path + "/" + xml::name_of(p.node);
       ResolvedFrame f;
       if (const auto s = xml::child_text(p.node, "socket_frame"); s && !s->empty()) {
@@ -734,10 +774,13 @@ class Reader {
   }
 
   void read_constraints() {
-    std::map<std::string, int> ignored;
+    std::vector<std::string> not_enforced;  // constraints OpenSim enforces and osimskin does not
     for (auto c : objects(model_node_.child("ConstraintSet")).children()) {
+      if (c.type() != pugi::node_element) continue;
       if (std::string_view(c.name()) != "CoordinateCouplerConstraint") {
-        ++ignored[c.name()];
+        if (xml::child_bool(doc_, c, "isEnforced", !xml::child_bool(doc_, c, "isDisabled", false))) {
+          not_enforced.push_back(fmt::format("{} \"{}\" ({})", c.name(), xml::name_of(c), xml::where(doc_, c)));
+        }
         continue;
       }
       CouplerConstraint cc;
@@ -765,8 +808,10 @@ class Reader {
       m_.coordinates[cc.dependent].coupler = static_cast<int>(m_.couplers.size());
       m_.couplers.push_back(std::move(cc));
     }
-    for (const auto& [type, n] : ignored) {
-      m_.warnings.push_back(fmt::format("ConstraintSet: {} {} read but not enforced (kinematics follow the motion file)", n, type));
+    for (const auto& c : not_enforced) {
+      m_.warnings.push_back(fmt::format("ConstraintSet: {} is not enforced: osimskin places the bodies from the coordinates "
+                                        "alone, where OpenSim's assembly would move them to satisfy it",
+                                        c));
     }
     // Dependency order: a coupler whose independent is itself dependent goes after that one.
     std::vector<CouplerConstraint> ordered;
@@ -993,13 +1038,7 @@ class Reader {
 
 void add_marker_set(Model& model, const std::filesystem::path& file) {
   const auto doc = xml::load(file);
-  pugi::xml_node set = doc->doc.child("OpenSimDocument").child("MarkerSet");
-  if (!set) set = doc->doc.child("MarkerSet");
-  if (!set) {
-    const auto first = doc->doc.first_child();
-    if (first) xml::fail(*doc, first, "expected a MarkerSet (<OpenSimDocument><MarkerSet><objects><Marker>...)");
-    throw_in_file(file, "expected a MarkerSet");
-  }
+  const pugi::xml_node set = xml::root_data_element(*doc, "MarkerSet", model.warnings);
   for (auto mk : set.child("objects").children("Marker")) {
     Marker marker;
     marker.name = xml::name_of(mk);
