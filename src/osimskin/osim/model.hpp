@@ -39,11 +39,6 @@ struct Coordinate {
   bool clamped = false;
   bool locked = false;
   int coupler = -1;          // index into Model::couplers when this coordinate is dependent
-  // OpenSim's MotionType is Rotational, so its file columns are converted between degrees and
-  // radians. A CustomJoint coordinate that no axis moves by a LinearFunction of slope +-1 is
-  // Coupled there instead (the patella's knee_angle_r_beta, MoBL's wrist flexion) and its
-  // columns hold radians whatever inDegrees says; translations are never converted.
-  bool opensim_rotational = true;
 };
 
 enum class JointType { custom, pin, weld, slider, universal, ball, free, planar, gimbal };

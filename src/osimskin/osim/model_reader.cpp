@@ -545,32 +545,10 @@ class Reader {
         out.constant = function->value(0.0);
       }
     }
-    set_opensim_motion_types(joint);
     // OpenSim replaces the unused axes so that each triple is independent; the unused axes carry
     // zero motion unless a constant is given. Mirror constructIndependentAxes for nonzero constants.
     fix_independent_axes(joint.rotations);
     fix_independent_axes(joint.translations);
-  }
-
-  // CustomJoint::constructCoordinates: over the six axes in order, an axis that moves the
-  // coordinate by a LinearFunction of slope +-1 makes it Rotational (axes 1-3) or Translational
-  // (4-6), the last such axis winning; any other function makes it Coupled unless an earlier
-  // axis decided. Only Rotational coordinates have their file columns converted from degrees.
-  void set_opensim_motion_types(const Joint& joint) {
-    for (int ci : joint.coordinates) {
-      enum class Type { undefined, rotational, translational, coupled } type = Type::undefined;
-      for (int i = 0; i < 6; ++i) {
-        const TransformAxis& a = i < 3 ? joint.rotations[i] : joint.translations[i - 3];
-        if (a.coordinate != ci || !a.function) continue;
-        const double slope = a.function->type_name() == "LinearFunction" ? a.function->derivative(0.0, 1) : 0.0;
-        if (slope == 1.0 || slope == -1.0) {
-          type = i < 3 ? Type::rotational : Type::translational;
-        } else if (type == Type::undefined) {
-          type = Type::coupled;
-        }
-      }
-      m_.coordinates[ci].opensim_rotational = type == Type::rotational;
-    }
   }
 
   static void fix_independent_axes(std::array<TransformAxis, 3>& t) {

@@ -83,7 +83,7 @@ std::vector<Evidence> evidence_columns(const io::Table& table, const Model* mode
     const int c = coordinate_for_label(*model, label);
     if (c < 0) continue;
     const Coordinate& coord = model->coordinates[static_cast<std::size_t>(c)];
-    if (coord.motion_type != MotionType::rotational || !coord.opensim_rotational || coord.coupler >= 0) continue;
+    if (coord.motion_type != MotionType::rotational || coord.coupler >= 0) continue;
     out.push_back({static_cast<Eigen::Index>(col), &coord});
   }
   return out;
@@ -171,7 +171,7 @@ void apply_couplers_to_frames(const Model& model, const io::Table& table, Motion
     }
     if (disagreeing == 0) continue;
     const Coordinate& coord = model.coordinates[cc.dependent];
-    const bool rotational = coord.motion_type == MotionType::rotational;
+    const bool rotational = coord.angular;  // the patella's coupled angle too
     motion.warnings.push_back(fmt::format(
         "{} (column {}) disagrees with coupler {} ({} = f({})) in {} of {} frames, by up to {:.6g} {}{} at t = {:.6g} s; "
         "as OpenSim's assembly does, the coupler's values are used",
@@ -231,7 +231,7 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
       continue;
     }
     if (coord.coupler >= 0) motion.coupled_filled.push_back(coord.name);
-    const bool converted = coord.motion_type == MotionType::rotational && coord.opensim_rotational;
+    const bool converted = coord.motion_type == MotionType::rotational;
     const double factor = converted && motion.in_degrees ? kDegToRad : 1.0;
     std::size_t bad = 0;
     for (std::size_t r = 0; r < frames; ++r) {

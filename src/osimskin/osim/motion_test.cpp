@@ -116,9 +116,9 @@ TEST(AngleUnits, SpeedsForcesAndActivationsAreNoEvidence) {
 // holds it in radians and it is read as written.
 TEST(AngleUnits, CoordinatesOpenSimCallsCoupledAreReadAsWritten) {
   const Model model = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
-  EXPECT_FALSE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r_beta"))].opensim_rotational);
-  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r"))].opensim_rotational);
-  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("hip_flexion_r"))].opensim_rotational);
+  EXPECT_FALSE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r_beta"))].motion_type == MotionType::rotational);
+  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r"))].motion_type == MotionType::rotational);
+  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("hip_flexion_r"))].motion_type == MotionType::rotational);
 }
 
 }  // namespace

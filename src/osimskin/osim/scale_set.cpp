@@ -79,7 +79,7 @@ void apply_scale_set(Model& model, const ScaleSet& scales, const std::filesystem
   }
   for (auto& c : model.couplers) {
     const auto& dep = model.coordinates[c.dependent];
-    if (dep.motion_type != MotionType::translational) continue;
+    if (dep.angular) continue;  // a length-like dependent coordinate scales with its parent
     const int parent = model.joints[dep.joint].parent_body;
     if (has[parent]) c.scale_factor *= s[parent][0];
   }
