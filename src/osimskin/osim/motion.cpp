@@ -190,12 +190,24 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
                                             table.labels[col], bad));
     }
   }
-  // Coupled coordinates that the file lacks follow their independent coordinate.
+  // Coupled coordinates follow their independent coordinate: those the file lacks, and, for an
+  // enforced coupler, those it has too. OpenSim's tools assemble every frame, and the assembler
+  // tracks only independent coordinates, so the file's dependent values do not count (OpenCap's
+  // walk.mot writes knee_angle_r_beta in radians under inDegrees=yes).
   for (const auto& cc : model.couplers) {
-    if (motion.column_of[cc.dependent] >= 0) continue;
+    const int col = motion.column_of[cc.dependent];
+    if (col >= 0 && !cc.enforced) continue;
+    double max_change = 0.0;
     for (std::size_t r = 0; r < frames; ++r) {
       auto row = motion.q.row(static_cast<Eigen::Index>(r));
-      row[cc.dependent] = cc.scale_factor * cc.function->value(row[cc.independents[0]]);
+      const double v = cc.scale_factor * cc.function->value(row[cc.independents[0]]);
+      max_change = std::max(max_change, std::abs(v - row[cc.dependent]));
+      row[cc.dependent] = v;
+    }
+    if (col >= 0 && max_change > 1e-6) {
+      motion.warnings.push_back(fmt::format("{}: the file's values are replaced by its coupler {} (as OpenSim assembles "
+                                            "each frame; they differed by up to {:.3g})",
+                                            model.coordinates[cc.dependent].name, cc.name, max_change));
     }
   }
   return motion;
