@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "osimskin/osim/wrapped_path.hpp"
+
 namespace osimskin::osim {
 
 namespace {
@@ -88,17 +90,27 @@ Eigen::Vector3d path_point_in_body(const PathPoint& p, const double* q) {
   return p.frame.apply(local);
 }
 
-std::size_t muscle_path_points(const Model&, const Muscle& muscle, const double* q,
+namespace {
+WrappedPath& scratch_path() {
+  thread_local WrappedPath path;
+  return path;
+}
+}  // namespace
+
+std::size_t muscle_path_points(const Model& model, const Muscle& muscle, const double* q,
                                std::span<const RigidTransform> x_gb, std::vector<Eigen::Vector3d>& out) {
-  out.clear();
-  for (const auto& p : muscle.points) {
-    if (!path_point_active(p, q)) continue;
-    out.push_back(x_gb[p.body].apply(path_point_in_body(p, q)));
-  }
+  WrappedPath& path = scratch_path();
+  compute_wrapped_path(model, muscle, q, x_gb, path);
+  wrapped_path_points(path, out);
   return out.size();
 }
 
-double muscle_length(const Model&, const Muscle& muscle, const double* q, std::span<const RigidTransform> x_gb) {
+double muscle_length(const Model& model, const Muscle& muscle, const double* q, std::span<const RigidTransform> x_gb) {
+  if (!muscle.wraps.empty()) {
+    WrappedPath& path = scratch_path();
+    compute_wrapped_path(model, muscle, q, x_gb, path);
+    return path.length;
+  }
   double length = 0.0;
   bool have_previous = false;
   Eigen::Vector3d previous;

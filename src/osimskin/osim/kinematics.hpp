@@ -43,12 +43,17 @@ bool path_point_active(const PathPoint& point, const double* q);
 // A path point's location in its body frame at q (moving points evaluate their functions).
 Eigen::Vector3d path_point_in_body(const PathPoint& point, const double* q);
 
-// The active path points of one muscle in ground, appended to `out` (cleared first); returns
-// the count. The straight-line path through them is OpenSim's path without wrapping.
+// The muscle's path in ground for drawing, into `out` (cleared first); returns the count: the
+// active path points with each wrap's two tangent points inserted, and between them points on
+// the wrap surface, one per 5 degrees of turn (wrapped_path.hpp), so arcs draw smooth. Without
+// wraps (or where none touches): the active path points.
 std::size_t muscle_path_points(const Model& model, const Muscle& muscle, const double* q,
                                std::span<const RigidTransform> x_gb, std::vector<Eigen::Vector3d>& out);
 
-// Sum of the segment lengths between active path points (m).
+// The muscle-tendon length (m) as OpenSim's GeometryPath computes it: straight segments between
+// the active path points, and over each wrap object the exact surface length between its
+// tangent points (an ellipsoid's is OpenSim's 1 mm polyline). Allocates nothing once this
+// thread's scratch path has grown.
 double muscle_length(const Model& model, const Muscle& muscle, const double* q, std::span<const RigidTransform> x_gb);
 
 }  // namespace osimskin::osim

@@ -16,6 +16,7 @@
 
 #include "osimskin/core/rigid_transform.hpp"
 #include "osimskin/osim/function.hpp"
+#include "osimskin/osim/wrap_geometry.hpp"
 
 namespace osimskin::osim {
 
@@ -106,6 +107,7 @@ struct PathWrap {
   std::string wrap_object;
   int wrap_index = -1;  // into Model::wrap_objects (-1 if the name did not resolve)
   std::string method;   // hybrid, midpoint, axial
+  WrapMethod method_kind = WrapMethod::hybrid;  // `method`, parsed
   int range_begin = -1, range_end = -1;  // 1-based path point range, -1 = all
 };
 
@@ -134,6 +136,7 @@ struct WrapObject {
   Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();  // ellipsoid radii
   double inner_radius = 0.0, outer_radius = 0.0;         // torus
   std::string quadrant = "all";
+  Quadrant side;  // `quadrant`, parsed (sign 0: all)
   bool active = true;
 };
 

@@ -805,6 +805,25 @@ class Reader {
     }
   }
 
+  // The sizes OpenSim refuses (WrapCylinder, WrapSphere: negative), and those no wrap can use.
+  void check_wrap_dimensions(pugi::xml_node w, const WrapObject& obj) const {
+    const auto bad = [&](const std::string& what) { fail(w, "wrap object \"" + obj.name + "\": " + what); };
+    switch (obj.type) {
+      case WrapType::cylinder:
+        if (!(obj.radius >= 0.0) || !(obj.length >= 0.0)) bad("a cylinder's radius and length cannot be negative");
+        break;
+      case WrapType::sphere:
+        if (!(obj.radius >= 0.0)) bad("a sphere's radius cannot be negative");
+        break;
+      case WrapType::ellipsoid:
+        if (!(obj.dimensions.minCoeff() > 0.0)) bad("an ellipsoid needs three positive <dimensions>");
+        break;
+      case WrapType::torus:
+        if (!(obj.inner_radius > 0.0) || !(obj.outer_radius > 0.0)) bad("a torus needs positive inner_radius and outer_radius");
+        break;
+    }
+  }
+
   void read_wrap_set(pugi::xml_node owner, int body, const std::string& owner_path) {
     for (auto w : objects(owner.child("WrapObjectSet")).children()) {
       const std::string_view type = w.name();
@@ -834,13 +853,30 @@ class Reader {
                                                  xml::child_vec3(doc_, w, "xyz_body_rotation", Eigen::Vector3d::Zero()));
       obj.active = xml::child_bool(doc_, w, "active", true);
       obj.quadrant = xml::child_text(w, "quadrant").value_or("all");
+      if (const auto side = parse_quadrant(obj.quadrant)) {
+        obj.side = *side;
+      } else {
+        fail(w.child("quadrant"), "wrap object \"" + obj.name + "\": quadrant \"" + obj.quadrant +
+                                      "\" is not one of all, x, +x, -x, y, +y, -y, z, +z, -z");
+      }
       obj.radius = xml::child_double(doc_, w, "radius", 0.0);
       obj.length = xml::child_double(doc_, w, "length", 0.0);
       obj.dimensions = xml::child_vec3(doc_, w, "dimensions", Eigen::Vector3d::Zero());
       obj.inner_radius = xml::child_double(doc_, w, "inner_radius", 0.0);
       obj.outer_radius = xml::child_double(doc_, w, "outer_radius", 0.0);
+      check_wrap_dimensions(w, obj);
       m_.wrap_objects.push_back(std::move(obj));
     }
+  }
+
+  // The body a BodySet entry's wrap objects are on; InputError if it has some and is not a body
+  // of the model.
+  int wrap_body(pugi::xml_node b) const {
+    const int bi = m_.body_index(xml::name_of(b));
+    if (bi < 0 && objects(b.child("WrapObjectSet")).first_child()) {
+      fail(b.child("WrapObjectSet"), "wrap objects on body \"" + xml::name_of(b) + "\", which is not a body of the model");
+    }
+    return bi;
   }
 
   void read_wrap_objects() {
@@ -848,14 +884,10 @@ class Reader {
       if (const auto g = model_node_.child("Ground")) read_wrap_set(g, 0, "/ground");
       for (auto b : objects(model_node_.child("BodySet")).children("Body")) {
         const std::string name = xml::name_of(b);
-        read_wrap_set(b, m_.body_index(name), "/bodyset/" + name);
+        read_wrap_set(b, wrap_body(b), "/bodyset/" + name);
       }
     } else {
-      for (auto b : objects(model_node_.child("BodySet")).children("Body")) {
-        int bi = m_.body_index(xml::name_of(b));
-        if (bi < 0) bi = 0;
-        read_wrap_set(b, bi, "");
-      }
+      for (auto b : objects(model_node_.child("BodySet")).children("Body")) read_wrap_set(b, wrap_body(b), "");
     }
   }
 
@@ -902,6 +934,37 @@ class Reader {
     return pt;
   }
 
+  // A PathWrap of muscle m (its points already read): the wrap object it names (the first of
+  // that name, as OpenSim's lookup finds it), its method and its 1-based point range.
+  PathWrap read_path_wrap(pugi::xml_node w, const Muscle& m) const {
+    PathWrap pw;
+    const std::string label = "muscle \"" + m.name + "\", PathWrap \"" + xml::name_of(w) + "\": ";
+    pw.wrap_object = xml::child_text(w, "wrap_object").value_or("");
+    for (std::size_t k = 0; k < m_.wrap_objects.size() && pw.wrap_index < 0; ++k) {
+      if (m_.wrap_objects[k].name == pw.wrap_object) pw.wrap_index = static_cast<int>(k);
+    }
+    if (pw.wrap_index < 0) {
+      fail(w.child("wrap_object") ? w.child("wrap_object") : w,
+           label + "wrap object \"" + pw.wrap_object + "\" is not a wrap object of the model");
+    }
+    pw.method = xml::child_text(w, "method").value_or("hybrid");
+    if (const auto method = parse_wrap_method(pw.method)) {
+      pw.method_kind = *method;
+    } else {
+      fail(w.child("method"), label + "method \"" + pw.method + "\" is not hybrid, midpoint or axial");
+    }
+    const auto range = xml::child_doubles(doc_, w, "range");
+    if (range.size() == 2) {
+      pw.range_begin = static_cast<int>(range[0]);
+      pw.range_end = static_cast<int>(range[1]);
+    }
+    const int points = static_cast<int>(m.points.size());
+    if (pw.range_begin > points || pw.range_end > points) {
+      fail(w.child("range"), label + fmt::format("range {} {} goes past the path's {} points", pw.range_begin, pw.range_end, points));
+    }
+    return pw;
+  }
+
   void read_forces() {
     std::map<std::string, int> ignored;
     for (auto f : objects(model_node_.child("ForceSet")).children()) {
@@ -922,36 +985,11 @@ class Reader {
       const std::string path = "/forceset/" + m.name + "/" + (xml::name_of(gp).empty() ? "geometrypath" : xml::name_of(gp));
       for (auto p : objects(gp.child("PathPointSet")).children()) m.points.push_back(read_path_point(p, path));
       if (m.points.size() < 2) fail(gp, "a muscle path needs at least two path points, found " + std::to_string(m.points.size()));
-      for (auto w : objects(gp.child("PathWrapSet")).children("PathWrap")) {
-        PathWrap pw;
-        pw.wrap_object = xml::child_text(w, "wrap_object").value_or("");
-        pw.method = xml::child_text(w, "method").value_or("hybrid");
-        const auto range = xml::child_doubles(doc_, w, "range");
-        if (range.size() == 2) {
-          pw.range_begin = static_cast<int>(range[0]);
-          pw.range_end = static_cast<int>(range[1]);
-        }
-        m.wraps.push_back(std::move(pw));
-      }
+      for (auto w : objects(gp.child("PathWrapSet")).children("PathWrap")) m.wraps.push_back(read_path_wrap(w, m));
       m_.muscles.push_back(std::move(m));
-    }
-    for (auto& m : m_.muscles) {
-      for (auto& w : m.wraps) {
-        for (std::size_t k = 0; k < m_.wrap_objects.size(); ++k) {
-          if (m_.wrap_objects[k].name == w.wrap_object) w.wrap_index = static_cast<int>(k);
-        }
-        if (w.wrap_index < 0) {
-          m_.warnings.push_back("muscle \"" + m.name + "\" wraps over \"" + w.wrap_object + "\", which is not a wrap object of the model");
-        }
-      }
     }
     for (const auto& [type, n] : ignored) {
       m_.warnings.push_back(fmt::format("ForceSet: {} {} read but not used (no geometry path)", n, type));
-    }
-    std::size_t wraps = 0;
-    for (const auto& m : m_.muscles) wraps += m.wraps.size();
-    if (wraps > 0) {
-      m_.warnings.push_back(fmt::format("{} path wraps read; wrapping is not computed yet (paths are straight between points)", wraps));
     }
   }
 
