@@ -870,7 +870,7 @@ class Reader {
   }
 
   // The body a BodySet entry's wrap objects are on; InputError if it has some and is not a body
-  // of the model.
+  // of the model (defensive: the body and joint readers refuse such bodies first today).
   int wrap_body(pugi::xml_node b) const {
     const int bi = m_.body_index(xml::name_of(b));
     if (bi < 0 && objects(b.child("WrapObjectSet")).first_child()) {
