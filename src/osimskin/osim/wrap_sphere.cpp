@@ -46,10 +46,7 @@ WrapResult wrap_sphere(const Vector3d& p1, const Vector3d& p2, double radius, Qu
   normalize_or_zero(p1 - p2, p1p2);
   normalize_or_zero(p2, np2);
   const Vector3d hp2 = p1p2.cross(np2);
-  if (hp2.norm() < 0.00001) {  // through the centre: OpenSim reuses the previous wrap (see header)
-    res.code = WrapCode::no_wrap;
-    return res;
-  }
+  if (hp2.norm() < 0.00001) return res;  // through the centre: OpenSim's tangent points are NaN (see header)
   Vector3d n;
   normalize_or_zero(hp2, n);
   Vector3d r1a, r1b, r2a, r2b;

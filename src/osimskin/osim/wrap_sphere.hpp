@@ -5,8 +5,9 @@
 // pair that bends least is taken (a quadrant may flip it to the other side), and the surface
 // path is the great-circle arc between them, length R * angle. Quirk kept: a constrained wrap
 // that goes the long way round has a negative angle, so OpenSim counts a negative arc length.
-// When the segment passes (within 1e-5 rad) through the centre OpenSim reuses the previous
-// frame's tangent points; this stateless version reports no wrap there. Own code.
+// When the segment passes (within 1e-5 rad) through the centre OpenSim falls back on its
+// previous wrap's tangent points times a scale factor that is always NaN there, so the wrap
+// never wins: here it is "wrapped" without a path, which counts the same. Own code.
 //
 // Shapes and units: p1, p2 in the sphere's frame (centre at the origin), metres; radius in
 // metres. The result's points are in the same frame.

@@ -56,7 +56,7 @@ double distance_to_circle(const Vector3d& x, double r) {
 
 WrapResult wrap_torus(const Vector3d& p1, const Vector3d& p2, double inner_radius, double outer_radius,
                       Quadrant quadrant, bool single_wrap) {
-  WrapResult none;
+  WrapResult none;  // no_wrap: OpenSim's findClosestPoint found no point on the quadrant's side
   const Vector3d a1 = line_point_nearest_circle(p1, p2, outer_radius);
   const Vector3d a2 = line_point_nearest_circle(p2, p1, outer_radius);
   const double d1 = distance_to_circle(a1, outer_radius), d2 = distance_to_circle(a2, outer_radius);
@@ -85,8 +85,8 @@ WrapResult wrap_torus(const Vector3d& p1, const Vector3d& p2, double inner_radiu
 
   WrapResult res = wrap_cylinder(torus_in_cyl.apply(p1), torus_in_cyl.apply(p2), inner_radius, kCylinderLength,
                                  Quadrant{0, 1}, single_wrap);
-  if (!res.counts()) return none;
-  res.code = WrapCode::wrapped;
+  res.code = WrapCode::wrapped;  // whatever the cylinder said (see the header)
+  if (!res.has_path) return res;
   res.r1 = cyl_in_torus.apply(res.r1);
   res.r2 = cyl_in_torus.apply(res.r2);
   res.arc.to_wrap = cyl_in_torus;

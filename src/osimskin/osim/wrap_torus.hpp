@@ -7,10 +7,11 @@
 // residual, which has the same root), keep the better one (or the one on the quadrant's side),
 // and wrap over a cylinder of radius inner_radius there, tangent to the circle, constrained to
 // the side facing the torus's centre (WrapCylinder with quadrant +x, length 10 000 m). The
-// result is the cylinder's, mapped back. Difference kept on purpose: OpenSim reports "wrapped"
-// even when that cylinder does not wrap (its caller then finds no wrap points and leaves the
-// segment straight, though the failed result may still win the segment comparison); here that
-// case is "no wrap". Own code.
+// result is the cylinder's, mapped back, always with code "wrapped" as OpenSim's (so a far
+// segment whose ends both lie away from the torus's axis can wrap round the tube's inner side).
+// When the cylinder does not wrap, OpenSim's tangent points are NaN (its previous-wrap scale
+// factor is NaN after every copy), so that result never wins the segment comparison: here it has
+// no path, which the caller treats the same way. Own code.
 //
 // Shapes and units: p1, p2 in the torus's frame (centre at the origin, axis z), metres; radii
 // in metres. The result's points are in the same frame.

@@ -172,6 +172,7 @@ void compute_wrapped_path(const Model& model, const Muscle& muscle, const double
   }
   const int n = static_cast<int>(muscle.wraps.size());
   out.wraps.assign(static_cast<std::size_t>(n), AppliedWrap{});
+  out.rounds = 0;
   if (n > 0) {
     // Up to 8 wrap orders; the swap OpenSim makes after the first round needs only two slots.
     int order[2] = {0, 1};
@@ -180,6 +181,7 @@ void compute_wrapped_path(const Model& model, const Muscle& muscle, const double
     double last_length = std::numeric_limits<double>::infinity();
     bool ok = true;
     for (int round = 0; round < rounds && ok; ++round) {
+      out.rounds = round + 1;
       for (int i = 0; i < n && ok; ++i) {
         const int w = i < 2 ? order[i] : i;
         const WrapCode code = apply_wrap(model, muscle, w, q, x_gb, out, ok);

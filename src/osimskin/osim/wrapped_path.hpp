@@ -10,8 +10,9 @@
 // wrap and wrap 2 had an end inside its object, the first two swap. The length: straight
 // segments, plus the surface length between the two tangent points of one wrap object. A wrap
 // that fails, an inactive object, or "no wrap" leaves the segment straight. OpenSim's
-// "previous wrap" memory only seeds degenerate cases (see wrap_sphere.hpp, wrap_ellipsoid.hpp);
-// this version is stateless: the same q gives the same path. Own code.
+// "previous wrap" memory is all but inert (its copies carry a NaN scale factor, so the tangent
+// points it seeds are NaN); it only seeds the ellipsoid's surface point when a closest-point
+// solve fails to converge. This version is stateless: the same q gives the same path. Own code.
 //
 // Moment arms (OpenSim's MomentArmSolver): the generalized force of a unit tension along the
 // path, with coupled coordinates following their couplers. For a path frozen at q (its wrap
@@ -65,6 +66,7 @@ struct WrappedPath {
   std::vector<PathElement> elements;  // in path order
   std::vector<AppliedWrap> wraps;     // one per Muscle::wraps entry
   double length = 0.0;                // m, as OpenSim's GeometryPath length
+  int rounds = 0;                     // rounds of wrapping run (several wraps: 1..8)
 };
 
 // Computes the wrapped path at q (all coordinates, couplers applied) with body transforms x_gb.
