@@ -80,8 +80,28 @@ void apply_scale_set(Model& model, const ScaleSet& scales, const std::filesystem
       }
     }
   }
+  // Wrap objects as OpenSim's WrapX::extendScale: the translation component-wise; sizes by the
+  // body's factors along the object's own axes (|R e_i . s|): a cylinder's radius by the mean of
+  // x and y and its length by z, an ellipsoid's radii each by its axis, a torus's radii by the
+  // mean of x and y, a sphere's radius by the mean of the three factors.
   for (auto& w : model.wrap_objects) {
-    if (has[w.body]) w.frame.translation = w.frame.translation.cwiseProduct(s[w.body]);
+    if (!has[w.body]) continue;
+    const Eigen::Vector3d& f = s[w.body];
+    w.frame.translation = w.frame.translation.cwiseProduct(f);
+    Eigen::Vector3d along;
+    for (int i = 0; i < 3; ++i) along[i] = w.frame.rotation.col(i).cwiseProduct(f).norm();
+    switch (w.type) {
+      case WrapType::cylinder:
+        w.radius *= 0.5 * (along[0] + along[1]);
+        w.length *= along[2];
+        break;
+      case WrapType::sphere: w.radius *= f.sum() / 3.0; break;
+      case WrapType::ellipsoid: w.dimensions = w.dimensions.cwiseProduct(along); break;
+      case WrapType::torus:
+        w.inner_radius *= 0.5 * (along[0] + along[1]);
+        w.outer_radius *= 0.5 * (along[0] + along[1]);
+        break;
+    }
   }
   for (auto& c : model.couplers) {
     const auto& dep = model.coordinates[c.dependent];

@@ -13,6 +13,7 @@
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
+#include "osimskin/osim/scale_set.hpp"
 #include "osimskin/osim/wrapped_path.hpp"
 
 namespace osimskin::osim {
@@ -110,6 +111,32 @@ TEST(WrappedPathOracle, LaiArnoldWalkMomentArmsMatchOpenSimWithThePatellaCoupled
     EXPECT_LE(w.error, 1e-3) << coord << " at " << w.where;
     std::printf("Lai-Arnold moment arms about %s: max error %.3g m (%s)\n", coord, w.error, w.where.c_str());
   }
+}
+
+// OpenSim 4.6's Scale tool scaled Rajagopal 2016 (opensim-live/scale_rajagopal_walk): every
+// wrap object of its output against our application of the same scale set to the generic
+// model. The output file prints 17 digits, hence 1e-9 m.
+TEST(WrappedPathOracle, ScalingMovesAndSizesWrapObjectsAsOpenSimsScaleTool) {
+  Model ours = read_model(test::data("opensim-models/Models/Rajagopal/Rajagopal2016.osim"));
+  const auto live = test::data("opensim-live/scale_rajagopal_walk");
+  ScaleSet scales = read_scale_set(live / "scaleSet_applied_walk.xml");
+  std::erase_if(scales.factors, [&](const auto& f) { return ours.body_index(f.first) < 0; });  // its *_offset frames scale nothing
+  apply_scale_set(ours, scales, live / "scaleSet_applied_walk.xml");
+  const Model theirs = read_model(live / "subject_scaled_walk.osim");
+  ASSERT_EQ(ours.wrap_objects.size(), theirs.wrap_objects.size());
+  ASSERT_GT(ours.wrap_objects.size(), 10u);
+  double worst = 0.0;
+  std::string where;
+  for (std::size_t i = 0; i < ours.wrap_objects.size(); ++i) {
+    const WrapObject& a = ours.wrap_objects[i];
+    const WrapObject& b = theirs.wrap_objects[i];
+    ASSERT_EQ(a.name, b.name);
+    const double err = std::max({(a.frame.translation - b.frame.translation).cwiseAbs().maxCoeff(), std::abs(a.radius - b.radius),
+                                 std::abs(a.length - b.length), (a.dimensions - b.dimensions).cwiseAbs().maxCoeff(),
+                                 std::abs(a.inner_radius - b.inner_radius), std::abs(a.outer_radius - b.outer_radius)});
+    if (err > worst) worst = err, where = a.name;
+  }
+  EXPECT_LE(worst, 1e-9) << where;
 }
 
 }  // namespace
