@@ -1,6 +1,7 @@
 // Cylinder wrapping (see wrap_cylinder.hpp; algorithm after OpenSim 4.6 WrapCylinder.cpp).
 #include "osimskin/osim/wrap_cylinder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -19,6 +20,7 @@ const Vector3d kAxisPoint(0.0, 0.0, -1.0);
 const Vector3d kAxis(0.0, 0.0, 1.0);
 constexpr int kMaxAdjustments = 100;
 constexpr double kTangencyThreshold = 0.1 * std::numbers::pi / 180.0;
+const double kCosTangencyThreshold = std::cos(kTangencyThreshold);
 constexpr double kWrapSegment = 0.002;  // m: OpenSim's spacing of drawn wrap points
 
 // The two points where the lines from p (outside) touch the cylinder, in the plane normal to the
@@ -38,21 +40,33 @@ double tangent_candidates(const Vector3d& p, double radius, Vector3d& foot, Vect
 
 double angle_between(const Vector3d& u, const Vector3d& v) { return std::acos(u.dot(v) / (u.norm() * v.norm())); }
 
+// The cylinder's axis is z through the origin: the closest axis point to p, and a turn about it.
+// (The helpers of the tangent-point iteration below, which with several wraps on a path runs
+// ~30 times per wrap and dominates the cost, are written out for that axis.)
+Vector3d axis_foot(const Vector3d& p) { return {0.0, 0.0, p.z()}; }
+Vector3d turn_about_axis(const Vector3d& v, double c, double s) { return {c * v.x() - s * v.y(), s * v.x() + c * v.y(), v.z()}; }
+
+double z_of_unit(const Vector3d& v) {
+  const double n = v.norm();
+  return n >= std::numeric_limits<double>::epsilon() ? v.z() / n : 0.0;
+}
+
 // Slides tangent point r along the axis when the line p-r and the first helix piece r-w differ
-// in their angle to the axis by more than the threshold. Returns whether it moved.
+// in their angle to the axis by more than the threshold: to 1.5 times the way to where the line
+// p-w passes nearest the axis-parallel line through r. Returns whether it moved.
 bool adjust_tangent_point(const Vector3d& p, Vector3d& r, const Vector3d& w) {
-  Vector3d pr, rw;
-  normalize_or_zero(r - p, pr);
-  normalize_or_zero(w - r, rw);
-  const double alpha = std::acos(pr.dot(kAxis));
-  const double omega = std::acos(rw.dot(kAxis));
-  if (!(std::abs(alpha - omega) > kTangencyThreshold)) return false;
-  const Vector3d pa = wrapmath::closest_point_on_line(p, r, kAxis);
-  const Vector3d wa = wrapmath::closest_point_on_line(w, r, kAxis);
-  Vector3d near_pw = r, near_axis = r;
-  double s = 0.0, t = 0.0;
-  wrapmath::intersect_lines(p, w, pa, wa, near_pw, s, near_axis, t);
-  r += 1.5 * (near_axis - r);
+  // |acos a - acos b| > threshold, without the two acos: the difference lies in [0, pi], where
+  // cos falls, so it is cos(difference) = a b + sqrt(1 - a^2) sqrt(1 - b^2) < cos(threshold).
+  const double a = std::clamp(z_of_unit(r - p), -1.0, 1.0), b = std::clamp(z_of_unit(w - r), -1.0, 1.0);
+  if (!(a * b + std::sqrt((1.0 - a * a) * (1.0 - b * b)) < kCosTangencyThreshold)) return false;
+  const Eigen::Vector2d d = (w - p).head<2>(), off = (p - r).head<2>();
+  const double dd = d.squaredNorm();
+  if (!(dd > 0.0)) {  // p-w parallel to the axis: OpenSim's line intersection fails and r stays
+    return true;
+  }
+  const double s = -off.dot(d) / dd;
+  const double z = p.z() + s * (w.z() - p.z());
+  r.z() += 1.5 * (z - r.z());
   return true;
 }
 
@@ -61,11 +75,10 @@ bool adjust_tangent_point(const Vector3d& p, Vector3d& r, const Vector3d& w) {
 void spiral_path(const Vector3d& p1, const Vector3d& p2, double radius, bool long_wrap, bool single_wrap, WrapResult& res) {
   const double sense = long_wrap ? -1.0 : 1.0;
   for (int iterations = 0;; ++iterations) {
-    const Vector3d r1a = wrapmath::closest_point_on_line(res.r1, kAxisPoint, kAxis);
-    const Vector3d r2a = wrapmath::closest_point_on_line(res.r2, kAxisPoint, kAxis);
-    const double axial = (r2a - r1a).dot(kAxis);
-    const Vector3d uu = res.r1 - r1a, vv = res.r2 - r2a;
-    double theta = std::atan2(uu.cross(vv).dot(kAxis), uu.dot(vv));
+    const double axial = res.r2.z() - res.r1.z();
+    const Vector3d uu = res.r1 - axis_foot(res.r1), vv = res.r2 - axis_foot(res.r2);
+    const double cross = uu.x() * vv.y() - uu.y() * vv.x(), dot = uu.dot(vv);
+    double theta = std::atan2(cross, dot);
     if (long_wrap) theta = 2.0 * std::numbers::pi - theta;
     const double x = radius * theta;
     res.length = std::sqrt(x * x + axial * axial);
@@ -73,14 +86,20 @@ void spiral_path(const Vector3d& p1, const Vector3d& p2, double radius, bool lon
     res.arc.axis = kAxis;
     res.arc.angle = sense * theta;
     res.arc.axial = axial;
-    const auto helix = [&](double t) -> Vector3d {
-      return Eigen::AngleAxisd(sense * t * theta, kAxis) * res.r1 + kAxis * (t * axial);
-    };
     const int pieces = std::max(1, static_cast<int>(res.length / kWrapSegment));
     if (!single_wrap && pieces >= 2 && iterations < kMaxAdjustments) {
       const double t = 1.0 / pieces;
-      const bool moved1 = adjust_tangent_point(p1, res.r1, helix(t));
-      const bool moved2 = adjust_tangent_point(p2, res.r2, helix(1.0 - t));  // r1 as just moved
+      // The helix points at t and 1 - t: turns by sense t theta and sense (1 - t) theta, the
+      // second from the first and the whole turn (cos, sin of sense theta from uu and vv).
+      const double c_t = std::cos(sense * t * theta), s_t = std::sin(sense * t * theta);
+      const double norms = std::sqrt(uu.squaredNorm() * vv.squaredNorm());
+      const double c_all = dot / norms, s_all = sense * (long_wrap ? -cross : cross) / norms;
+      Vector3d w1 = turn_about_axis(res.r1, c_t, s_t);
+      w1.z() += t * axial;
+      const bool moved1 = adjust_tangent_point(p1, res.r1, w1);
+      Vector3d w2 = turn_about_axis(res.r1, c_all * c_t + s_all * s_t, s_all * c_t - c_all * s_t);  // r1 as just moved
+      w2.z() += (1.0 - t) * axial;
+      const bool moved2 = adjust_tangent_point(p2, res.r2, w2);
       if (moved1 || moved2) continue;
     }
     res.arc.start = res.r1;
