@@ -8,6 +8,11 @@
 //   renderer does each frame. Target: far under 1 ms per frame for intensity + colours.
 //
 // The one-off costs (skin_influence, colour_ramp, legend) are measured too.
+//
+// Muscle paths with wrapping (osim/wrapped_path.hpp) on the Lai-Arnold OpenCap walk (80 muscles,
+// 46 path wraps over cylinders, patella couplers), per motion frame: body transforms and every
+// muscle's wrapped length; then also each path's drawn points; and the four gastrocnemii alone
+// (two wraps each: OpenSim's rounds and tangent-point iterations). Target: 20 000 frames/s.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -21,7 +26,9 @@
 #include "osimskin/muscle/areas.hpp"
 #include "osimskin/muscle/colour.hpp"
 #include "osimskin/muscle/intensity.hpp"
+#include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/motion.hpp"
+#include "osimskin/osim/wrapped_path.hpp"
 
 namespace {
 
@@ -145,5 +152,53 @@ void BM_Legend(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Legend)->Unit(benchmark::kMicrosecond);
+
+struct LaiArnoldWalk {
+  osim::Model model;
+  osim::Motion motion;
+};
+
+const LaiArnoldWalk& lai_arnold_walk() {
+  static const LaiArnoldWalk w = [] {
+    LaiArnoldWalk k;
+    k.model = osim::read_model(
+        test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+    k.motion = osim::read_motion(k.model, test::data("field-models/opencap-processing/walk.mot"));
+    return k;
+  }();
+  return w;
+}
+
+// range(0): 0 lengths of every muscle, 1 lengths and drawn points of every muscle, 2 lengths of
+// the muscles with two or more wraps only.
+void BM_WrappedMusclePaths(benchmark::State& state) {
+  const LaiArnoldWalk& w = lai_arnold_walk();
+  const int mode = static_cast<int>(state.range(0));
+  std::vector<RigidTransform> x(w.model.bodies.size());
+  osim::WrappedPath path;
+  std::vector<Eigen::Vector3d> points;
+  std::size_t f = 0, drawn = 0;
+  double sum = 0.0;
+  for (auto _ : state) {
+    const double* q = w.motion.frame(f);
+    osim::body_transforms(w.model, q, x);
+    for (const auto& m : w.model.muscles) {
+      if (mode == 2 && m.wraps.size() < 2) continue;
+      osim::compute_wrapped_path(w.model, m, q, x, path);
+      sum += path.length;
+      if (mode == 1) {
+        osim::wrapped_path_points(path, points);
+        drawn += points.size();
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+    f = (f + 1) % w.motion.frames();
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["muscles"] = static_cast<double>(w.model.muscles.size());
+  if (mode == 1) state.counters["points_per_frame"] = static_cast<double>(drawn) / static_cast<double>(state.iterations());
+  state.SetLabel(mode == 0 ? "lengths" : mode == 1 ? "lengths + drawn points" : "multi-wrap muscles only");
+}
+BENCHMARK(BM_WrappedMusclePaths)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
