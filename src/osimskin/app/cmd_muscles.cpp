@@ -1,6 +1,10 @@
 // `osimskin muscles MODEL MOTION --lengths OUT.sto`: muscle-tendon path lengths per frame, as
-// OpenSim's MuscleAnalysis Length output (straight segments between the active path points).
+// OpenSim's MuscleAnalysis Length output (wrapped paths: osim/wrapped_path.hpp).
+// `--moment-arms COORD[,COORD] -o DIR`: DIR/MomentArm_<coord>.sto per coordinate, as
+// MuscleAnalysis writes them (one column per muscle, m; coupled coordinates follow their
+// couplers, as OpenSim's MomentArmSolver has them).
 #include <chrono>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -13,13 +17,15 @@
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/muscle/areas.hpp"
 #include "osimskin/osim/kinematics.hpp"
+#include "osimskin/osim/wrapped_path.hpp"
 
 namespace osimskin::app {
 
 namespace {
 
 struct MusclesArgs {
-  std::filesystem::path model, motion, scale_set, lengths_out, activations, fit, areas_out;
+  std::filesystem::path model, motion, scale_set, lengths_out, activations, fit, areas_out, out_dir;
+  std::string moment_arms;
   double max_dist = 0.08;
   bool falloff = false;
   bool degrees = false, radians = false;
@@ -88,6 +94,34 @@ void write_areas(const MusclesArgs& a, const osim::Model& model, const GlobalOpt
   }
 }
 
+// The coordinates named in --moment-arms (comma-separated), as model indices.
+std::vector<int> moment_arm_coordinates(const MusclesArgs& a, const osim::Model& model) {
+  std::vector<int> out;
+  std::stringstream list(a.moment_arms);
+  for (std::string name; std::getline(list, name, ',');) {
+    if (name.empty()) continue;
+    const int c = model.coordinate_index(name);
+    if (c < 0) throw InputError(a.model.string(), "", "--moment-arms: the model has no coordinate \"" + name + "\"");
+    if (model.coordinates[static_cast<std::size_t>(c)].coupler >= 0) {
+      throw InputError(a.model.string(), "", "--moment-arms: \"" + name + "\" is set by a coupler constraint; name its independent coordinate");
+    }
+    out.push_back(c);
+  }
+  if (out.empty()) throw InputError("", "", "--moment-arms needs at least one coordinate name");
+  if (a.out_dir.empty()) throw InputError("", "", "--moment-arms needs -o DIR, the folder for the MomentArm_<coord>.sto files");
+  return out;
+}
+
+io::Table muscle_table(const osim::Model& model, const osim::Motion& motion, std::string name) {
+  io::Table t;
+  t.name = std::move(name);
+  t.header_in_degrees = false;
+  for (const auto& m : model.muscles) t.labels.push_back(m.name);
+  t.time = motion.time;
+  t.values.resize(static_cast<Eigen::Index>(motion.frames()), static_cast<Eigen::Index>(model.muscles.size()));
+  return t;
+}
+
 void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
   const auto t0 = std::chrono::steady_clock::now();
   const osim::Model model = load_model(a.model, a.scale_set);
@@ -101,20 +135,25 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
     return;
   }
   if (a.motion.empty()) throw InputError("", "", "muscles: give a MOTION to compute lengths over");
+  const std::vector<int> arm_coords = a.moment_arms.empty() ? std::vector<int>{} : moment_arm_coordinates(a, model);
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
-  io::Table lengths;
-  lengths.name = "Length";
-  lengths.header_in_degrees = false;
-  for (const auto& m : model.muscles) lengths.labels.push_back(m.name);
-  lengths.time = motion.time;
-  lengths.values.resize(static_cast<Eigen::Index>(motion.frames()), static_cast<Eigen::Index>(model.muscles.size()));
+  io::Table lengths = muscle_table(model, motion, "Length");
+  std::vector<io::Table> arms;
+  for (int c : arm_coords) arms.push_back(muscle_table(model, motion, "MomentArm_" + model.coordinates[static_cast<std::size_t>(c)].name));
   std::vector<RigidTransform> x(model.bodies.size());
-  Progress progress("muscle lengths", motion.frames(), !g.quiet && !g.json);
+  osim::WrappedPath path;
+  osim::MomentArmScratch scratch;
+  Progress progress(arm_coords.empty() ? "muscle lengths" : "muscle lengths and moment arms", motion.frames(), !g.quiet && !g.json);
   for (std::size_t f = 0; f < motion.frames(); ++f) {
-    osim::body_transforms(model, motion.frame(f), x);
+    const double* q = motion.frame(f);
+    osim::body_transforms(model, q, x);
     for (std::size_t m = 0; m < model.muscles.size(); ++m) {
-      lengths.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(m)) =
-          osim::muscle_length(model, model.muscles[m], motion.frame(f), x);
+      osim::compute_wrapped_path(model, model.muscles[m], q, x, path);
+      const auto row = static_cast<Eigen::Index>(f), col = static_cast<Eigen::Index>(m);
+      lengths.values(row, col) = path.length;
+      for (std::size_t k = 0; k < arm_coords.size(); ++k) {
+        arms[k].values(row, col) = osim::moment_arm(model, model.muscles[m], path, q, arm_coords[k], scratch);
+      }
     }
     progress.update(f + 1);
   }
@@ -123,6 +162,13 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
     io::write_storage(a.lengths_out, lengths);
     say(g, fmt::format("wrote {} ({} muscles, {} frames)", a.lengths_out.string(), model.muscles.size(), motion.frames()));
   }
+  std::vector<std::string> arm_files;
+  if (!arms.empty()) std::filesystem::create_directories(a.out_dir);
+  for (const io::Table& t : arms) {
+    arm_files.push_back((a.out_dir / (t.name + ".sto")).string());
+    io::write_storage(arm_files.back(), t);
+    say(g, fmt::format("wrote {} ({} muscles, {} frames)", arm_files.back(), model.muscles.size(), motion.frames()));
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (g.json) {
     nlohmann::json ranges = nlohmann::json::array();
@@ -130,9 +176,9 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
       const auto col = lengths.values.col(static_cast<Eigen::Index>(m));
       ranges.push_back({{"name", model.muscles[m].name}, {"min_m", col.minCoeff()}, {"max_m", col.maxCoeff()}});
     }
-    print_json({{"frames", motion.frames()}, {"muscles", ranges}, {"lengths", a.lengths_out.string()},
+    print_json({{"frames", motion.frames()}, {"muscles", ranges}, {"lengths", a.lengths_out.string()}, {"moment_arms", arm_files},
                 {"in_degrees", motion.in_degrees}, {"units_decision", motion.units_decision}, {"seconds", seconds}});
-  } else if (a.lengths_out.empty()) {
+  } else if (a.lengths_out.empty() && arms.empty()) {
     for (std::size_t m = 0; m < model.muscles.size(); ++m) {
       const auto col = lengths.values.col(static_cast<Eigen::Index>(m));
       say(g, fmt::format("  {:<24} {:.4f} .. {:.4f} m", model.muscles[m].name, col.minCoeff(), col.maxCoeff()));
@@ -143,12 +189,16 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
 }  // namespace
 
 void add_muscles(CLI::App& app, GlobalOptions& g) {
-  auto* cmd = app.add_subcommand("muscles", "Muscle path lengths of a model over a motion");
+  auto* cmd = app.add_subcommand("muscles", "Muscle path lengths and moment arms of a model over a motion");
   auto a = std::make_shared<MusclesArgs>();
   cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)");
   cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet to the model first");
-  cmd->add_option("--lengths", a->lengths_out, "Write one column per muscle: path length (m)");
+  cmd->add_option("--lengths", a->lengths_out, "Write one column per muscle: path length (m), wrapping included");
+  cmd->add_option("--moment-arms", a->moment_arms,
+                  "COORD[,COORD]: write DIR/MomentArm_<coord>.sto per coordinate, one column per muscle (m), as "
+                  "OpenSim's MuscleAnalysis (needs -o DIR)");
+  cmd->add_option("-o,--output", a->out_dir, "With --moment-arms: the folder to write the MomentArm_<coord>.sto files in");
   cmd->add_option("--areas", a->areas_out, "Write each muscle's area of influence on the fitted skin (JSON); no motion needed");
   cmd->add_option("--fit", a->fit, "With --areas: a fitted body from `osimskin fit` (else the fit runs and is cached)");
   cmd->add_option("--max-dist", a->max_dist, "With --areas: C_maxDist, the area's reach from the muscle path (m)")->capture_default_str();

@@ -2,6 +2,8 @@
 // README.md there says how they were made): lengths and moment arms, every muscle, every frame.
 // Tolerances are the issue's: 1e-4 m for lengths, 1e-3 m for moment arms.
 #include <cmath>
+#include <cstdlib>
+#include <initializer_list>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -63,54 +65,49 @@ Worst compare(const Model& model, const Motion& motion, const io::Table& oracle,
 
 const char* kVerbose = std::getenv("OSIMSKIN_ORACLE_VERBOSE");
 
-TEST(WrappedPathOracle, Arm26LengthsMatchOpenSimWithTheCylinderAndEllipsoidWraps) {
-  const Model model = read_model(test::data("opensim-models/Models/Arm26/arm26.osim"));
-  const Motion motion = read_motion(model, test::data("opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/"
-                                                      "InverseKinematics/arm26_InverseKinematics.mot"));
-  const io::Table oracle = io::read_storage(test::data("opensim-live/arm26/arm26_MuscleAnalysis_Length.sto"));
-  const Worst w = compare(model, motion, oracle, -1, kVerbose);
-  EXPECT_EQ(w.compared, 6u * 121u);
-  EXPECT_LE(w.error, 1e-4) << "at " << w.where;
-  std::printf("arm26 lengths: max error %.3g m (%s)\n", w.error, w.where.c_str());
+// One live MuscleAnalysis run: its model, motion, and output files' common prefix.
+struct Run {
+  const char* label;
+  const char* model;
+  const char* motion;
+  const char* prefix;  // under opensim-live/, before Length.sto or MomentArm_<coord>.sto
+  std::size_t muscles, frames;
+};
+
+const Run kArm26{"arm26", "opensim-models/Models/Arm26/arm26.osim",
+                 "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/InverseKinematics/arm26_InverseKinematics.mot",
+                 "arm26/arm26_MuscleAnalysis_", 6, 121};
+const Run kLaiArnold{"Lai-Arnold", "field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim",
+                     "field-models/opencap-processing/walk.mot", "laiarnold_walk/laiarnold_walk_MuscleAnalysis_", 80, 222};
+
+// Every muscle in every frame against the run's `file` (Length, or MomentArm_<coord> with
+// coordinate >= 0), within tol.
+void expect_run_matches(const Run& run, const std::string& file, int coordinate, double tol) {
+  const Model model = read_model(test::data(run.model));
+  const Motion motion = read_motion(model, test::data(run.motion));
+  const io::Table oracle = io::read_storage(test::data(std::string("opensim-live/") + run.prefix + file + ".sto"));
+  const Worst w = compare(model, motion, oracle, coordinate, kVerbose);
+  EXPECT_EQ(w.compared, run.muscles * run.frames) << file;
+  EXPECT_LE(w.error, tol) << file << " at " << w.where;
+  std::printf("%s %s: max error %.3g m (%s)\n", run.label, file.c_str(), w.error, w.where.c_str());
 }
 
-TEST(WrappedPathOracle, Arm26MomentArmsMatchOpenSim) {
-  const Model model = read_model(test::data("opensim-models/Models/Arm26/arm26.osim"));
-  const Motion motion = read_motion(model, test::data("opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/"
-                                                      "InverseKinematics/arm26_InverseKinematics.mot"));
-  for (const char* coord : {"r_shoulder_elev", "r_elbow_flex"}) {
-    const io::Table oracle =
-        io::read_storage(test::data(std::string("opensim-live/arm26/arm26_MuscleAnalysis_MomentArm_") + coord + ".sto"));
-    const Worst w = compare(model, motion, oracle, model.coordinate_index(coord), kVerbose);
-    EXPECT_EQ(w.compared, 6u * 121u);
-    EXPECT_LE(w.error, 1e-3) << coord << " at " << w.where;
-    std::printf("arm26 moment arms about %s: max error %.3g m (%s)\n", coord, w.error, w.where.c_str());
+void expect_moment_arms_match(const Run& run, std::initializer_list<const char*> coordinates) {
+  const Model model = read_model(test::data(run.model));
+  for (const char* coord : coordinates) {
+    ASSERT_GE(model.coordinate_index(coord), 0) << coord;
+    expect_run_matches(run, std::string("MomentArm_") + coord, model.coordinate_index(coord), 1e-3);
   }
 }
 
-const char* kLaiModel = "field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim";
+TEST(WrappedPathOracle, Arm26LengthsMatchOpenSimWithTheCylinderAndEllipsoidWraps) { expect_run_matches(kArm26, "Length", -1, 1e-4); }
 
-TEST(WrappedPathOracle, LaiArnoldWalkLengthsMatchOpenSim) {
-  const Model model = read_model(test::data(kLaiModel));
-  const Motion motion = read_motion(model, test::data("field-models/opencap-processing/walk.mot"));
-  const io::Table oracle = io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_MuscleAnalysis_Length.sto"));
-  const Worst w = compare(model, motion, oracle, -1, kVerbose);
-  EXPECT_EQ(w.compared, 80u * 222u);
-  EXPECT_LE(w.error, 1e-4) << "at " << w.where;
-  std::printf("Lai-Arnold lengths: max error %.3g m (%s)\n", w.error, w.where.c_str());
-}
+TEST(WrappedPathOracle, Arm26MomentArmsMatchOpenSim) { expect_moment_arms_match(kArm26, {"r_shoulder_elev", "r_elbow_flex"}); }
+
+TEST(WrappedPathOracle, LaiArnoldWalkLengthsMatchOpenSim) { expect_run_matches(kLaiArnold, "Length", -1, 1e-4); }
 
 TEST(WrappedPathOracle, LaiArnoldWalkMomentArmsMatchOpenSimWithThePatellaCoupled) {
-  const Model model = read_model(test::data(kLaiModel));
-  const Motion motion = read_motion(model, test::data("field-models/opencap-processing/walk.mot"));
-  for (const char* coord : {"knee_angle_r", "hip_flexion_r", "ankle_angle_r"}) {
-    const io::Table oracle = io::read_storage(
-        test::data(std::string("opensim-live/laiarnold_walk/laiarnold_walk_MuscleAnalysis_MomentArm_") + coord + ".sto"));
-    const Worst w = compare(model, motion, oracle, model.coordinate_index(coord), kVerbose);
-    EXPECT_EQ(w.compared, 80u * 222u);
-    EXPECT_LE(w.error, 1e-3) << coord << " at " << w.where;
-    std::printf("Lai-Arnold moment arms about %s: max error %.3g m (%s)\n", coord, w.error, w.where.c_str());
-  }
+  expect_moment_arms_match(kLaiArnold, {"knee_angle_r", "hip_flexion_r", "ankle_angle_r"});
 }
 
 // OpenSim 4.6's Scale tool scaled Rajagopal 2016 (opensim-live/scale_rajagopal_walk): every
