@@ -60,6 +60,20 @@ std::string resolve_path(const std::string& owner, std::string_view path) {
   return out.empty() ? "/" : out;
 }
 
+// What is wrong with a wrap object's sizes, or nullptr: those OpenSim refuses (a cylinder's or
+// sphere's negative radius or length) and those no wrap can use (an ellipsoid radius or a torus
+// radius that is not positive).
+const char* wrap_size_problem(const WrapObject& w) {
+  switch (w.type) {
+    case WrapType::cylinder: return w.radius >= 0.0 && w.length >= 0.0 ? nullptr : "a cylinder's radius and length cannot be negative";
+    case WrapType::sphere: return w.radius >= 0.0 ? nullptr : "a sphere's radius cannot be negative";
+    case WrapType::ellipsoid: return w.dimensions.minCoeff() > 0.0 ? nullptr : "an ellipsoid needs three positive <dimensions>";
+    case WrapType::torus:
+      return w.inner_radius > 0.0 && w.outer_radius > 0.0 ? nullptr : "a torus needs positive inner_radius and outer_radius";
+  }
+  return nullptr;
+}
+
 std::string last_segment(std::string_view path) {
   const auto parts = split_path(path);
   return parts.empty() ? std::string() : parts.back();
@@ -805,25 +819,6 @@ class Reader {
     }
   }
 
-  // The sizes OpenSim refuses (WrapCylinder, WrapSphere: negative), and those no wrap can use.
-  void check_wrap_dimensions(pugi::xml_node w, const WrapObject& obj) const {
-    const auto bad = [&](const std::string& what) { fail(w, "wrap object \"" + obj.name + "\": " + what); };
-    switch (obj.type) {
-      case WrapType::cylinder:
-        if (!(obj.radius >= 0.0) || !(obj.length >= 0.0)) bad("a cylinder's radius and length cannot be negative");
-        break;
-      case WrapType::sphere:
-        if (!(obj.radius >= 0.0)) bad("a sphere's radius cannot be negative");
-        break;
-      case WrapType::ellipsoid:
-        if (!(obj.dimensions.minCoeff() > 0.0)) bad("an ellipsoid needs three positive <dimensions>");
-        break;
-      case WrapType::torus:
-        if (!(obj.inner_radius > 0.0) || !(obj.outer_radius > 0.0)) bad("a torus needs positive inner_radius and outer_radius");
-        break;
-    }
-  }
-
   void read_wrap_set(pugi::xml_node owner, int body, const std::string& owner_path) {
     for (auto w : objects(owner.child("WrapObjectSet")).children()) {
       const std::string_view type = w.name();
@@ -864,7 +859,7 @@ class Reader {
       obj.dimensions = xml::child_vec3(doc_, w, "dimensions", Eigen::Vector3d::Zero());
       obj.inner_radius = xml::child_double(doc_, w, "inner_radius", 0.0);
       obj.outer_radius = xml::child_double(doc_, w, "outer_radius", 0.0);
-      check_wrap_dimensions(w, obj);
+      if (const char* problem = wrap_size_problem(obj)) fail(w, "wrap object \"" + obj.name + "\": " + problem);
       m_.wrap_objects.push_back(std::move(obj));
     }
   }
