@@ -331,7 +331,6 @@ WrapResult wrap_ellipsoid(const Vector3d& point1, const Vector3d& point2, const 
         fan_weight = 1.0 - tt;
       }
     }
-    mu[best] = mub;
   }
   if (method != WrapMethod::axial || (t[best] > 0.0 && t[best] < 1.0)) r1 = r2 = c1;
 
@@ -341,9 +340,9 @@ WrapResult wrap_ellipsoid(const Vector3d& point1, const Vector3d& point2, const 
     const double original = c1[ax];
     c1[ax] = -c1[ax];
     r1 = r2 = c1;
-    if (fan_weight == -std::numeric_limits<double>::infinity()) {
-      fan_weight = 1.0 - (mu[best] - kBlendMin) / (kBlendMax - kBlendMin);
-    }
+    // OpenSim would set a weight from mu here when no fan ran, but its test for "no fan yet"
+    // (|fanWeight - -inf| <= 2e-13) is NaN <= 2e-13, always false: the weight stays -inf and
+    // the pull below does not happen. Kept.
     fan_weight = std::min(fan_weight, 1.0);
     if (fan_weight > 0.0) {
       const double bisection = 0.5 * (original + c1[ax]);
