@@ -137,6 +137,7 @@ class Reader {
   pugi::xml_node model_node_;
 
   std::map<std::string, FrameDecl> frames_;          // absolute path -> declaration
+  std::map<std::string, std::string> unsupported_wraps_;  // wrap objects skipped: name -> type
   std::map<std::string, ResolvedFrame> resolved_;    // cache
   struct PendingGeometry {
     pugi::xml_node node;
@@ -834,6 +835,7 @@ class Reader {
         obj.type = WrapType::torus;
       } else {
         m_.warnings.push_back("wrap object <" + std::string(type) + "> \"" + obj.name + "\" ignored (unsupported type)");
+        unsupported_wraps_[obj.name] = type;
         continue;
       }
       ResolvedFrame f;
@@ -939,8 +941,13 @@ class Reader {
       if (m_.wrap_objects[k].name == pw.wrap_object) pw.wrap_index = static_cast<int>(k);
     }
     if (pw.wrap_index < 0) {
+      const auto skipped = unsupported_wraps_.find(pw.wrap_object);
       fail(w.child("wrap_object") ? w.child("wrap_object") : w,
-           label + "wrap object \"" + pw.wrap_object + "\" is not a wrap object of the model");
+           label + "wrap object \"" + pw.wrap_object + "\" " +
+               (skipped == unsupported_wraps_.end()
+                    ? std::string("is not a wrap object of the model")
+                    : "is a " + skipped->second + ", which osimskin does not compute (OpenSim 4.6 computes WrapCylinder, "
+                                                  "WrapSphere, WrapEllipsoid and WrapTorus; it removed the *Obst types)"));
     }
     pw.method = xml::child_text(w, "method").value_or("hybrid");
     if (const auto method = parse_wrap_method(pw.method)) {

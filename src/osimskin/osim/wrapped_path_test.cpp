@@ -164,6 +164,9 @@ TEST(WrappedPath, TheReaderRefusesWrapsItCannotCompute) {
   const std::string missing = reader_error(pulley_xml(drum(), path_wrap("barrel")));
   EXPECT_NE(missing.find("wrap object \"barrel\" is not a wrap object of the model"), std::string::npos) << missing;
   EXPECT_NE(missing.find("PathWrap[@name='w_barrel']"), std::string::npos) << missing;
+  const std::string obst = reader_error(pulley_xml("<WrapDoubleCylinderObst name=\"drum\"/>", path_wrap("drum")));
+  EXPECT_NE(obst.find("wrap object \"drum\" is a WrapDoubleCylinderObst, which osimskin does not compute"), std::string::npos)
+      << obst;
   const std::string quadrant = reader_error(pulley_xml(drum("drum", "<quadrant>up</quadrant>"), path_wrap("drum")));
   EXPECT_NE(quadrant.find("quadrant \"up\""), std::string::npos) << quadrant;
   const std::string method = reader_error(pulley_xml(drum(), path_wrap("drum", "-1 -1", "geodesic")));
