@@ -60,6 +60,20 @@ std::string resolve_path(const std::string& owner, std::string_view path) {
   return out.empty() ? "/" : out;
 }
 
+// What is wrong with a wrap object's sizes, or nullptr: those OpenSim refuses (a cylinder's or
+// sphere's negative radius or length) and those no wrap can use (an ellipsoid radius or a torus
+// radius that is not positive).
+const char* wrap_size_problem(const WrapObject& w) {
+  switch (w.type) {
+    case WrapType::cylinder: return w.radius >= 0.0 && w.length >= 0.0 ? nullptr : "a cylinder's radius and length cannot be negative";
+    case WrapType::sphere: return w.radius >= 0.0 ? nullptr : "a sphere's radius cannot be negative";
+    case WrapType::ellipsoid: return w.dimensions.minCoeff() > 0.0 ? nullptr : "an ellipsoid needs three positive <dimensions>";
+    case WrapType::torus:
+      return w.inner_radius > 0.0 && w.outer_radius > 0.0 ? nullptr : "a torus needs positive inner_radius and outer_radius";
+  }
+  return nullptr;
+}
+
 std::string last_segment(std::string_view path) {
   const auto parts = split_path(path);
   return parts.empty() ? std::string() : parts.back();
@@ -123,6 +137,7 @@ class Reader {
   pugi::xml_node model_node_;
 
   std::map<std::string, FrameDecl> frames_;          // absolute path -> declaration
+  std::map<std::string, std::string> unsupported_wraps_;  // wrap objects skipped: name -> type
   std::map<std::string, ResolvedFrame> resolved_;    // cache
   struct PendingGeometry {
     pugi::xml_node node;
@@ -859,6 +874,7 @@ class Reader {
         obj.type = WrapType::torus;
       } else {
         m_.warnings.push_back("wrap object <" + std::string(type) + "> \"" + obj.name + "\" ignored (unsupported type)");
+        unsupported_wraps_[obj.name] = type;
         continue;
       }
       ResolvedFrame f;
@@ -873,13 +889,30 @@ class Reader {
                                                  xml::child_vec3(doc_, w, "xyz_body_rotation", Eigen::Vector3d::Zero()));
       obj.active = xml::child_bool(doc_, w, "active", true);
       obj.quadrant = xml::child_text(w, "quadrant").value_or("all");
+      if (const auto side = parse_quadrant(obj.quadrant)) {
+        obj.side = *side;
+      } else {
+        fail(w.child("quadrant"), "wrap object \"" + obj.name + "\": quadrant \"" + obj.quadrant +
+                                      "\" is not one of all, x, +x, -x, y, +y, -y, z, +z, -z");
+      }
       obj.radius = xml::child_double(doc_, w, "radius", 0.0);
       obj.length = xml::child_double(doc_, w, "length", 0.0);
       obj.dimensions = xml::child_vec3(doc_, w, "dimensions", Eigen::Vector3d::Zero());
       obj.inner_radius = xml::child_double(doc_, w, "inner_radius", 0.0);
       obj.outer_radius = xml::child_double(doc_, w, "outer_radius", 0.0);
+      if (const char* problem = wrap_size_problem(obj)) fail(w, "wrap object \"" + obj.name + "\": " + problem);
       m_.wrap_objects.push_back(std::move(obj));
     }
+  }
+
+  // The body a BodySet entry's wrap objects are on; InputError if it has some and is not a body
+  // of the model (defensive: the body and joint readers refuse such bodies first today).
+  int wrap_body(pugi::xml_node b) const {
+    const int bi = m_.body_index(xml::name_of(b));
+    if (bi < 0 && objects(b.child("WrapObjectSet")).first_child()) {
+      fail(b.child("WrapObjectSet"), "wrap objects on body \"" + xml::name_of(b) + "\", which is not a body of the model");
+    }
+    return bi;
   }
 
   void read_wrap_objects() {
@@ -887,14 +920,10 @@ class Reader {
       if (const auto g = model_node_.child("Ground")) read_wrap_set(g, 0, "/ground");
       for (auto b : objects(model_node_.child("BodySet")).children("Body")) {
         const std::string name = xml::name_of(b);
-        read_wrap_set(b, m_.body_index(name), "/bodyset/" + name);
+        read_wrap_set(b, wrap_body(b), "/bodyset/" + name);
       }
     } else {
-      for (auto b : objects(model_node_.child("BodySet")).children("Body")) {
-        int bi = m_.body_index(xml::name_of(b));
-        if (bi < 0) bi = 0;
-        read_wrap_set(b, bi, "");
-      }
+      for (auto b : objects(model_node_.child("BodySet")).children("Body")) read_wrap_set(b, wrap_body(b), "");
     }
   }
 
@@ -941,6 +970,42 @@ class Reader {
     return pt;
   }
 
+  // A PathWrap of muscle m (its points already read): the wrap object it names (the first of
+  // that name, as OpenSim's lookup finds it), its method and its 1-based point range.
+  PathWrap read_path_wrap(pugi::xml_node w, const Muscle& m) const {
+    PathWrap pw;
+    const std::string label = "muscle \"" + m.name + "\", PathWrap \"" + xml::name_of(w) + "\": ";
+    pw.wrap_object = xml::child_text(w, "wrap_object").value_or("");
+    for (std::size_t k = 0; k < m_.wrap_objects.size() && pw.wrap_index < 0; ++k) {
+      if (m_.wrap_objects[k].name == pw.wrap_object) pw.wrap_index = static_cast<int>(k);
+    }
+    if (pw.wrap_index < 0) {
+      const auto skipped = unsupported_wraps_.find(pw.wrap_object);
+      fail(w.child("wrap_object") ? w.child("wrap_object") : w,
+           label + "wrap object \"" + pw.wrap_object + "\" " +
+               (skipped == unsupported_wraps_.end()
+                    ? std::string("is not a wrap object of the model")
+                    : "is a " + skipped->second + ", which osimskin does not compute (OpenSim 4.6 computes WrapCylinder, "
+                                                  "WrapSphere, WrapEllipsoid and WrapTorus; it removed the *Obst types)"));
+    }
+    pw.method = xml::child_text(w, "method").value_or("hybrid");
+    if (const auto method = parse_wrap_method(pw.method)) {
+      pw.method_kind = *method;
+    } else {
+      fail(w.child("method"), label + "method \"" + pw.method + "\" is not hybrid, midpoint or axial");
+    }
+    const auto range = xml::child_doubles(doc_, w, "range");
+    if (range.size() == 2) {
+      pw.range_begin = static_cast<int>(range[0]);
+      pw.range_end = static_cast<int>(range[1]);
+    }
+    const int points = static_cast<int>(m.points.size());
+    if (pw.range_begin > points || pw.range_end > points) {
+      fail(w.child("range"), label + fmt::format("range {} {} goes past the path's {} points", pw.range_begin, pw.range_end, points));
+    }
+    return pw;
+  }
+
   void read_forces() {
     std::map<std::string, int> ignored;
     for (auto f : objects(model_node_.child("ForceSet")).children()) {
@@ -961,36 +1026,11 @@ class Reader {
       const std::string path = "/forceset/" + m.name + "/" + (xml::name_of(gp).empty() ? "geometrypath" : xml::name_of(gp));
       for (auto p : objects(gp.child("PathPointSet")).children()) m.points.push_back(read_path_point(p, path));
       if (m.points.size() < 2) fail(gp, "a muscle path needs at least two path points, found " + std::to_string(m.points.size()));
-      for (auto w : objects(gp.child("PathWrapSet")).children("PathWrap")) {
-        PathWrap pw;
-        pw.wrap_object = xml::child_text(w, "wrap_object").value_or("");
-        pw.method = xml::child_text(w, "method").value_or("hybrid");
-        const auto range = xml::child_doubles(doc_, w, "range");
-        if (range.size() == 2) {
-          pw.range_begin = static_cast<int>(range[0]);
-          pw.range_end = static_cast<int>(range[1]);
-        }
-        m.wraps.push_back(std::move(pw));
-      }
+      for (auto w : objects(gp.child("PathWrapSet")).children("PathWrap")) m.wraps.push_back(read_path_wrap(w, m));
       m_.muscles.push_back(std::move(m));
-    }
-    for (auto& m : m_.muscles) {
-      for (auto& w : m.wraps) {
-        for (std::size_t k = 0; k < m_.wrap_objects.size(); ++k) {
-          if (m_.wrap_objects[k].name == w.wrap_object) w.wrap_index = static_cast<int>(k);
-        }
-        if (w.wrap_index < 0) {
-          m_.warnings.push_back("muscle \"" + m.name + "\" wraps over \"" + w.wrap_object + "\", which is not a wrap object of the model");
-        }
-      }
     }
     for (const auto& [type, n] : ignored) {
       m_.warnings.push_back(fmt::format("ForceSet: {} {} read but not used (no geometry path)", n, type));
-    }
-    std::size_t wraps = 0;
-    for (const auto& m : m_.muscles) wraps += m.wraps.size();
-    if (wraps > 0) {
-      m_.warnings.push_back(fmt::format("{} path wraps read; wrapping is not computed yet (paths are straight between points)", wraps));
     }
   }
 

@@ -153,6 +153,8 @@ void apply_couplers_to_frames(const Model& model, const io::Table& table, Motion
   // The file's values are written with finite precision; beyond this they disagree.
   constexpr double kAgree = 1e-5;
   for (const auto& cc : model.couplers) {
+    // A coupler that is not enforced leaves a column the file has as it is.
+    if (motion.column_of[cc.dependent] >= 0 && !cc.enforced) continue;
     const auto dep = static_cast<Eigen::Index>(cc.dependent);
     double worst = 0.0;
     std::size_t worst_frame = 0, disagreeing = 0;
