@@ -72,9 +72,14 @@ const ActivationCase kCases[] = {
     ActivationCase{"arm26_controls_double_pendulum_name", "opensim-models/Models/Arm26/arm26.osim",
                    "opensim-core/Applications/Analyze/tests/resources/DoublePendulum_controls.sto", 6, true},
     ActivationCase{"leg6dof9musc_cmc_states", "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/RRA/leg6dof9musc_RRA_adjusted.osim",
-                   "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false},
-    ActivationCase{"moco_running_solution", "field-models/opensim-core-moco-test-running/subject_20dof18musc_running.osim",
-                   "field-models/opensim-core-moco-test-running/running_solution_full_stride.sto", 18, false}};
+                   "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false}};
+
+// Activation files whose model in the shared data has no muscles: Moco's running test adds its
+// 18 muscles in code, so subject_20dof18musc_running.osim carries no ForceSet. Reading them is
+// a clear error (checked in EveryActivationFileIsPaired).
+const char* const kWithoutMuscleModel[][2] = {
+    {"field-models/opensim-core-moco-test-running/running_solution_full_stride.sto",
+     "field-models/opensim-core-moco-test-running/subject_20dof18musc_running.osim"}};
 
 INSTANTIATE_TEST_SUITE_P(
     SharedData, EveryActivationFile, ::testing::ValuesIn(kCases),
@@ -133,6 +138,15 @@ TEST(Activations, EveryActivationFileIsPaired) {
   const std::filesystem::path root = test::data_dir();
   std::set<std::string> listed;
   for (const auto& c : kCases) listed.insert(c.file);
+  for (const auto& [file, model] : kWithoutMuscleModel) {
+    listed.insert(file);
+    try {
+      read_activations(osim::read_model(test::data(model)), test::data(file));
+      ADD_FAILURE() << file << ": expected an InputError (its model has no muscles)";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("no muscles"), std::string::npos) << e.what();
+    }
+  }
   std::vector<std::string> unpaired;
   std::size_t found = 0;
   for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
