@@ -236,7 +236,8 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
           view_.tubes.push_back({frame.path_points[k], frame.path_points[k + 1], kLineRadius, colour});
         }
         for (std::size_t k = frame.path_offsets[m]; k < frame.path_offsets[m + 1]; ++k) {
-          view_.spheres.push_back({frame.path_points[k], kLineRadius * 1.25f, colour});
+          const bool marked = k >= frame.path_point_marked.size() || frame.path_point_marked[k];  // not on a wrap's arc
+          view_.spheres.push_back({frame.path_points[k], kLineRadius * (marked ? 1.25f : 1.0f), colour});
         }
       }
     }

@@ -98,10 +98,11 @@ WrappedPath& scratch_path() {
 }  // namespace
 
 std::size_t muscle_path_points(const Model& model, const Muscle& muscle, const double* q,
-                               std::span<const RigidTransform> x_gb, std::vector<Eigen::Vector3d>& out) {
+                               std::span<const RigidTransform> x_gb, std::vector<Eigen::Vector3d>& out,
+                               std::vector<char>* is_path_point) {
   WrappedPath& path = scratch_path();
   compute_wrapped_path(model, muscle, q, x_gb, path);
-  wrapped_path_points(path, out);
+  wrapped_path_points(path, out, is_path_point);
   return out.size();
 }
 

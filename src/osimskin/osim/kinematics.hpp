@@ -47,8 +47,11 @@ Eigen::Vector3d path_point_in_body(const PathPoint& point, const double* q);
 // active path points with each wrap's two tangent points inserted, and between them points on
 // the wrap surface, one per 5 degrees of turn (wrapped_path.hpp), so arcs draw smooth. Without
 // wraps (or where none touches): the active path points.
+// With `is_path_point`, per point 1 for the model's own path points (which OpenSim marks), 0 for
+// tangent and arc points.
 std::size_t muscle_path_points(const Model& model, const Muscle& muscle, const double* q,
-                               std::span<const RigidTransform> x_gb, std::vector<Eigen::Vector3d>& out);
+                               std::span<const RigidTransform> x_gb, std::vector<Eigen::Vector3d>& out,
+                               std::vector<char>* is_path_point = nullptr);
 
 // The muscle-tendon length (m) as OpenSim's GeometryPath computes it: straight segments between
 // the active path points, and over each wrap object the exact surface length between its

@@ -203,8 +203,9 @@ void compute_wrapped_path(const Model& model, const Muscle& muscle, const double
   for (PathElement& e : out.elements) e.measured = measured(out, e);
 }
 
-void wrapped_path_points(const WrappedPath& path, std::vector<Eigen::Vector3d>& out) {
+void wrapped_path_points(const WrappedPath& path, std::vector<Eigen::Vector3d>& out, std::vector<char>* is_path_point) {
   out.clear();
+  if (is_path_point) is_path_point->clear();
   for (std::size_t i = 0; i < path.elements.size(); ++i) {
     const PathElement& e = path.elements[i];
     if (i > 0 && e.wrap >= 0 && path.elements[i - 1].wrap == e.wrap) {
@@ -212,9 +213,11 @@ void wrapped_path_points(const WrappedPath& path, std::vector<Eigen::Vector3d>& 
       const int pieces = arc_draw_segments(w.result.arc);
       for (int k = 1; k < pieces; ++k) {
         out.push_back(w.x_ground_wrap.apply(arc_point(w.result.arc, static_cast<double>(k) / pieces)));
+        if (is_path_point) is_path_point->push_back(0);
       }
     }
     out.push_back(e.ground);
+    if (is_path_point) is_path_point->push_back(e.point >= 0 ? 1 : 0);
   }
 }
 

@@ -74,8 +74,10 @@ void compute_wrapped_path(const Model& model, const Muscle& muscle, const double
                           WrappedPath& out);
 
 // Ground points of the path for drawing (appended to `out`, cleared first): every element, and
-// between a wrap's two tangent points arc_draw_segments(arc) - 1 points on the surface.
-void wrapped_path_points(const WrappedPath& path, std::vector<Eigen::Vector3d>& out);
+// between a wrap's two tangent points arc_draw_segments(arc) - 1 points on the surface. With
+// `is_path_point`, per point 1 for the model's path points, 0 for tangent and arc points.
+void wrapped_path_points(const WrappedPath& path, std::vector<Eigen::Vector3d>& out,
+                         std::vector<char>* is_path_point = nullptr);
 
 // The sum over `path`'s segments between different bodies of (b - a) . u, u the segment's
 // measured direction (fixed) and a, b its ends moved with q (path points re-evaluated, tangent

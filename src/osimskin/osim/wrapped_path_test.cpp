@@ -149,6 +149,15 @@ TEST(WrappedPath, TheDrawnPathFollowsTheDrumInFiveDegreeSteps) {
   EXPECT_TRUE(points.front().isApprox(Vector3d(-0.3, 0, 0)));
   for (std::size_t k = 1; k + 1 < n; ++k) EXPECT_NEAR(points[k].head<2>().norm(), kDrum, 1e-12) << k;
   for (std::size_t k = 2; k + 1 < n; ++k) EXPECT_LE((points[k] - points[k - 1]).norm(), kDrum * 5.0 * std::numbers::pi / 180.0);
+  // Only the model's two path points are marked (the renderer draws OpenSim's path-point spheres
+  // there, not on every arc sample).
+  std::vector<Vector3d> again;
+  std::vector<char> marked;
+  ASSERT_EQ(muscle_path_points(p.model, p.model.muscles[0], p.q.data(), p.x, again, &marked), n);
+  ASSERT_EQ(marked.size(), n);
+  EXPECT_EQ(marked.front(), 1);
+  EXPECT_EQ(marked.back(), 1);
+  for (std::size_t k = 1; k + 1 < n; ++k) EXPECT_EQ(marked[k], 0) << k;
 }
 
 std::string reader_error(const std::string& xml) {

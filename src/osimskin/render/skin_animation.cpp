@@ -47,12 +47,14 @@ void SkinAnimation::evaluate(std::size_t i, AnimationFrame& out) {
   muscle::skin_colours(out.intensity, ramp_, out.colours);
 
   out.path_points.clear();
+  out.path_point_marked.clear();
   out.path_offsets.assign(muscles + 1, 0);
   for (std::size_t m = 0; m < muscles; ++m) {
     out.path_offsets[m] = out.path_points.size();
     if (!influence_.shown.empty() && !influence_.shown[m]) continue;
-    osim::muscle_path_points(model_, model_.muscles[m], out.q.data(), out.x_gb, scratch_points_);
+    osim::muscle_path_points(model_, model_.muscles[m], out.q.data(), out.x_gb, scratch_points_, &scratch_marked_);
     for (const auto& p : scratch_points_) out.path_points.push_back(p.cast<float>());
+    out.path_point_marked.insert(out.path_point_marked.end(), scratch_marked_.begin(), scratch_marked_.end());
   }
   out.path_offsets[muscles] = out.path_points.size();
 

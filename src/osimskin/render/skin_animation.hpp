@@ -42,6 +42,7 @@ struct AnimationFrame {
   std::vector<double> activation;            // per model muscle, [0, 1] (zero without activations)
   std::vector<Eigen::Vector3f> path_points;  // every shown muscle's active path points, in order
   std::vector<std::size_t> path_offsets;     // muscle m's points: [path_offsets[m], path_offsets[m+1])
+  std::vector<char> path_point_marked;       // per path point: 1 for the model's path points, 0 on a wrap
   std::vector<Eigen::Vector3f> markers;
   std::vector<Eigen::Vector3f> joint_centres;
 };
@@ -77,6 +78,7 @@ class SkinAnimation {
   muscle::SkinInfluence influence_;
   muscle::ColourRamp ramp_;
   std::vector<Eigen::Vector3d> scratch_points_, scratch_markers_, scratch_joints_;
+  std::vector<char> scratch_marked_;
 };
 
 }  // namespace osimskin::render

@@ -136,8 +136,10 @@ struct Stage::Impl {
         view.tubes.push_back({frame.path_points[k], frame.path_points[k + 1], options.line_radius, colour});
       }
       for (std::size_t k = frame.path_offsets[m]; k < frame.path_offsets[m + 1]; ++k) {
-        // OpenSim marks path points; small spheres also round the tubes' joints.
-        view.spheres.push_back({frame.path_points[k], options.line_radius * 1.25f, colour});
+        // OpenSim marks path points; spheres of the tube's own radius round its joints on a
+        // wrap's arc without beading it.
+        const bool marked = k >= frame.path_point_marked.size() || frame.path_point_marked[k];
+        view.spheres.push_back({frame.path_points[k], options.line_radius * (marked ? 1.25f : 1.0f), colour});
       }
     }
   }
