@@ -59,9 +59,7 @@ target_link_libraries(osimskin
   PUBLIC pugixml::pugixml
   PRIVATE ZLIB::ZLIB osimskin_warnings
   PRIVATE PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
-target_compile_definitions(osimskin PRIVATE
-  OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  OSIMSKIN_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(osimskin PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
 
 # Cached fits are keyed by a hash of every source a fit's result depends on (fit, body templates,
 # the model reading and kinematics under it, the core and io layers, deform's geometry tests), so
