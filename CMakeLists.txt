@@ -13,9 +13,6 @@ option(OSIMSKIN_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(OSIMSKIN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OSIMSKIN_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(OSIMSKIN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
-# Developer aid: a regex; when set, only library and test sources whose path matches it (and
-# core/) are built, so one part can be worked on while another is half-written.
-set(OSIMSKIN_ONLY "" CACHE STRING "Build only sources matching this regex (plus core/)")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(pugixml REQUIRED)
@@ -45,27 +42,109 @@ if(OSIMSKIN_WERROR)
   target_compile_options(osimskin_warnings INTERFACE -Werror)
 endif()
 
-# The library: every .cpp under src/osimskin except tests (*_test.cpp) and the app layer.
-file(GLOB_RECURSE OSIMSKIN_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/*.cpp)
-list(FILTER OSIMSKIN_LIB_SOURCES EXCLUDE REGEX "_test\\.cpp$")
-list(FILTER OSIMSKIN_LIB_SOURCES EXCLUDE REGEX "/app/")
-if(OSIMSKIN_ONLY)
-  list(FILTER OSIMSKIN_LIB_SOURCES INCLUDE REGEX "(/core/|${OSIMSKIN_ONLY})")
+# SuiteSparse CHOLMOD (sparse Cholesky) and UMFPACK (sparse LU) for fit/'s smooth refinement and
+# deform/'s eq. 4 solve. Debian's libsuitesparse-dev ships neither CMake nor pkg-config files:
+# find them by hand.
+find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+find_library(CHOLMOD_LIBRARY cholmod)
+find_library(UMFPACK_LIBRARY umfpack)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig)
+if(NOT SUITESPARSE_INCLUDE_DIR OR NOT CHOLMOD_LIBRARY OR NOT UMFPACK_LIBRARY OR NOT SUITESPARSECONFIG_LIBRARY)
+  message(FATAL_ERROR "SuiteSparse CHOLMOD/UMFPACK not found (cholmod.h, umfpack.h, libcholmod, "
+    "libumfpack, libsuitesparseconfig). On Debian: apt-get install libsuitesparse-dev "
+    "(scripts/install-deps.sh installs it).")
 endif()
-add_library(osimskin STATIC ${OSIMSKIN_LIB_SOURCES})
-target_include_directories(osimskin PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(osimskin
-  PUBLIC Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json
-  PUBLIC pugixml::pugixml
-  PRIVATE ZLIB::ZLIB osimskin_warnings
-  PRIVATE PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
-target_compile_definitions(osimskin PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
+add_library(osimskin_suitesparse INTERFACE)
+target_include_directories(osimskin_suitesparse INTERFACE ${SUITESPARSE_INCLUDE_DIR})
+target_link_libraries(osimskin_suitesparse INTERFACE ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+
+if(OSIMSKIN_BUILD_TESTS OR OSIMSKIN_BUILD_BENCH)
+  find_package(GTest REQUIRED)  # the test support (tests/support/) reports through it
+endif()
+if(OSIMSKIN_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# The library, one static target per layer (src/osimskin/<layer>/, the pipeline's steps in
+# src/osimskin/README.md), each linking only the layers below it and the libraries it names, so
+# that a call into a higher layer, or into a library a layer does not declare (OpenGL from io),
+# fails to link that layer's tests; cmake/check_layers.cmake fails the build on an include that
+# looks up the order. `osimskin` is all of them. Each layer's tests (<layer>/*_test.cpp) are
+# one executable, osimskin_<layer>_tests, linked against that layer alone.
+set(OSIMSKIN_LAYERS core geometry io osim body fit deform muscle render export)
+set(OSIMSKIN_LIB_SOURCES "")
+function(osimskin_layer layer)
+  cmake_parse_arguments(L "" "" "LAYERS;LIBS;PRIVATE_LIBS;TEST_LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/${layer}/*.cpp)
+  set(tests ${sources})
+  list(FILTER sources EXCLUDE REGEX "_test\\.cpp$")
+  list(FILTER tests INCLUDE REGEX "_test\\.cpp$")
+  set(OSIMSKIN_LIB_SOURCES ${OSIMSKIN_LIB_SOURCES} ${sources} PARENT_SCOPE)
+  list(TRANSFORM L_LAYERS PREPEND osimskin_)
+  add_library(osimskin_${layer} STATIC ${sources})
+  target_include_directories(osimskin_${layer} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(osimskin_${layer} PUBLIC ${L_LAYERS} ${L_LIBS} PRIVATE osimskin_warnings ${L_PRIVATE_LIBS})
+  target_compile_definitions(osimskin_${layer} PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
+  if(OSIMSKIN_BUILD_TESTS AND tests)
+    add_executable(osimskin_${layer}_tests ${tests})
+    target_link_libraries(osimskin_${layer}_tests PRIVATE osimskin_${layer} osimskin_test_support ${L_TEST_LIBS}
+      GTest::gtest GTest::gtest_main osimskin_warnings)
+    gtest_discover_tests(osimskin_${layer}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endfunction()
+
+osimskin_layer(core LIBS Eigen3::Eigen fmt::fmt)
+osimskin_layer(geometry LAYERS core)
+osimskin_layer(io LAYERS geometry core LIBS pugixml::pugixml PRIVATE_LIBS ZLIB::ZLIB)
+osimskin_layer(osim LAYERS io core LIBS pugixml::pugixml)
+osimskin_layer(body LAYERS io core LIBS nlohmann_json::nlohmann_json)
+osimskin_layer(fit LAYERS body osim geometry io core LIBS nlohmann_json::nlohmann_json PRIVATE_LIBS osimskin_suitesparse
+  TEST_LIBS osimskin_test_bodies)
+osimskin_layer(deform LAYERS fit osim geometry io core PRIVATE_LIBS osimskin_suitesparse TEST_LIBS osimskin_test_bodies)
+osimskin_layer(muscle LAYERS fit osim io core)
+osimskin_layer(render LAYERS muscle deform fit osim geometry core
+  PRIVATE_LIBS PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
+osimskin_layer(export LAYERS muscle fit osim io core LIBS nlohmann_json::nlohmann_json PRIVATE_LIBS meshoptimizer::meshoptimizer)
+# The fall-back search for the shared data (beside the source tree): one file knows the path, so
+# that a moved checkout recompiles only it.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/osimskin/core/data_dir.cpp PROPERTIES
+  COMPILE_DEFINITIONS OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_library(osimskin INTERFACE)
+foreach(layer IN LISTS OSIMSKIN_LAYERS)
+  target_link_libraries(osimskin INTERFACE osimskin_${layer})
+endforeach()
+
+# What the tests and benchmarks share (tests/support/, included as "support/..."): the shared
+# data's and the repository's paths and input-error checks (core only), and the synthetic bodies
+# the skinning tests and benchmarks deform (a fitted body: fit).
+if(OSIMSKIN_BUILD_TESTS OR OSIMSKIN_BUILD_BENCH)
+  add_library(osimskin_test_support STATIC EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/support/test_data.cpp
+    ${PROJECT_SOURCE_DIR}/tests/support/fuzz_corpus.cpp)
+  target_include_directories(osimskin_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(osimskin_test_support PUBLIC osimskin_core PRIVATE GTest::gtest osimskin_warnings)
+  target_compile_definitions(osimskin_test_support PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_library(osimskin_test_bodies STATIC EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/support/synthetic_body.cpp)
+  target_link_libraries(osimskin_test_bodies PUBLIC osimskin_test_support osimskin_fit PRIVATE osimskin_warnings)
+endif()
+
+# The order above, checked on every build: a layer's sources include only its own and lower
+# layers' headers.
+string(REPLACE ";" "," OSIMSKIN_LAYER_LIST "${OSIMSKIN_LAYERS};app")
+file(GLOB_RECURSE OSIMSKIN_ALL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/osimskin/*.hpp)
+add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/generated/layers.checked
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/src/osimskin -DLAYERS=${OSIMSKIN_LAYER_LIST}
+          -DSTAMP=${PROJECT_BINARY_DIR}/generated/layers.checked -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
+  DEPENDS ${OSIMSKIN_ALL_SOURCES} ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "Checking the layers' includes")
+add_custom_target(osimskin_layers_checked ALL DEPENDS ${PROJECT_BINARY_DIR}/generated/layers.checked)
 
 # Cached fits are keyed by a hash of every source a fit's result depends on (fit, body templates,
-# the model reading and kinematics under it, the core and io layers, deform's geometry tests), so
-# that a changed source, and only that, invalidates them.
+# the model reading and kinematics under it, the core, geometry and io layers, deform), so that a
+# changed source, and only that, invalidates them.
 set(OSIMSKIN_FIT_HASH_SOURCES ${OSIMSKIN_LIB_SOURCES})
-list(FILTER OSIMSKIN_FIT_HASH_SOURCES INCLUDE REGEX "/(fit|body|osim|core|io|deform)/")
+list(FILTER OSIMSKIN_FIT_HASH_SOURCES INCLUDE REGEX "/(fit|body|osim|core|geometry|io|deform)/")
 file(GLOB_RECURSE OSIMSKIN_FIT_HASH_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/fit/*.hpp
   ${PROJECT_SOURCE_DIR}/src/osimskin/body/*.hpp)
 list(APPEND OSIMSKIN_FIT_HASH_SOURCES ${OSIMSKIN_FIT_HASH_HEADERS})
@@ -78,31 +157,13 @@ add_custom_command(
           -DOUT=${PROJECT_BINARY_DIR}/generated/osimskin/fit_sources_hash.hpp -P ${PROJECT_SOURCE_DIR}/cmake/hash_sources.cmake
   DEPENDS ${OSIMSKIN_FIT_HASH_SOURCES} ${PROJECT_SOURCE_DIR}/cmake/hash_sources.cmake
   COMMENT "Hashing the fit's sources")
-target_sources(osimskin PRIVATE ${PROJECT_BINARY_DIR}/generated/osimskin/fit_sources_hash.hpp)
-target_include_directories(osimskin PRIVATE ${PROJECT_BINARY_DIR}/generated)
-
-# SuiteSparse CHOLMOD (sparse Cholesky) and UMFPACK (sparse LU) for deform/'s eq. 4 solve.
-# Debian's libsuitesparse-dev ships neither CMake nor pkg-config files: find them by hand.
-find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
-find_library(CHOLMOD_LIBRARY cholmod)
-find_library(UMFPACK_LIBRARY umfpack)
-find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig)
-if(NOT SUITESPARSE_INCLUDE_DIR OR NOT CHOLMOD_LIBRARY OR NOT UMFPACK_LIBRARY OR NOT SUITESPARSECONFIG_LIBRARY)
-  message(FATAL_ERROR "SuiteSparse CHOLMOD/UMFPACK not found (cholmod.h, umfpack.h, libcholmod, "
-    "libumfpack, libsuitesparseconfig). On Debian: apt-get install libsuitesparse-dev "
-    "(scripts/install-deps.sh installs it).")
-endif()
-target_include_directories(osimskin PRIVATE ${SUITESPARSE_INCLUDE_DIR})
-target_link_libraries(osimskin PRIVATE ${UMFPACK_LIBRARY} ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+target_sources(osimskin_fit PRIVATE ${PROJECT_BINARY_DIR}/generated/osimskin/fit_sources_hash.hpp)
+target_include_directories(osimskin_fit PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 # The command line: one executable with subcommands.
 file(GLOB OSIMSKIN_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/osimskin/app/*.cpp)
 list(FILTER OSIMSKIN_APP_SOURCES EXCLUDE REGEX "_test\\.cpp$")
-if(OSIMSKIN_ONLY)
-  add_executable(osimskin_cli EXCLUDE_FROM_ALL ${OSIMSKIN_APP_SOURCES})  # a partial library cannot link it
-else()
-  add_executable(osimskin_cli ${OSIMSKIN_APP_SOURCES})
-endif()
+add_executable(osimskin_cli ${OSIMSKIN_APP_SOURCES})
 set_target_properties(osimskin_cli PROPERTIES OUTPUT_NAME osimskin)
 target_link_libraries(osimskin_cli PRIVATE osimskin CLI11::CLI11 pugixml::pugixml osimskin_warnings)
 target_compile_definitions(osimskin_cli PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
@@ -130,23 +191,23 @@ if(OSIMSKIN_BUILD_WEB)
 endif()
 
 if(OSIMSKIN_BUILD_TESTS)
-  enable_testing()
-  find_package(GTest REQUIRED)
-  file(GLOB_RECURSE OSIMSKIN_TEST_SOURCES CONFIGURE_DEPENDS
-    ${PROJECT_SOURCE_DIR}/src/osimskin/*_test.cpp ${PROJECT_SOURCE_DIR}/tests/*.cpp)
-  if(OSIMSKIN_ONLY)
-    list(FILTER OSIMSKIN_TEST_SOURCES INCLUDE REGEX "(/core/|${OSIMSKIN_ONLY})")
-  endif()
-  add_executable(osimskin_tests ${OSIMSKIN_TEST_SOURCES})
-  target_link_libraries(osimskin_tests PRIVATE osimskin pugixml::pugixml GTest::gtest GTest::gtest_main osimskin_warnings)
-  target_compile_definitions(osimskin_tests PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    OSIMSKIN_CLI="$<TARGET_FILE:osimskin_cli>")
-  if(NOT OSIMSKIN_ONLY)
-    add_dependencies(osimskin_tests osimskin_cli)  # the end-to-end tests run it
-  endif()
-  include(GoogleTest)
-  gtest_discover_tests(osimskin_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-  if(OSIMSKIN_BUILD_WEB AND NOT OSIMSKIN_ONLY)
+  # The end-to-end tests (tests/*.cpp): the program on real data.
+  file(GLOB OSIMSKIN_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cpp)
+  add_executable(osimskin_cli_tests ${OSIMSKIN_CLI_TEST_SOURCES})
+  target_link_libraries(osimskin_cli_tests PRIVATE osimskin osimskin_test_support pugixml::pugixml GTest::gtest
+    GTest::gtest_main osimskin_warnings)
+  target_compile_definitions(osimskin_cli_tests PRIVATE OSIMSKIN_CLI="$<TARGET_FILE:osimskin_cli>")
+  add_dependencies(osimskin_cli_tests osimskin_cli)  # they run it
+  gtest_discover_tests(osimskin_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # All the test programs, for `--target osimskin_tests`.
+  add_custom_target(osimskin_tests)
+  foreach(layer IN LISTS OSIMSKIN_LAYERS)
+    if(TARGET osimskin_${layer}_tests)
+      add_dependencies(osimskin_tests osimskin_${layer}_tests)
+    endif()
+  endforeach()
+  add_dependencies(osimskin_tests osimskin_cli_tests)
+  if(OSIMSKIN_BUILD_WEB)
     # The page in headless Chromium and the Khronos glTF validator (web/test).
     add_test(NAME web_page_tests COMMAND ${PROJECT_SOURCE_DIR}/scripts/web-test.sh ${CMAKE_BINARY_DIR})
     set_tests_properties(web_page_tests PROPERTIES TIMEOUT 900)
@@ -158,8 +219,8 @@ if(OSIMSKIN_BUILD_BENCH)
   file(GLOB OSIMSKIN_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
   if(OSIMSKIN_BENCH_SOURCES)
     add_executable(osimskin_bench ${OSIMSKIN_BENCH_SOURCES})
-    target_link_libraries(osimskin_bench PRIVATE osimskin benchmark::benchmark benchmark::benchmark_main osimskin_warnings)
-    target_compile_definitions(osimskin_bench PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_link_libraries(osimskin_bench PRIVATE osimskin osimskin_test_bodies benchmark::benchmark
+      benchmark::benchmark_main osimskin_warnings)
   endif()
 endif()
 

@@ -17,19 +17,21 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
-#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/deform/body_regions.hpp"
+#include "osimskin/deform/subdivide_body.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/deform/inside_mesh.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
-#include "osimskin/deform/subdivide.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "osimskin/geometry/subdivide.hpp"
+#include "support/synthetic_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/io/mesh.hpp"
@@ -46,7 +48,7 @@ using osimskin::test::data;  // $OSIMSKIN_DATA or ../shared/data
 constexpr int kFrames = 64;
 
 struct Scene {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   fit::FittedBody body;
   std::vector<std::vector<RigidTransform>> bones;  // per frame, one per body
   std::vector<MatrixX3dR> lbs;                     // per frame
@@ -62,7 +64,7 @@ const Scene& scene() {
     k.spec.ring_vertices = 64;
     k.spec.rings_per_segment = 15;
     k.spec.blend = 0.4;
-    k.body = tube_chain(k.spec);
+    k.body = test::tube_chain(k.spec);
     const auto inv = inverse_bind(k.body.bind);
     for (int f = 0; f < kFrames; ++f) {
       std::vector<Eigen::Matrix3d> joints;
@@ -73,7 +75,7 @@ const Scene& scene() {
                          axis_angle_rotation(Eigen::Vector3d::UnitX(), twist));
       }
       std::vector<RigidTransform> m(k.body.bind.size());
-      bone_transforms(tube_chain_ground_transforms(k.spec, joints), inv, m);
+      bone_transforms(test::tube_chain_ground_transforms(k.spec, joints), inv, m);
       MatrixX3dR v(k.body.rest_vertices.rows(), 3);
       linear_blend_skinning(k.body, m, v);
       k.bones.push_back(std::move(m));
@@ -349,7 +351,7 @@ void BM_InsideTest_50kPoints(benchmark::State& state) {
       uz(box.min().z(), box.max().z());
   MatrixX3dR points(50000, 3);
   for (Eigen::Index i = 0; i < points.rows(); ++i) points.row(i) << ux(rng), uy(rng), uz(rng);
-  InsideMeshTester t;
+  geometry::InsideMeshTester t;
   std::vector<std::uint8_t> in(50000);
   std::size_t f = 0, inside = 0;
   for (auto _ : state) {
@@ -365,7 +367,7 @@ void BM_SelfIntersections(benchmark::State& state) {
   const Scene& s = scene();
   std::size_t f = 0, pairs = 0;
   for (auto _ : state) {
-    pairs += count_self_intersections(s.lbs[f], s.body.triangles);
+    pairs += geometry::count_self_intersections(s.lbs[f], s.body.triangles);
     f = (f + 1) % kFrames;
   }
   state.counters["pairs_per_frame"] = static_cast<double>(pairs) / static_cast<double>(state.iterations());
@@ -377,7 +379,7 @@ void BM_RegionVolumes(benchmark::State& state) {
   const std::vector<int> regions = triangle_dominant_body(s.body);
   std::size_t f = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(region_volumes(s.lbs[f], s.body.triangles, regions, 15));
+    benchmark::DoNotOptimize(geometry::region_volumes(s.lbs[f], s.body.triangles, regions, 15));
     f = (f + 1) % kFrames;
   }
   set_counters(state);
@@ -437,12 +439,12 @@ void BM_SelfIntersections_Hamner(benchmark::State& state) {
   SkinDeformer deformer(f.model, f.body, Method::dqs, VolumeMode::keep, ContactMode::off);
   MatrixX3dR out(f.body.rest_vertices.rows(), 3);
   deformer.deform(f.motion.frame(180), out);
-  SelfIntersectionTree tree;
+  geometry::SelfIntersectionTree tree;
   tree.build(f.body.rest_vertices, f.body.triangles);
   std::vector<std::pair<int, int>> pairs;
   for (auto _ : state) {
     if (state.range(0) == 0) {
-      count_self_intersections(out, f.body.triangles, &pairs);
+      geometry::count_self_intersections(out, f.body.triangles, &pairs);
     } else {
       tree.refit(out);
       tree.all_pairs(out, &pairs);

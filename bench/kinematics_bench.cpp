@@ -5,7 +5,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"

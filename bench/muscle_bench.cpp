@@ -19,7 +19,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/muscle/activations.hpp"

@@ -8,7 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/bone_meshes.hpp"

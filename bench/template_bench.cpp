@@ -8,7 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
 #include "osimskin/body/bash_template.hpp"
 #include "osimskin/body/makehuman.hpp"

@@ -10,7 +10,7 @@
 
 #include "cli_run.hpp"
 #include "osimskin/osim/model.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_run.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

@@ -12,7 +12,7 @@
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "cli_run.hpp"
 #include "osimskin/io/storage.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

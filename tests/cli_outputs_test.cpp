@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_run.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

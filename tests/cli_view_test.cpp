@@ -9,7 +9,7 @@
 
 #include "cli_run.hpp"
 #include "osimskin/render/image_writer.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

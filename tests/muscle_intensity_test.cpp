@@ -18,7 +18,7 @@
 #include "osimskin/muscle/intensity.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/motion.hpp"
-#include "test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::muscle {
 namespace {

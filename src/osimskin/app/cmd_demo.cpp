@@ -79,7 +79,7 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   for (const auto& [name, time] : kDemoMoments) {
     std::size_t f = 0;
     while (f + 1 < motion.frames() && motion.time[f] < time) ++f;
-    fit::MatrixX3dR skin;
+    MatrixX3dR skin;
     const std::string method = deform_frame(model, body, motion.frame(f), "dqs", skin);
     const auto file = out_dir / (std::string("demo_skin_") + name + ".obj");
     write_skin_obj(file, skin, body.triangles,

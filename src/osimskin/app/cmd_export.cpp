@@ -59,7 +59,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   if (a.bones_given && a.bones.empty()) throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
   const double* q = motion.frame(static_cast<std::size_t>(a.frame));
-  fit::MatrixX3dR skin;
+  MatrixX3dR skin;
   const std::string method = deform_frame(model, body, q, a.deform, skin, a.volume, a.contact);
   write_skin_obj(a.out, skin, body.triangles,
                  fmt::format("osimskin: {} at t = {:.4f} s (frame {}), {} skinning, metres, OpenSim axes", model.name,
@@ -224,7 +224,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   // A skinned file carries the bind pose and the bones (a viewer skins by LBS); a baked one the
   // skin of every sample, deformed here.
   std::optional<deform::SkinDeformer> deformer;
-  fit::MatrixX3dR skin(static_cast<Eigen::Index>(nv), 3);
+  MatrixX3dR skin(static_cast<Eigen::Index>(nv), 3);
   if (baked) {
     scene.baked.resize(k_count * nv * 3);
     deformer.emplace(model, body, deform::parse_method(a.deform), deform::parse_volume_mode(a.volume),

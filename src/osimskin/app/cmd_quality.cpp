@@ -20,6 +20,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
+#include "osimskin/deform/body_regions.hpp"
 #include "osimskin/deform/quality.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
@@ -75,13 +76,13 @@ struct JointSite {
   // only these keeps the other leg, the torso and the arms out of the planes (their loops would
   // merge with the limb's at the crotch or the armpit); a plane that leaves the limb's skin gives
   // open chains, which do not count.
-  fit::MatrixX3iR triangles;
+  MatrixX3iR triangles;
   // The planes' window starts this far down the axis from the joint centre (see below).
   double window = 0.0;
   double rest_area = 0.0, rest_offset = 0.0;  // the smallest section at the bind pose, its offset down the axis
 };
 
-fit::MatrixX3iR limb_triangles(const osim::Model& model, const fit::FittedBody& body, const std::vector<int>& tri_body, int joint) {
+MatrixX3iR limb_triangles(const osim::Model& model, const fit::FittedBody& body, const std::vector<int>& tri_body, int joint) {
   const auto& j = model.joints[static_cast<std::size_t>(joint)];
   std::vector<bool> in(model.bodies.size(), false);
   in[static_cast<std::size_t>(j.parent_body)] = in[static_cast<std::size_t>(j.child_body)] = true;
@@ -94,7 +95,7 @@ fit::MatrixX3iR limb_triangles(const osim::Model& model, const fit::FittedBody& 
   for (std::size_t f = 0; f < tri_body.size(); ++f) {
     if (tri_body[f] >= 0 && in[static_cast<std::size_t>(tri_body[f])]) keep.push_back(static_cast<Eigen::Index>(f));
   }
-  fit::MatrixX3iR out(static_cast<Eigen::Index>(keep.size()), 3);
+  MatrixX3iR out(static_cast<Eigen::Index>(keep.size()), 3);
   for (std::size_t i = 0; i < keep.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = body.triangles.row(keep[i]);
   return out;
 }
@@ -185,7 +186,7 @@ SelfIntersections count_skin_self_intersections(const osim::Model& model, const 
 
 struct BoneCloud {
   std::vector<int> body;
-  fit::MatrixX3dR local;  // in the body frame
+  MatrixX3dR local;  // in the body frame
   std::vector<bool> superficial;
   std::vector<int> mesh;             // per vertex: index into mesh_names
   std::vector<std::string> mesh_names;
@@ -230,7 +231,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   const BoneCloud bones = load_bones(model, a.model, g);
   const std::vector<std::string> methods =
       a.deform == "all" ? std::vector<std::string>{"lbs", "dqs", "scape"} : std::vector<std::string>{a.deform};
-  const double rest_volume = deform::signed_volume(body.rest_vertices, body.triangles);
+  const double rest_volume = geometry::signed_volume(body.rest_vertices, body.triangles);
   const deform::SoleReference soles = deform::sole_reference(body);
   const std::vector<int> tri_body = deform::triangle_dominant_body(body);
   const std::vector<int> digits = deform::triangle_digit_groups(model, body);
@@ -238,13 +239,13 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   SelfIntersections rest_self;
   {
     std::vector<std::pair<int, int>> rest_pairs;
-    count_self_intersections(body.rest_vertices, body.triangles, &rest_pairs);
+    geometry::count_self_intersections(body.rest_vertices, body.triangles, &rest_pairs);
     rest_self = count_skin_self_intersections(model, tri_body, digits, rest_pairs);
   }
   const int nb = static_cast<int>(model.bodies.size());
   // Regions: the bodies that dominate some skin, with a positive rest volume (an open region's
   // cone volume, see deform/mesh_volume.hpp).
-  const std::vector<double> rest_regions = deform::region_volumes(body.rest_vertices, body.triangles, tri_body, nb);
+  const std::vector<double> rest_regions = geometry::region_volumes(body.rest_vertices, body.triangles, tri_body, nb);
   std::vector<int> regions;
   for (int b = 0; b < nb; ++b) {
     if (rest_regions[static_cast<std::size_t>(b)] > 0.0) regions.push_back(b);
@@ -263,12 +264,12 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     // starts at the first plane, in 1 cm steps down the bone, whose limb loop closes around it.
     const Eigen::Vector3d n = axis.normalized();
     for (double s = 0.0; s <= 0.5 * axis.norm(); s += 0.01) {
-      if (deform::limb_cross_section(body.rest_vertices, site.triangles, c + s * n, n).encloses_axis) {
+      if (geometry::limb_cross_section(body.rest_vertices, site.triangles, c + s * n, n).encloses_axis) {
         site.window = s;
         break;
       }
     }
-    const auto cs = deform::min_cross_section(body.rest_vertices, site.triangles, c + (site.window + kJointHalfLength) * n, n,
+    const auto cs = geometry::min_cross_section(body.rest_vertices, site.triangles, c + (site.window + kJointHalfLength) * n, n,
                                               kJointHalfLength, kJointSamples, true);
     if (cs.loop_count == 0 || !(cs.area > 0.0)) {
       warn(g, fmt::format("{}: the skin has no cross-section around {} ({}): not measured", a.model.string(), site.name,
@@ -292,9 +293,9 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   for (std::size_t f = 0; f < motion.frames(); f += static_cast<std::size_t>(a.every)) frames.push_back(f);
 
   const auto nv = body.rest_vertices.rows();
-  fit::MatrixX3dR lbs(nv, 3), skin(nv, 3), bone_points(bones.local.rows(), 3);
+  MatrixX3dR lbs(nv, 3), skin(nv, 3), bone_points(bones.local.rows(), 3);
   deform::SkinDeformer reference(model, body, deform::Method::lbs, deform::VolumeMode::free);
-  deform::InsideMeshTester inside;
+  geometry::InsideMeshTester inside;
   const deform::VolumeMode volume_mode = deform::parse_volume_mode(a.volume);
   const deform::ContactMode contact_mode = deform::parse_contact_mode(a.contact);
   nlohmann::json described = nlohmann::json::object();
@@ -322,9 +323,9 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       const double* q = motion.frame(frames[k]);
       reference.deform(q, lbs);
       deformer.deform(q, skin);
-      const double volume_change = std::abs(deform::signed_volume(skin, body.triangles) / rest_volume - 1.0);
+      const double volume_change = std::abs(geometry::signed_volume(skin, body.triangles) / rest_volume - 1.0);
       const std::span<const RigidTransform> x = deformer.x_gb();  // the frame's bodies in ground, as deformed
-      const std::vector<double> vr = deform::region_volumes(skin, body.triangles, tri_body, nb);
+      const std::vector<double> vr = geometry::region_volumes(skin, body.triangles, tri_body, nb);
       nlohmann::json region_change = nlohmann::json::object();
       std::size_t worst_region = 0;
       std::vector<double> change(regions.size());
@@ -340,7 +341,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       for (std::size_t i = 0; i < sites.size(); ++i) {
         const Eigen::Vector3d c = centres[static_cast<std::size_t>(sites[i].joint)];
         const Eigen::Vector3d n = (centres[static_cast<std::size_t>(sites[i].distal_joint)] - c).normalized();
-        const auto cs = deform::min_cross_section(skin, sites[i].triangles, c + (sites[i].window + kJointHalfLength) * n, n,
+        const auto cs = geometry::min_cross_section(skin, sites[i].triangles, c + (sites[i].window + kJointHalfLength) * n, n,
                                                   kJointHalfLength, kJointSamples, true);
         // No plane with a limb loop around the bone: the limb's skin is cut open there (the plane
         // leaves the limb's regions) or has crossed the bone (which bone containment reports); not
@@ -357,7 +358,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
       for (std::size_t i = 0; i < forearms.size(); ++i) {
         const auto& site = sites[forearms[i]];
         const auto e = static_cast<std::size_t>(site.joint), w = static_cast<std::size_t>(site.distal_joint);
-        const auto cw = deform::candy_wrapper(body.rest_vertices, skin, site.triangles, rest_centres[e], rest_centres[w], centres[e],
+        const auto cw = geometry::candy_wrapper(body.rest_vertices, skin, site.triangles, rest_centres[e], rest_centres[w], centres[e],
                                               centres[w], kCandySamples, kCandyMargin, true);
         if (std::isnan(cw.min_ratio)) continue;
         candy_min[i] = std::min(candy_min[i], cw.min_ratio);
@@ -392,7 +393,7 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
           deep_in += flags[i];
         }
       }
-      count_self_intersections(skin, body.triangles, &pairs);
+      geometry::count_self_intersections(skin, body.triangles, &pairs);
       const SelfIntersections self_found = count_skin_self_intersections(model, tri_body, digits, pairs, buried);
       const std::size_t self = self_found.count;
       for (const auto& [where, n] : self_found.by_regions) self_by_regions[where] = std::max(self_by_regions[where], n);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/deform/subdivide_body.hpp"
 #include "osimskin/osim/scale_set.hpp"
 
 namespace osimskin::app {
@@ -73,7 +74,7 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
 
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/data_dir.hpp"
-#include "osimskin/deform/subdivide.hpp"
+#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
 
 namespace osimskin::app {
@@ -180,7 +181,7 @@ CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
 
 namespace osimskin::app {
 
-void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v, const fit::MatrixX3iR& f,
+void write_skin_obj(const std::filesystem::path& file, const MatrixX3dR& v, const MatrixX3iR& f,
                     const std::string& comment) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "# " << comment << "\no skin\n";
@@ -190,7 +191,7 @@ void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v,
 }
 
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out, const std::string& volume, const std::string& contact) {
+                         MatrixX3dR& out, const std::string& volume, const std::string& contact) {
   deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume),
                                 deform::parse_contact_mode(contact));
   out.resize(body.rest_vertices.rows(), 3);

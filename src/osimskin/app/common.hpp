@@ -94,13 +94,13 @@ void add_model_reading_options(CLI::App& cmd, Args& a) {
 namespace osimskin::app {
 
 // Writes a skin (vertices V x 3, triangles F x 3) as an OBJ with one object "skin" (atomically).
-void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& vertices, const fit::MatrixX3iR& triangles,
+void write_skin_obj(const std::filesystem::path& file, const MatrixX3dR& vertices, const MatrixX3iR& triangles,
                     const std::string& comment);
 
 // Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape", the --volume mode
 // ("auto", "keep", "free") and the --contact mode ("auto", "on", "off"); returns the method as run (deform::SkinDeformer::description).
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out, const std::string& volume = "auto", const std::string& contact = "auto");
+                         MatrixX3dR& out, const std::string& volume = "auto", const std::string& contact = "auto");
 
 }  // namespace osimskin::app
 

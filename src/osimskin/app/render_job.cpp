@@ -10,7 +10,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
-#include "osimskin/deform/subdivide.hpp"
+#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
@@ -142,7 +142,7 @@ RenderInputs load_render_inputs(const std::filesystem::path& model_file, const s
     options.data_dir = data_dir;
     const body::BodyTemplate t = fit::load_template(options);
     // The stages layout shows it on the body's triangles: subdivided the same way.
-    in.generic_template = subdivide ? deform::loop_subdivide(t.vertices, t.triangles).vertices : t.vertices;
+    in.generic_template = subdivide ? geometry::loop_subdivide(t.vertices, t.triangles).vertices : t.vertices;
   }
   return in;
 }

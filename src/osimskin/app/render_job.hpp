@@ -29,7 +29,7 @@ struct RenderInputs {
   fit::FittedBody body;
   std::optional<muscle::Activations> activations;
   osim::BoneMeshes bones;
-  std::optional<fit::MatrixX3dR> generic_template;  // for the stages layout
+  std::optional<MatrixX3dR> generic_template;  // for the stages layout
 };
 
 struct RenderSettings {

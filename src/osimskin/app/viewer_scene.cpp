@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
-#include "osimskin/deform/vertex_normals.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/muscle/colour.hpp"
 #include "osimskin/render/scene_parts.hpp"
 
@@ -83,13 +83,13 @@ Scene::Scene(const RenderInputs& in, const render::SubjectBounds& bounds, int wi
   fitted_positions_ = to_floats(body.rest_vertices);
   fitted_box_ = bounds_of(fitted_positions_);
   fitted_normals_.resize(fitted_positions_.size());
-  deform::vertex_normals(body.rest_vertices, body.triangles, fitted_normals_);
+  geometry::vertex_normals(body.rest_vertices, body.triangles, fitted_normals_);
   if (in.generic_template && in.generic_template->rows() == body.rest_vertices.rows()) {
     template_skin_ = renderer_->add_skin(triangles, body.vertex_count());
     template_positions_ = to_floats(*in.generic_template);
     template_box_ = bounds_of(template_positions_);
     template_normals_.resize(template_positions_.size());
-    deform::vertex_normals(*in.generic_template, body.triangles, template_normals_);
+    geometry::vertex_normals(*in.generic_template, body.triangles, template_normals_);
   }
   for (const auto& b : in.bones.meshes) {
     const std::vector<float> p = to_floats(b.mesh.vertices);

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 
 namespace osimskin::body {

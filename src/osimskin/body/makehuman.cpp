@@ -434,7 +434,7 @@ void read_base_mesh(MakeHumanAssets& a, const fs::path& file) {
   for (std::size_t t = 0; t < tris.size(); ++t) {
     for (int k = 0; k < 3; ++k) a.body_triangles(static_cast<Eigen::Index>(t), k) = body_of[static_cast<std::size_t>(tris[t][static_cast<std::size_t>(k)])];
   }
-  io::MatrixX3dR body(static_cast<Eigen::Index>(a.body_vertices.size()), 3);
+  MatrixX3dR body(static_cast<Eigen::Index>(a.body_vertices.size()), 3);
   for (std::size_t i = 0; i < a.body_vertices.size(); ++i) body.row(static_cast<Eigen::Index>(i)) = a.base_vertices.row(a.body_vertices[i]);
   require_closed_outward(body, a.body_triangles, file);
 }
@@ -534,7 +534,7 @@ double product(const std::array<std::pair<int, Factor>, 6>& f, int n, int skip =
   return w;
 }
 
-void apply_target(io::MatrixX3dR& v, const MakeHumanAssets& a, const ShapeTarget& t, double w) {
+void apply_target(MatrixX3dR& v, const MakeHumanAssets& a, const ShapeTarget& t, double w) {
   const int* idx = a.target_vertices.data() + t.first;
   const float* d = a.target_deltas.data() + 3 * t.first;
   double* out = v.data();
@@ -561,8 +561,8 @@ void reserve_huge(std::vector<T>& v, std::size_t n) {
 #endif
 }
 
-io::MatrixX3dR joint_positions(const MakeHumanAssets& a, const io::MatrixX3dR& v) {
-  io::MatrixX3dR joints(static_cast<Eigen::Index>(a.joint_names.size()), 3);
+MatrixX3dR joint_positions(const MakeHumanAssets& a, const MatrixX3dR& v) {
+  MatrixX3dR joints(static_cast<Eigen::Index>(a.joint_names.size()), 3);
   for (std::size_t j = 0; j < a.joint_names.size(); ++j) {
     Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
     const int b = a.joint_offsets[j], e = a.joint_offsets[j + 1];
@@ -1133,9 +1133,9 @@ std::vector<double> target_weights(const MakeHumanAssets& a, const ShapeParamete
   return w;
 }
 
-io::MatrixX3dR shaped_vertices(const MakeHumanAssets& a, const ShapeParameters& s) {
+MatrixX3dR shaped_vertices(const MakeHumanAssets& a, const ShapeParameters& s) {
   const std::vector<double> w = target_weights(a, s);
-  io::MatrixX3dR v = a.base_vertices;
+  MatrixX3dR v = a.base_vertices;
   for (std::size_t t = 0; t < a.targets.size(); ++t) {
     if (w[t] != 0.0) apply_target(v, a, a.targets[t], w[t]);
   }
@@ -1143,8 +1143,8 @@ io::MatrixX3dR shaped_vertices(const MakeHumanAssets& a, const ShapeParameters& 
 }
 
 BodyTemplate instantiate(const MakeHumanAssets& a, const ShapeParameters& s) {
-  const io::MatrixX3dR v = shaped_vertices(a, s);
-  const io::MatrixX3dR joints_mh = joint_positions(a, v);
+  const MatrixX3dR v = shaped_vertices(a, s);
+  const MatrixX3dR joints_mh = joint_positions(a, v);
   BodyTemplate t;
   t.name = "makehuman";
   t.notes = "MakeHuman hm08 base mesh (CC0) with the default skeleton and skin weights";
@@ -1233,7 +1233,7 @@ ShapeLinearization linearize_shape(const MakeHumanAssets& a, const ShapeParamete
   // entry updates P contiguous numbers.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> D =
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>::Zero(3 * N, P);
-  io::MatrixX3dR v = a.base_vertices;
+  MatrixX3dR v = a.base_vertices;
   std::array<std::pair<int, Factor>, 6> f;
   std::vector<std::pair<int, double>> dw;
   for (const ShapeTarget& t : a.targets) {
@@ -1259,7 +1259,7 @@ ShapeLinearization linearize_shape(const MakeHumanAssets& a, const ShapeParamete
   ShapeLinearization out;
   out.parameters = shape_parameter_names(a);
   out.at = shape_parameter_vector(a, s);
-  const io::MatrixX3dR joints_mh = joint_positions(a, v);
+  const MatrixX3dR joints_mh = joint_positions(a, v);
   const auto V = static_cast<Eigen::Index>(a.body_vertices.size());
   const auto J = static_cast<Eigen::Index>(a.joint_names.size());
   out.vertices.resize(V, 3);
@@ -1295,23 +1295,23 @@ ShapeLinearization linearize_shape(const MakeHumanAssets& a, const ShapeParamete
 }
 
 namespace {
-io::MatrixX3dR predict(const io::MatrixX3dR& x0, const Eigen::MatrixXd& d, const Eigen::VectorXd& at,
+MatrixX3dR predict(const MatrixX3dR& x0, const Eigen::MatrixXd& d, const Eigen::VectorXd& at,
                        const Eigen::VectorXd& p) {
   if (p.size() != at.size()) {
     throw std::invalid_argument(fmt::format("shape parameter vector has {} entries, expected {}", p.size(), at.size()));
   }
   const Eigen::VectorXd step = d * (p - at);
-  io::MatrixX3dR out = x0;
-  out += Eigen::Map<const io::MatrixX3dR>(step.data(), x0.rows(), 3);
+  MatrixX3dR out = x0;
+  out += Eigen::Map<const MatrixX3dR>(step.data(), x0.rows(), 3);
   return out;
 }
 }  // namespace
 
-io::MatrixX3dR predict_vertices(const ShapeLinearization& lin, const Eigen::VectorXd& p) {
+MatrixX3dR predict_vertices(const ShapeLinearization& lin, const Eigen::VectorXd& p) {
   return predict(lin.vertices, lin.d_vertices, lin.at, p);
 }
 
-io::MatrixX3dR predict_joints(const ShapeLinearization& lin, const Eigen::VectorXd& p) {
+MatrixX3dR predict_joints(const ShapeLinearization& lin, const Eigen::VectorXd& p) {
   return predict(lin.joints, lin.d_joints, lin.at, p);
 }
 

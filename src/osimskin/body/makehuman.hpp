@@ -63,13 +63,13 @@ struct MakeHumanBone {
 };
 
 struct MakeHumanAssets {
-  io::MatrixX3dR base_vertices;  // all 19 158 vertices, dm, MakeHuman axes, no target applied
+  MatrixX3dR base_vertices;  // all 19 158 vertices, dm, MakeHuman axes, no target applied
   // The skin: body vertex i is base vertex body_vertices[i] (for hm08: 0..13379, 13 380).
   std::vector<int> body_vertices;
   // The body quads split along their shorter diagonal (measured on the base mesh, so the
   // topology is the same for every shape), indices into body_vertices, outward oriented:
   // 26 756 triangles.
-  io::MatrixX3iR body_triangles;
+  MatrixX3iR body_triangles;
   // Skeleton joints (326): joint j is the mean of base vertices
   // joint_vertices[joint_offsets[j] .. joint_offsets[j+1]), evaluated after the targets.
   std::vector<std::string> joint_names;
@@ -156,7 +156,7 @@ struct ShapeParameters {
 std::vector<double> target_weights(const MakeHumanAssets& assets, const ShapeParameters& shape);
 
 // All base vertices with the targets applied (dm, MakeHuman axes), helpers included.
-io::MatrixX3dR shaped_vertices(const MakeHumanAssets& assets, const ShapeParameters& shape);
+MatrixX3dR shaped_vertices(const MakeHumanAssets& assets, const ShapeParameters& shape);
 
 // MakeHuman point [dm] -> OpenSim point [m]: 0.1 * (z, y, -x).
 inline Eigen::Vector3d makehuman_to_opensim(const Eigen::Vector3d& p) { return 0.1 * Eigen::Vector3d(p.z(), p.y(), -p.x()); }
@@ -188,15 +188,15 @@ Eigen::VectorXd shape_parameter_upper_bounds(const MakeHumanAssets& assets);
 struct ShapeLinearization {
   std::vector<std::string> parameters;  // shape_parameter_names
   Eigen::VectorXd at;                   // P
-  io::MatrixX3dR vertices;              // body vertices at `at` (V x 3)
-  io::MatrixX3dR joints;                // joints at `at` (J x 3, order of assets.joint_names)
+  MatrixX3dR vertices;              // body vertices at `at` (V x 3)
+  MatrixX3dR joints;                // joints at `at` (J x 3, order of assets.joint_names)
   Eigen::MatrixXd d_vertices;           // 3V x P: row 3 v + axis
   Eigen::MatrixXd d_joints;             // 3J x P: row 3 j + axis
 };
 ShapeLinearization linearize_shape(const MakeHumanAssets& assets, const ShapeParameters& at);
 
 // x(at) + D (p - at), as V x 3 / J x 3.
-io::MatrixX3dR predict_vertices(const ShapeLinearization& lin, const Eigen::VectorXd& p);
-io::MatrixX3dR predict_joints(const ShapeLinearization& lin, const Eigen::VectorXd& p);
+MatrixX3dR predict_vertices(const ShapeLinearization& lin, const Eigen::VectorXd& p);
+MatrixX3dR predict_joints(const ShapeLinearization& lin, const Eigen::VectorXd& p);
 
 }  // namespace osimskin::body

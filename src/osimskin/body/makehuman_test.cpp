@@ -15,7 +15,7 @@
 #include <set>
 #include <string>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/body/template.hpp"
 #include "osimskin/core/error.hpp"
 
@@ -417,7 +417,7 @@ TEST(MakeHuman, JointsFollowTheShape) {
   const Eigen::Vector3d k0 = joint(t0, "lowerleg01.L____head"), k1 = joint(t1, "lowerleg01.L____head");
   EXPECT_GT((h1 - k1).norm(), (h0 - k0).norm() + 0.01);  // a longer thigh
   // The joint is the mean of its (shaped) vertices.
-  const io::MatrixX3dR v = shaped_vertices(a, tall);
+  const MatrixX3dR v = shaped_vertices(a, tall);
   const int j = a.joint_index("upperleg01.L____head");
   ASSERT_GE(j, 0);
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -493,10 +493,10 @@ TEST(MakeHuman, BadShapeParametersAreInputErrors) {
 
 // ---- The shape Jacobian -----------------------------------------------------------------------
 
-double max_abs_diff(const io::MatrixX3dR& a, const io::MatrixX3dR& b) { return (a - b).cwiseAbs().maxCoeff(); }
+double max_abs_diff(const MatrixX3dR& a, const MatrixX3dR& b) { return (a - b).cwiseAbs().maxCoeff(); }
 
-io::MatrixX3dR joint_matrix(const BodyTemplate& t) {
-  io::MatrixX3dR m(static_cast<Eigen::Index>(t.joints.size()), 3);
+MatrixX3dR joint_matrix(const BodyTemplate& t) {
+  MatrixX3dR m(static_cast<Eigen::Index>(t.joints.size()), 3);
   for (std::size_t j = 0; j < t.joints.size(); ++j) m.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
   return m;
 }
@@ -544,8 +544,8 @@ TEST(MakeHuman, ShapeJacobianAtTheDefaultIsTheCentralDifference) {
     minus(i) -= h;
     const BodyTemplate tp = instantiate(a, shape_parameters_from_vector(a, plus));
     const BodyTemplate tm = instantiate(a, shape_parameters_from_vector(a, minus));
-    const io::MatrixX3dR central = (tp.vertices - tm.vertices) / (2 * h);
-    io::MatrixX3dR column(13380, 3);
+    const MatrixX3dR central = (tp.vertices - tm.vertices) / (2 * h);
+    MatrixX3dR column(13380, 3);
     for (Eigen::Index v = 0; v < 13380; ++v) {
       for (int k = 0; k < 3; ++k) column(v, k) = lin.d_vertices(3 * v + k, i);
     }
@@ -808,7 +808,7 @@ TEST(Template, VolumeAndSurfaceChecks) {
   EXPECT_EQ(surface_edges(bad.triangles).misoriented_edges, 3);
   expect_input_error([&] { require_closed_outward(bad.vertices, bad.triangles, "cube.obj"); }, "misoriented");
   // One triangle missing: open.
-  io::MatrixX3iR open = t.triangles.topRows(11);
+  MatrixX3iR open = t.triangles.topRows(11);
   EXPECT_EQ(surface_edges(open).boundary_edges, 3);
   expect_input_error([&] { require_closed_outward(t.vertices, open, "cube.obj"); }, "cube.obj");
   // Bounds.

@@ -42,7 +42,7 @@ std::optional<Eigen::Vector3d> marker_position(const BodyTemplate& t, std::strin
   return find_named(t.markers, name);
 }
 
-double mesh_volume(const io::MatrixX3dR& vertices, const io::MatrixX3iR& triangles) {
+double mesh_volume(const MatrixX3dR& vertices, const MatrixX3iR& triangles) {
   // Divergence theorem: sum of the signed volumes of the tetrahedra (origin, a, b, c). The
   // centroid is subtracted first so that the result does not lose digits far from the origin.
   if (vertices.rows() == 0) return 0.0;
@@ -61,7 +61,7 @@ double mesh_volume(const BodyTemplate& t) { return mesh_volume(t.vertices, t.tri
 
 Eigen::AlignedBox3d bounds(const BodyTemplate& t) { return io::bounding_box(t.vertices); }
 
-SurfaceEdges surface_edges(const io::MatrixX3iR& triangles) {
+SurfaceEdges surface_edges(const MatrixX3iR& triangles) {
   SurfaceEdges out;
   // Directed edges a->b as 64-bit keys (a, b); an undirected edge {a, b} used by two triangles
   // in opposite directions appears once as (a, b) and once as (b, a).
@@ -116,7 +116,7 @@ SurfaceEdges surface_edges(const io::MatrixX3iR& triangles) {
   return out;
 }
 
-void require_closed_outward(const io::MatrixX3dR& vertices, io::MatrixX3iR& triangles,
+void require_closed_outward(const MatrixX3dR& vertices, MatrixX3iR& triangles,
                             const std::filesystem::path& file) {
   const SurfaceEdges e = surface_edges(triangles);
   if (!e.closed_and_consistent()) {

@@ -59,10 +59,10 @@ inline constexpr double kMinSkinWeight = 1e-4;
 
 struct BodyTemplate {
   std::string name;               // "makehuman" or "bash"
-  io::MatrixX3dR vertices;        // V x 3, m
+  MatrixX3dR vertices;        // V x 3, m
   // F x 3, 0-based: the closed skin only (every edge shared by exactly two triangles),
   // consistently oriented with outward normals (counter-clockwise seen from outside).
-  io::MatrixX3iR triangles;
+  MatrixX3iR triangles;
   std::vector<TemplateBone> bones;
   SkinWeights weights;            // over `vertices` and `bones`
   // Named joint positions, m: MakeHuman's 326 skeleton joints ("upperleg01.L____head", ...),
@@ -85,7 +85,7 @@ std::optional<Eigen::Vector3d> marker_position(const BodyTemplate& t, std::strin
 // Signed volume enclosed by the triangles (m^3 for a template): positive when the surface is
 // closed and outward oriented.
 double mesh_volume(const BodyTemplate& t);
-double mesh_volume(const io::MatrixX3dR& vertices, const io::MatrixX3iR& triangles);
+double mesh_volume(const MatrixX3dR& vertices, const MatrixX3iR& triangles);
 
 // Axis-aligned bounds of the vertices; empty for an empty template.
 Eigen::AlignedBox3d bounds(const BodyTemplate& t);
@@ -102,12 +102,12 @@ struct SurfaceEdges {
     return boundary_edges == 0 && nonmanifold_edges == 0 && misoriented_edges == 0 && degenerate_triangles == 0;
   }
 };
-SurfaceEdges surface_edges(const io::MatrixX3iR& triangles);
+SurfaceEdges surface_edges(const MatrixX3iR& triangles);
 
 // For the template loaders: checks that `triangles` form a closed, consistently oriented
 // surface (InputError naming `file` and the counts otherwise) and flips every triangle when the
 // enclosed volume is negative, so that the result is outward oriented.
-void require_closed_outward(const io::MatrixX3dR& vertices, io::MatrixX3iR& triangles,
+void require_closed_outward(const MatrixX3dR& vertices, MatrixX3iR& triangles,
                             const std::filesystem::path& file);
 
 // One (vertex, bone, weight) influence, as the template files list them.

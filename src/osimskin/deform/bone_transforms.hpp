@@ -1,6 +1,6 @@
 // Bone transforms of BASH's pose transformation (Schleicher et al., "BASH: Biomechanical
 // Animated Skinned Human for Visualization of Kinematics and Muscle Activity", GRAPP 2021;
-// PIPELINE.md step 4):
+// src/osimskin/README.md step 4):
 //
 //   M_B(t) = X_GB(q(t)) * X_GB(q0)^-1            for every body B
 //

@@ -41,7 +41,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
-#include "osimskin/deform/types.hpp"
+#include "osimskin/geometry/mesh_arrays.hpp"
 
 namespace osimskin::deform {
 

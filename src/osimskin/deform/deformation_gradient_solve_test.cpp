@@ -11,9 +11,9 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "support/synthetic_body.hpp"
 #include "osimskin/io/mesh.hpp"
 
 namespace osimskin::deform {
@@ -22,7 +22,7 @@ namespace {
 const SparseSolver kSolvers[] = {SparseSolver::cholmod, SparseSolver::umfpack};
 
 TEST(DeformGradientSolve, IdentityGradientsReproduceTheRestMesh) {
-  const fit::FittedBody tube = tube_chain({});
+  const fit::FittedBody tube = test::tube_chain({});
   for (SparseSolver solver : kSolvers) {
     DeformationGradientSolver s;
     s.precompute(tube.rest_vertices, tube.triangles, solver);
@@ -44,7 +44,7 @@ TEST(DeformGradientSolve, IdentityGradientsReproduceTheRestMesh) {
 }
 
 TEST(DeformGradientSolve, ConstantRotationGivesTheRotatedMesh) {
-  const SimpleMesh sphere = icosphere(3, 0.2);
+  const test::SimpleMesh sphere = test::icosphere(3, 0.2);
   const Eigen::Matrix3d r = axis_angle_rotation(Eigen::Vector3d(1, 2, 3).normalized(), 1.1);
   for (SparseSolver solver : kSolvers) {
     DeformationGradientSolver s;
@@ -60,7 +60,7 @@ TEST(DeformGradientSolve, ConstantRotationGivesTheRotatedMesh) {
 }
 
 TEST(DeformGradientSolve, SolutionIsTheLeastSquaresMinimiser) {
-  const fit::FittedBody tube = tube_chain({});
+  const fit::FittedBody tube = test::tube_chain({});
   const Eigen::Index nv = tube.rest_vertices.rows(), nf = tube.triangles.rows();
   std::mt19937 rng(9);
   std::normal_distribution<double> n(0.0, 0.2);
@@ -99,7 +99,7 @@ TEST(DeformGradientSolve, SolutionIsTheLeastSquaresMinimiser) {
 // reproduced exactly whatever the weights; no anchor is needed once a vertex has weight; large
 // weights pull the solution onto the targets and small ones leave it near the gradients' shape.
 TEST(DeformGradientSolve, SoftPositionsFollowConsistentTargetsAndPullInconsistentOnes) {
-  const fit::FittedBody tube = tube_chain({});
+  const fit::FittedBody tube = test::tube_chain({});
   const Eigen::Index nv = tube.rest_vertices.rows();
   const Eigen::Matrix3d r = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const Eigen::RowVector3d t(0.3, -0.1, 0.2);
@@ -148,7 +148,7 @@ TEST(DeformGradientSolve, SoftPositionsFollowConsistentTargetsAndPullInconsisten
 }
 
 TEST(DeformGradientSolve, OneAnchorPerComponent) {
-  const SimpleMesh two = concatenate(box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), box_mesh({3, 0, 0}, {0.5, 1.0, 0.5}));
+  const test::SimpleMesh two = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({3, 0, 0}, {0.5, 1.0, 0.5}));
   EXPECT_EQ(component_anchors(two.triangles, two.vertices.rows()), (std::vector<int>{0, 8}));
   const std::vector<int> labels = connected_components(two.triangles, two.vertices.rows());
   EXPECT_EQ(labels[7], 0);

@@ -23,7 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "osimskin/core/rigid_transform.hpp"
-#include "osimskin/deform/types.hpp"
+#include "osimskin/fit/fitted_body.hpp"
 
 namespace osimskin::deform {
 

@@ -1,7 +1,7 @@
 // Linear blend skinning (Magnenat-Thalmann, Laperrière, Thalmann, "Joint-dependent local
 // deformations for hand animation and object grasping", Graphics Interface 1988; Lewis, Cordner,
 // Fong, "Pose space deformation", SIGGRAPH 2000, eq. 1), the skinning of BASH's pose
-// transformation (Schleicher et al., GRAPP 2021; PIPELINE.md step 4):
+// transformation (Schleicher et al., GRAPP 2021; src/osimskin/README.md step 4):
 //
 //   v'_i = sum_k w_ik M_{b_ik} v_i                  positions
 //   n'_i = normalize(sum_k w_ik R_{b_ik} n_i)       normals (R = rotation of M; M is rigid, so
@@ -20,7 +20,7 @@
 #include <Eigen/Core>
 
 #include "osimskin/core/rigid_transform.hpp"
-#include "osimskin/deform/types.hpp"
+#include "osimskin/fit/fitted_body.hpp"
 
 namespace osimskin::deform {
 

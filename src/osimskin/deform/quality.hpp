@@ -4,8 +4,8 @@
 // Each header documents its definition and sources.
 #pragma once
 
-#include "osimskin/deform/cross_section.hpp"
-#include "osimskin/deform/inside_mesh.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
-#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/geometry/cross_section.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/sole_height.hpp"

@@ -9,9 +9,10 @@
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
+#include "osimskin/deform/body_roles.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/deform/kabsch.hpp"
-#include "osimskin/deform/procrustes.hpp"
+#include "osimskin/geometry/kabsch.hpp"
+#include "osimskin/geometry/procrustes.hpp"
 
 namespace osimskin::deform {
 
@@ -110,7 +111,7 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
     }
     if (std::any_of(per_body.begin(), per_body.end(), [](double w) { return w > 0.0; })) {
       position_weights.resize(static_cast<std::size_t>(s.n_vertices));
-      vertex_weights_from_bodies(body.weight_bodies, body.weight_values, per_body, position_weights);
+      geometry::vertex_weights_from_bodies(body.weight_bodies, body.weight_values, per_body, position_weights);
       s.soft_positions = true;
     }
   }
@@ -136,7 +137,7 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
     throw std::invalid_argument(fmt::format("ScapeDeformer: {} registration body weights for {} bodies",
                                             body_weights.size(), s.n_bodies));
   s.registration_weights.resize(static_cast<std::size_t>(s.n_vertices));
-  vertex_weights_from_bodies(body.weight_bodies, body.weight_values, body_weights, s.registration_weights);
+  geometry::vertex_weights_from_bodies(body.weight_bodies, body.weight_values, body_weights, s.registration_weights);
 
   if (model == nullptr) {
     s.source = GradientSource::blended;
@@ -198,7 +199,7 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
   s.part_frame.assign(model->parts.size(), Eigen::Matrix3d::Identity());
   for (std::size_t p = 0; p < model->parts.size(); ++p) {
     s.part_vertices[p] = model->parts[p].vertices;
-    s.part_rest_to_template[p] = kabsch(body.rest_vertices, model->vertices, s.part_vertices[p]).rotation;
+    s.part_rest_to_template[p] = geometry::kabsch(body.rest_vertices, model->vertices, s.part_vertices[p]).rotation;
   }
   for (const ScapeJoint& j : model->joints) s.joint_parts.push_back({j.part0, j.part1});
   s.joint_bases = model->joint_bases;
@@ -232,7 +233,7 @@ void ScapeDeformer::Impl::blended_gradients(Eigen::Ref<const MatrixX3dR> lbs, st
   for (std::size_t b = 0; b < n_bodies; ++b) {
     Eigen::Matrix3d r;
     if (part_rotations == PartRotationSource::kabsch && body_regions[b].size() >= 3)
-      r = kabsch(rest, lbs, body_regions[b]).rotation;
+      r = geometry::kabsch(rest, lbs, body_regions[b]).rotation;
     else
       r = nearest_rotation_matrix(bones[b].rotation);
     body_quaternions[b] = Eigen::Quaterniond(r).normalized();
@@ -256,7 +257,7 @@ void ScapeDeformer::Impl::blended_gradients(Eigen::Ref<const MatrixX3dR> lbs, st
 }
 
 void ScapeDeformer::Impl::learned_gradients(Eigen::Ref<const MatrixX3dR> lbs) {
-  for (std::size_t p = 0; p < part_vertices.size(); ++p) part_frame[p] = kabsch(scape_template, lbs, part_vertices[p]).rotation;
+  for (std::size_t p = 0; p < part_vertices.size(); ++p) part_frame[p] = geometry::kabsch(scape_template, lbs, part_vertices[p]).rotation;
   for (std::size_t j = 0; j < joint_parts.size(); ++j)
     twists[j] = scape_joint_twist(part_frame[static_cast<std::size_t>(joint_parts[j][0])],
                                   part_frame[static_cast<std::size_t>(joint_parts[j][1])], joint_bases[j]);
@@ -294,8 +295,8 @@ void ScapeDeformer::deform(Eigen::Ref<const MatrixX3dR> lbs, std::span<const Rig
   for (std::size_t k = 0; k < anchors.size(); ++k) s.anchor_positions.row(static_cast<Eigen::Index>(k)) = lbs.row(anchors[k]);
   s.solve.solve(s.gradients, s.anchor_positions, lbs, out);
   if (s.register_rigidly && !s.soft_positions) {
-    s.registration = procrustes(out, lbs, s.registration_weights);
-    apply_transform(s.registration, out);
+    s.registration = geometry::procrustes(out, lbs, s.registration_weights);
+    geometry::apply_transform(s.registration, out);
   } else {
     s.registration = RigidTransform::identity();
   }

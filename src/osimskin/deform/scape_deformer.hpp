@@ -43,9 +43,9 @@
 #include <Eigen/Core>
 
 #include "osimskin/core/rigid_transform.hpp"
+#include "osimskin/deform/body_roles.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 #include "osimskin/deform/scape_model.hpp"
-#include "osimskin/deform/types.hpp"
 #include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/osim/model.hpp"
 

@@ -27,7 +27,7 @@
 #include <Eigen/Core>
 
 #include "osimskin/core/rigid_transform.hpp"
-#include "osimskin/deform/types.hpp"
+#include "osimskin/geometry/mesh_arrays.hpp"
 
 namespace osimskin::deform {
 

@@ -13,16 +13,18 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/deform/body_regions.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/deform/scape_model.hpp"
-#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/sole_height.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "support/input_error.hpp"
+#include "support/synthetic_body.hpp"
 
 namespace osimskin::deform {
 namespace {
@@ -133,14 +135,14 @@ std::string write_model(const ModelSpec& m) {
 // segment 1, part 1 = only to segment 2 (so Kabsch finds the bone rotations exactly); one joint;
 // every triangle driven by it. Q_f = (1 + k * (B^T r).x) I with B mapping the bend axis z onto x.
 struct Cylinder {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   fit::FittedBody body;
 };
 Cylinder cylinder() {
   Cylinder c;
   c.spec.ring_vertices = 24;
   c.spec.rings_per_segment = 12;
-  c.body = tube_chain(c.spec);
+  c.body = test::tube_chain(c.spec);
   return c;
 }
 
@@ -171,16 +173,10 @@ ModelSpec cylinder_model(const fit::FittedBody& body, double k) {
   return m;
 }
 
+// An InputError naming the fragment and, unless at_byte is false, the byte it is at.
 void expect_input_error(const std::function<void()>& f, const std::string& fragment, bool at_byte = true) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what();
-    if (at_byte) {
-      EXPECT_NE(e.where().find("byte"), std::string::npos) << e.where();
-    }
-  }
+  const auto e = test::expect_input_error(f, fragment);
+  if (e && at_byte) EXPECT_NE(e->where().find("byte"), std::string::npos) << e->where();
 }
 
 TEST(ScapeModel, ReadsBashsBinaryLayout) {
@@ -310,7 +306,7 @@ Frame bend(const Cylinder& c, double angle) {
   const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitZ(), angle)};
   Frame f;
   f.bones.resize(3);
-  bone_transforms(tube_chain_ground_transforms(c.spec, joints), inverse_bind(c.body.bind), f.bones);
+  bone_transforms(test::tube_chain_ground_transforms(c.spec, joints), inverse_bind(c.body.bind), f.bones);
   f.lbs.resize(c.body.rest_vertices.rows(), 3);
   linear_blend_skinning(c.body, f.bones, f.lbs);
   return f;
@@ -339,7 +335,7 @@ TEST(ScapeDeformer, LearnedModelDrivesTheSolve) {
   d0.deform(bent.lbs, bent.bones, out0);
   dk.deform(bent.lbs, bent.bones, outk);
   const double s = 1.0 - k * theta;
-  EXPECT_NEAR(signed_volume(outk, c.body.triangles) / signed_volume(out0, c.body.triangles), s * s * s, 1e-9);
+  EXPECT_NEAR(geometry::signed_volume(outk, c.body.triangles) / geometry::signed_volume(out0, c.body.triangles), s * s * s, 1e-9);
   for (const auto& g : dk.gradients()) ASSERT_NEAR(g.determinant(), s * s * s, 1e-9);
   // With Q = I, each triangle follows its part's rotation: the far ends sit where the skin put them.
   double worst_end = 0.0;
@@ -348,9 +344,9 @@ TEST(ScapeDeformer, LearnedModelDrivesTheSolve) {
   EXPECT_LT(worst_end, 0.01);
 
   // A body that is not the model's topology is refused.
-  TubeChainSpec other = c.spec;
+  test::TubeChainSpec other = c.spec;
   other.ring_vertices = 20;
-  expect_input_error([&] { ScapeDeformer bad(tube_chain(other), &rigid); }, "template vertices", false);
+  expect_input_error([&] { ScapeDeformer bad(test::tube_chain(other), &rigid); }, "template vertices", false);
 }
 
 TEST(ScapeDeformer, BlendedRotationsAreExactForRigidMotion) {
@@ -370,7 +366,7 @@ TEST(ScapeDeformer, BlendedRotationsAreExactForRigidMotion) {
 }
 
 // Bends segment 2 of a two-segment tube with weight blend zones of `blend` segment lengths.
-Frame bend_tube(const TubeChainSpec& spec, const fit::FittedBody& body, double angle) {
+Frame bend_tube(const test::TubeChainSpec& spec, const fit::FittedBody& body, double angle) {
   Cylinder c{spec, body};
   return bend(c, angle);
 }
@@ -378,20 +374,20 @@ Frame bend_tube(const TubeChainSpec& spec, const fit::FittedBody& body, double a
 TEST(ScapeDeformer, BlendedRotationsJoinThePartsWithoutFolding) {
   // A 90-degree elbow with a narrow blend zone: linear blend skinning folds the inner side into
   // itself; the blended-rotation solve does not.
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.ring_vertices = 24;
   spec.rings_per_segment = 24;
   spec.blend = 0.3;
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   const Frame f = bend_tube(spec, body, kPi / 2);
-  ASSERT_GT(count_self_intersections(f.lbs, body.triangles), 10u);
+  ASSERT_GT(geometry::count_self_intersections(f.lbs, body.triangles), 10u);
   for (PartRotationSource rotations : {PartRotationSource::bone_transforms, PartRotationSource::kabsch}) {
     ScapeDeformerOptions options;
     options.blended_rotations = rotations;
     ScapeDeformer d(body, nullptr, options);
     MatrixX3dR out(f.lbs.rows(), 3);
     d.deform(f.lbs, f.bones, out);
-    EXPECT_EQ(count_self_intersections(out, body.triangles), 0u);
+    EXPECT_EQ(geometry::count_self_intersections(out, body.triangles), 0u);
     // Away from the elbow, each part is its rigidly carried rest shape.
     double far = 0.0;
     for (Eigen::Index v = 0; v < out.rows(); ++v)
@@ -401,18 +397,18 @@ TEST(ScapeDeformer, BlendedRotationsJoinThePartsWithoutFolding) {
 }
 
 TEST(ScapeDeformer, BlendedRotationsKeepVolumeBetterThanLbsWithWideBlends) {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.ring_vertices = 24;
   spec.rings_per_segment = 24;
   spec.blend = 1.0;
-  const fit::FittedBody body = tube_chain(spec);
-  const double rest = signed_volume(body.rest_vertices, body.triangles);
+  const fit::FittedBody body = test::tube_chain(spec);
+  const double rest = geometry::signed_volume(body.rest_vertices, body.triangles);
   const Frame f = bend_tube(spec, body, kPi / 2);
   ScapeDeformer d(body);
   MatrixX3dR out(f.lbs.rows(), 3);
   d.deform(f.lbs, f.bones, out);
-  const double lbs_loss = 1.0 - signed_volume(f.lbs, body.triangles) / rest;
-  const double scape_loss = 1.0 - signed_volume(out, body.triangles) / rest;
+  const double lbs_loss = 1.0 - geometry::signed_volume(f.lbs, body.triangles) / rest;
+  const double scape_loss = 1.0 - geometry::signed_volume(out, body.triangles) / rest;
   EXPECT_GT(lbs_loss, 0.03);
   EXPECT_LT(std::abs(scape_loss), 0.7 * lbs_loss);
 }
@@ -422,17 +418,17 @@ TEST(ScapeDeformer, BlendedRotationsKeepVolumeBetterThanLbsWithWideBlends) {
 // (on the Hamner run the ulna's bone ended outside the skin); held, the hand stays where skinning
 // put it and the forearm with it.
 TEST(ScapeDeformer, HandWeightsKeepTheForearmOnItsBones) {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.segments = 4;
   spec.ring_vertices = 24;
   spec.rings_per_segment = 12;
   spec.blend = 0.5;
   spec.body_names = {"ground", "torso", "humerus_r", "ulna_r", "hand_r"};
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitY(), 0.7),
                                             axis_angle_rotation(Eigen::Vector3d::UnitZ(), 1.75), Eigen::Matrix3d::Identity()};
   std::vector<RigidTransform> bones(5);
-  bone_transforms(tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
+  bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
   MatrixX3dR lbs(body.rest_vertices.rows(), 3);
   linear_blend_skinning(body, bones, lbs);
   ScapeDeformerOptions free_hand;
@@ -463,17 +459,17 @@ TEST(ScapeDeformer, HandWeightsKeepTheForearmOnItsBones) {
 TEST(ScapeDeformer, FootWeightsKeepTheFootWhereSkinningPutIt) {
   // A leg: femur, tibia, foot, the knee bent 90 degrees. The solve moves the parts relative to
   // each other; the registration decides which part stays where skinning put it.
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.segments = 3;
   spec.ring_vertices = 24;
   spec.rings_per_segment = 12;
   spec.blend = 0.5;
   spec.body_names = {"ground", "femur_r", "tibia_r", "calcn_r"};
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitZ(), kPi / 2),
                                             Eigen::Matrix3d::Identity()};
   std::vector<RigidTransform> bones(4);
-  bone_transforms(tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
+  bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
   MatrixX3dR lbs(body.rest_vertices.rows(), 3);
   linear_blend_skinning(body, bones, lbs);
 

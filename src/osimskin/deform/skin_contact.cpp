@@ -6,10 +6,12 @@
 #include <iterator>
 #include <stdexcept>
 
-#include "osimskin/core/area_weighted_normals.hpp"
+#include "osimskin/deform/body_regions.hpp"
+#include "osimskin/deform/body_roles.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/core/parse.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
-#include "osimskin/deform/procrustes.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/procrustes.hpp"
 
 namespace osimskin::deform {
 
@@ -458,7 +460,7 @@ void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
     if (crossing == 0 || pass == options_.max_passes) break;
     if (!normals_fresh) {
       // All normals once a frame (and the per-frame tallies), then only where the skin moved.
-      unit_area_weighted_normals(skin, triangles_, normals_);
+      geometry::unit_area_weighted_normals(skin, triangles_, normals_);
       std::fill(total_.begin(), total_.end(), 0.0);
       std::fill(relaxed_total_.begin(), relaxed_total_.end(), 0.0);
       start_ = skin;

@@ -59,8 +59,9 @@
 #include <utility>
 #include <vector>
 
-#include "osimskin/core/self_intersection.hpp"
-#include "osimskin/deform/types.hpp"
+#include "osimskin/deform/body_regions.hpp"
+#include "osimskin/deform/body_roles.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/osim/model.hpp"
 
@@ -137,7 +138,7 @@ class SkinContact {
   std::vector<Eigen::Vector3d> shift_;            // per part: the frame's translation
   std::vector<int> ring_start_, ring_;                // vertex neighbours (CSR)
   std::vector<int> vertex_start_, vertex_triangles_;  // triangles about each vertex (CSR)
-  SelfIntersectionTree tree_;
+  geometry::SelfIntersectionTree tree_;
   std::vector<std::pair<int, int>> pairs_, kept_, found_;
   // Per vertex: the pass's push, the frame's pushes and relaxation moves.
   std::vector<double> push_, total_, relaxed_total_;

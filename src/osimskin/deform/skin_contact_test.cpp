@@ -5,15 +5,15 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
-#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/skin_contact.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "support/synthetic_body.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 
@@ -24,11 +24,11 @@ constexpr double kPi = std::numbers::pi;
 
 // A tube of two segments bent at its joint by `degrees` and skinned by LBS: the inside of the bend
 // passes through itself (a knee's crease).
-MatrixX3dR bent_tube(const fit::FittedBody& tube, const TubeChainSpec& spec, double degrees) {
+MatrixX3dR bent_tube(const fit::FittedBody& tube, const test::TubeChainSpec& spec, double degrees) {
   std::vector<RigidTransform> bones(3);
   const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(),
                                             axis_angle_rotation(Eigen::Vector3d::UnitZ(), kPi * degrees / 180.0)};
-  bone_transforms(tube_chain_ground_transforms(spec, joints), inverse_bind(tube.bind), bones);
+  bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(tube.bind), bones);
   MatrixX3dR lbs(tube.rest_vertices.rows(), 3);
   linear_blend_skinning(tube, bones, lbs);
   return lbs;
@@ -36,7 +36,7 @@ MatrixX3dR bent_tube(const fit::FittedBody& tube, const TubeChainSpec& spec, dou
 
 // Two meshes as one fitted body whose vertices all follow body 1 (no skin weights are read
 // unless rigid_parts).
-fit::FittedBody body_of(const SimpleMesh& mesh) {
+fit::FittedBody body_of(const test::SimpleMesh& mesh) {
   fit::FittedBody body;
   body.rest_vertices = mesh.vertices;
   body.triangles = mesh.triangles;
@@ -48,11 +48,11 @@ fit::FittedBody body_of(const SimpleMesh& mesh) {
 }
 
 TEST(SkinContact, FlattensTheCreaseOfABentTube) {
-  TubeChainSpec spec;
-  const fit::FittedBody tube = tube_chain(spec);
+  test::TubeChainSpec spec;
+  const fit::FittedBody tube = test::tube_chain(spec);
   MatrixX3dR skin = bent_tube(tube, spec, 120.0);
   const MatrixX3dR skinned = skin;
-  const std::size_t crossing = count_self_intersections(skin, tube.triangles);
+  const std::size_t crossing = geometry::count_self_intersections(skin, tube.triangles);
   ASSERT_GT(crossing, 0u) << "LBS folds the inside of the bend";
   SkinContact contact(tube, std::vector<bool>(static_cast<std::size_t>(tube.rest_vertices.rows()), false),
                       std::vector<int>(static_cast<std::size_t>(tube.triangles.rows()), -1));
@@ -60,7 +60,7 @@ TEST(SkinContact, FlattensTheCreaseOfABentTube) {
   const SkinContactStats& s = contact.last_stats();
   EXPECT_EQ(s.pairs_before, crossing);
   EXPECT_EQ(s.pairs_after, 0u);
-  EXPECT_EQ(count_self_intersections(skin, tube.triangles), 0u);
+  EXPECT_EQ(geometry::count_self_intersections(skin, tube.triangles), 0u);
   EXPECT_GT(s.passes, 0);
   EXPECT_GT(s.max_push, 0.0);
   EXPECT_LE(s.max_push, SkinContactOptions{}.max_push);
@@ -81,15 +81,15 @@ TEST(SkinContact, FlattensTheCreaseOfABentTube) {
   EXPECT_LE(s.max_move, 2.0 * SkinContactOptions{}.max_push);
   // Contact dents: some volume goes (measured 5.6 % of this thin tube; the volume correction gives
   // it back in a skin, skin_deformer.hpp).
-  const double loss = 1.0 - signed_volume(skin, tube.triangles) / signed_volume(skinned, tube.triangles);
+  const double loss = 1.0 - geometry::signed_volume(skin, tube.triangles) / geometry::signed_volume(skinned, tube.triangles);
   EXPECT_GT(loss, 0.0);
   EXPECT_LT(loss, 0.08);
 }
 
 TEST(SkinContact, AFirmPartDentsASoftOneAndKeepsItsShape) {
   // A small firm sphere 6 mm into a large soft one.
-  const SimpleMesh soft = icosphere(4, 0.1), firm = icosphere(2, 0.02, {0.114, 0, 0});
-  const SimpleMesh both = concatenate(soft, firm);
+  const test::SimpleMesh soft = test::icosphere(4, 0.1), firm = test::icosphere(2, 0.02, {0.114, 0, 0});
+  const test::SimpleMesh both = test::concatenate(soft, firm);
   const fit::FittedBody body = body_of(both);
   std::vector<bool> is_firm(static_cast<std::size_t>(both.vertices.rows()), false);
   for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v) is_firm[static_cast<std::size_t>(v)] = true;
@@ -98,7 +98,7 @@ TEST(SkinContact, AFirmPartDentsASoftOneAndKeepsItsShape) {
   contact.apply(skin);
   EXPECT_GT(contact.last_stats().pairs_before, 0u);
   EXPECT_EQ(contact.last_stats().pairs_after, 0u);
-  EXPECT_EQ(count_self_intersections(skin, both.triangles), 0u);
+  EXPECT_EQ(geometry::count_self_intersections(skin, both.triangles), 0u);
   // The firm sphere did not move at all; the soft one is dented where it met it, at least as deep
   // as the firm sphere went in (6 mm), and round elsewhere.
   for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v) EXPECT_EQ(skin.row(v), both.vertices.row(v));
@@ -115,8 +115,8 @@ TEST(SkinContact, AFirmPartDentsASoftOneAndKeepsItsShape) {
 
 TEST(SkinContact, AHandBuriedDeeperThanTheTissueGivesMovesOutAsAWhole) {
   // A firm sphere (a hand) 3 cm into a soft one that gives at most 1 cm.
-  const SimpleMesh soft = icosphere(4, 0.1), firm = icosphere(2, 0.02, {0.09, 0, 0});
-  const SimpleMesh both = concatenate(soft, firm);
+  const test::SimpleMesh soft = test::icosphere(4, 0.1), firm = test::icosphere(2, 0.02, {0.09, 0, 0});
+  const test::SimpleMesh both = test::concatenate(soft, firm);
   const fit::FittedBody body = body_of(both);
   const auto nv = static_cast<std::size_t>(both.vertices.rows());
   std::vector<bool> is_firm(nv, false);
@@ -145,7 +145,7 @@ TEST(SkinContact, AHandBuriedDeeperThanTheTissueGivesMovesOutAsAWhole) {
   contact.apply(skin);
   const SkinContactStats& stats = contact.last_stats();
   EXPECT_EQ(stats.pairs_after, 0u);
-  EXPECT_EQ(count_self_intersections(skin, both.triangles), 0u);
+  EXPECT_EQ(geometry::count_self_intersections(skin, both.triangles), 0u);
   // Moved out along +x as a whole, by what the soft sphere could not take (3 cm less its 1 cm),
   // within the frame's bound, and the shift reported is the move.
   const Eigen::RowVector3d shift = skin.row(soft.vertices.rows()) - both.vertices.row(soft.vertices.rows());
@@ -164,7 +164,7 @@ TEST(SkinContact, AHandBuriedDeeperThanTheTissueGivesMovesOutAsAWhole) {
 }
 
 TEST(SkinContact, LeavesTheDigitsAndCountsWhatItCouldNotMend) {
-  const SimpleMesh crossing = concatenate(box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
+  const test::SimpleMesh crossing = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
   const fit::FittedBody body = body_of(crossing);
   const std::vector<bool> soft(8 * 2, false);
   // One group of digits: nothing to do.
@@ -185,7 +185,7 @@ TEST(SkinContact, LeavesTheDigitsAndCountsWhatItCouldNotMend) {
     SkinContact contact(body, soft, std::vector<int>(24, -1), one);
     contact.apply(skin);
     EXPECT_GT(contact.last_stats().pairs_after, 0u);
-    EXPECT_EQ(contact.last_stats().pairs_after, count_self_intersections(skin, crossing.triangles));
+    EXPECT_EQ(contact.last_stats().pairs_after, geometry::count_self_intersections(skin, crossing.triangles));
   }
   EXPECT_THROW(SkinContact(body, std::vector<bool>(3), std::vector<int>(24, -1)), std::invalid_argument);
   SkinContact contact(body, soft, std::vector<int>(24, -1));

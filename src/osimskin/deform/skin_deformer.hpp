@@ -20,7 +20,7 @@
 
 #include "osimskin/core/rigid_transform.hpp"
 #include "osimskin/deform/skin_contact.hpp"
-#include "osimskin/deform/types.hpp"
+#include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/osim/model.hpp"
 

@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
-#include "osimskin/deform/cross_section.hpp"
+#include "osimskin/geometry/cross_section.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "support/synthetic_body.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 
@@ -31,9 +31,9 @@ RigidTransform random_rigid(std::mt19937& rng) {
   return x;
 }
 
-std::vector<RigidTransform> chain_bones(const TubeChainSpec& spec, const fit::FittedBody& body,
+std::vector<RigidTransform> chain_bones(const test::TubeChainSpec& spec, const fit::FittedBody& body,
                                         const std::vector<Eigen::Matrix3d>& joints) {
-  const auto x = tube_chain_ground_transforms(spec, joints);
+  const auto x = test::tube_chain_ground_transforms(spec, joints);
   std::vector<RigidTransform> bones(x.size());
   bone_transforms(x, inverse_bind(body.bind), bones);
   return bones;
@@ -73,9 +73,9 @@ TEST(DeformBoneTransforms, MapBindFramesOntoPosedFrames) {
 }
 
 TEST(LinearBlendSkinning, IdentityTransformsReturnTheRestMesh) {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.segments = 3;
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   const std::vector<RigidTransform> bones(body.bind.size());
   MatrixX3dR out(body.rest_vertices.rows(), 3);
   linear_blend_skinning(body, bones, out);
@@ -92,8 +92,8 @@ TEST(LinearBlendSkinning, IdentityTransformsReturnTheRestMesh) {
 }
 
 TEST(LinearBlendSkinning, BlendsTransformsByWeight) {
-  TubeChainSpec spec;
-  const fit::FittedBody body = tube_chain(spec);
+  test::TubeChainSpec spec;
+  const fit::FittedBody body = test::tube_chain(spec);
   std::vector<RigidTransform> bones(body.bind.size());
   bones[2].translation = {0.0, 0.1, 0.0};  // only the child segment moves
   MatrixX3dR out(body.rest_vertices.rows(), 3);
@@ -122,7 +122,7 @@ TEST(LinearBlendSkinning, BlendsTransformsByWeight) {
 }
 
 TEST(LinearBlendSkinning, RejectsMismatchedInput) {
-  const fit::FittedBody body = tube_chain({});
+  const fit::FittedBody body = test::tube_chain({});
   const std::vector<RigidTransform> too_few(2);  // bodies 0 and 1 only: segment 2 has no transform
   MatrixX3dR out(body.rest_vertices.rows(), 3);
   EXPECT_THROW(linear_blend_skinning(body, too_few, out), std::invalid_argument);
@@ -148,7 +148,7 @@ TEST(DualQuaternionSkinning, RoundTripsRigidTransforms) {
 }
 
 TEST(DualQuaternionSkinning, IdentityTransformsReturnTheRestMesh) {
-  const fit::FittedBody body = tube_chain({});
+  const fit::FittedBody body = test::tube_chain({});
   std::vector<DualQuaternion> q(body.bind.size());
   bone_dual_quaternions(std::vector<RigidTransform>(body.bind.size()), q);
   MatrixX3dR out(body.rest_vertices.rows(), 3);
@@ -157,10 +157,10 @@ TEST(DualQuaternionSkinning, IdentityTransformsReturnTheRestMesh) {
 }
 
 TEST(DualQuaternionSkinning, EqualsLinearBlendSkinningForSingleBoneVertices) {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.segments = 3;
   spec.blend = 0.0;  // every vertex on exactly one bone
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   std::mt19937 rng(11);
   std::vector<RigidTransform> bones(body.bind.size());
   for (auto& b : bones) b = random_rigid(rng);
@@ -183,7 +183,7 @@ TEST(DualQuaternionSkinning, EqualsLinearBlendSkinningForSingleBoneVertices) {
 }
 
 TEST(DualQuaternionSkinning, AlignsAntipodalQuaternions) {
-  const fit::FittedBody body = tube_chain({});
+  const fit::FittedBody body = test::tube_chain({});
   std::vector<RigidTransform> bones(body.bind.size());
   bones[2].rotation = rotation({1, 0, 0}, 1.2);
   bones[2].translation = {0.0, 0.02, 0.0};
@@ -199,10 +199,10 @@ TEST(DualQuaternionSkinning, AlignsAntipodalQuaternions) {
 }
 
 TEST(DualQuaternionSkinning, KeepsTwistedCylinderCrossSectionWhereLbsCollapses) {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.ring_vertices = 48;
   spec.rings_per_segment = 48;  // fine enough that the twist between two rings stays small
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   const auto bones = chain_bones(spec, body, {Eigen::Matrix3d::Identity(), rotation({1, 0, 0}, kPi * 170.0 / 180.0)});
   std::vector<DualQuaternion> q(bones.size());
   bone_dual_quaternions(bones, q);
@@ -210,8 +210,8 @@ TEST(DualQuaternionSkinning, KeepsTwistedCylinderCrossSectionWhereLbsCollapses) 
   linear_blend_skinning(body, bones, lbs);
   dual_quaternion_skinning(body, q, dqs);
   const Eigen::Vector3d a(0, 0, 0), e(2 * spec.segment_length, 0, 0);  // the twist leaves the axis in place
-  const CandyWrapper l = candy_wrapper(body.rest_vertices, lbs, body.triangles, a, e, a, e, 41, 0.05);
-  const CandyWrapper d = candy_wrapper(body.rest_vertices, dqs, body.triangles, a, e, a, e, 41, 0.05);
+  const geometry::CandyWrapper l = geometry::candy_wrapper(body.rest_vertices, lbs, body.triangles, a, e, a, e, 41, 0.05);
+  const geometry::CandyWrapper d = geometry::candy_wrapper(body.rest_vertices, dqs, body.triangles, a, e, a, e, 41, 0.05);
   EXPECT_LT(l.min_ratio, 0.05) << "LBS at 170 degrees of twist: radius * cos(85 deg) at the joint";
   EXPECT_NEAR(l.at_fraction, 0.5, 0.05);
   EXPECT_GT(d.min_ratio, 0.95) << "DQS: only the chords of the twisted triangles between two rings";

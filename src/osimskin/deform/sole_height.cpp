@@ -7,7 +7,8 @@
 
 #include <fmt/format.h>
 
-#include "osimskin/deform/procrustes.hpp"
+#include "osimskin/deform/body_roles.hpp"
+#include "osimskin/geometry/procrustes.hpp"
 
 namespace osimskin::deform {
 

@@ -21,7 +21,7 @@
 
 #include <Eigen/Core>
 
-#include "osimskin/deform/types.hpp"
+#include "osimskin/deform/body_roles.hpp"
 #include "osimskin/fit/fitted_body.hpp"
 
 namespace osimskin::deform {

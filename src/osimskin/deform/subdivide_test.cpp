@@ -7,9 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "osimskin/deform/mesh_volume.hpp"
-#include "osimskin/deform/subdivide.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "osimskin/deform/subdivide_body.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/subdivide.hpp"
+#include "support/synthetic_body.hpp"
 
 namespace osimskin::deform {
 namespace {
@@ -27,25 +28,25 @@ void expect_closed_oriented(const MatrixX3iR& t) {
 }
 
 TEST(LoopSubdivision, ClosedMeshStaysClosedWithFourTimesTheTriangles) {
-  const SimpleMesh ico = icosphere(0);
-  const LoopSubdivision once = loop_subdivide(ico.vertices, ico.triangles);
+  const test::SimpleMesh ico = test::icosphere(0);
+  const geometry::LoopSubdivision once = geometry::loop_subdivide(ico.vertices, ico.triangles);
   EXPECT_EQ(once.vertices.rows(), 12 + 30);
   EXPECT_EQ(once.triangles.rows(), 80);
   expect_closed_oriented(once.triangles);
-  const LoopSubdivision twice = loop_subdivide(once.vertices, once.triangles);
+  const geometry::LoopSubdivision twice = geometry::loop_subdivide(once.vertices, once.triangles);
   EXPECT_EQ(twice.vertices.rows(), 42 + 120);
   EXPECT_EQ(twice.triangles.rows(), 320);
   expect_closed_oriented(twice.triangles);
   // Euler characteristic 2, outward winding kept, and the smooth surface lies inside the hull.
   EXPECT_EQ(twice.vertices.rows() - 480 + 320, 2);
-  const double v0 = signed_volume(ico.vertices, ico.triangles), v2 = signed_volume(twice.vertices, twice.triangles);
+  const double v0 = geometry::signed_volume(ico.vertices, ico.triangles), v2 = geometry::signed_volume(twice.vertices, twice.triangles);
   EXPECT_GT(v2, 0.0);
   EXPECT_LT(v2, v0);
 }
 
 TEST(LoopSubdivision, AppliesLoopsMasks) {
-  const SimpleMesh ico = icosphere(0);
-  const LoopSubdivision s = loop_subdivide(ico.vertices, ico.triangles);
+  const test::SimpleMesh ico = test::icosphere(0);
+  const geometry::LoopSubdivision s = geometry::loop_subdivide(ico.vertices, ico.triangles);
   // Even vertex of valence 5: beta = (5/8 - (3/8 + cos(2 pi / 5) / 4)^2) / 5.
   const double c = 0.375 + 0.25 * std::cos(2.0 * std::numbers::pi / 5.0);
   const double beta = (0.625 - c * c) / 5.0;
@@ -90,7 +91,7 @@ TEST(LoopSubdivision, UsesCreaseRulesOnBoundaries) {
   v << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
   MatrixX3iR t(2, 3);
   t << 0, 1, 2, 0, 2, 3;
-  const LoopSubdivision s = loop_subdivide(v, t);
+  const geometry::LoopSubdivision s = geometry::loop_subdivide(v, t);
   EXPECT_EQ(s.vertices.rows(), 4 + 5);
   EXPECT_EQ(s.triangles.rows(), 8);
   for (Eigen::Index e = 0; e < 5; ++e) {
@@ -102,16 +103,16 @@ TEST(LoopSubdivision, UsesCreaseRulesOnBoundaries) {
   }
   // Vertex 0 lies on two boundary edges (to 1 and 3): 3/4 v0 + 1/8 (v1 + v3).
   EXPECT_LT((s.vertices.row(0) - (0.75 * v.row(0) + 0.125 * (v.row(1) + v.row(3)))).norm(), 1e-15);
-  EXPECT_THROW(loop_subdivide(v, MatrixX3iR{{0, 1, 7}}), std::invalid_argument);
-  EXPECT_THROW(loop_subdivide(v, MatrixX3iR{{0, 1, 1}}), std::invalid_argument);
+  EXPECT_THROW(geometry::loop_subdivide(v, MatrixX3iR{{0, 1, 7}}), std::invalid_argument);
+  EXPECT_THROW(geometry::loop_subdivide(v, MatrixX3iR{{0, 1, 1}}), std::invalid_argument);
 }
 
 TEST(LoopSubdivision, CarriesSkinWeights) {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   spec.ring_vertices = 12;
   spec.rings_per_segment = 6;
   spec.blend = 0.5;
-  const fit::FittedBody body = tube_chain(spec);
+  const fit::FittedBody body = test::tube_chain(spec);
   const fit::FittedBody fine = loop_subdivide(body);
   EXPECT_EQ(fine.triangles.rows(), 4 * body.triangles.rows());
   expect_closed_oriented(fine.triangles);
@@ -133,7 +134,7 @@ TEST(LoopSubdivision, CarriesSkinWeights) {
   EXPECT_EQ(fine.weight_values.topRows(nv), body.weight_values);
 
   // An edge vertex gets the mean of its ends' weights: find one between two different blends.
-  const LoopSubdivision s = loop_subdivide(body.rest_vertices, body.triangles);
+  const geometry::LoopSubdivision s = geometry::loop_subdivide(body.rest_vertices, body.triangles);
   int checked = 0;
   for (Eigen::Index e = 0; e < s.edge_vertices.rows(); ++e) {
     const int a = s.edge_vertices(e, 0), b = s.edge_vertices(e, 1);
@@ -157,7 +158,7 @@ TEST(LoopSubdivision, CarriesSkinWeights) {
   tiny.weight_bodies = MatrixX4iR{{1, 2, 3, 4}, {5, 6, 7, 8}, {1, -1, -1, -1}};
   tiny.weight_values = MatrixX4fR{{0.4f, 0.3f, 0.2f, 0.1f}, {0.35f, 0.25f, 0.25f, 0.15f}, {1.0f, 0.0f, 0.0f, 0.0f}};
   const fit::FittedBody t2 = loop_subdivide(tiny);
-  const LoopSubdivision ts = loop_subdivide(tiny.rest_vertices, tiny.triangles);
+  const geometry::LoopSubdivision ts = geometry::loop_subdivide(tiny.rest_vertices, tiny.triangles);
   for (Eigen::Index e = 0; e < 3; ++e)
     if (ts.edge_vertices(e, 0) == 0 && ts.edge_vertices(e, 1) == 1) {
       // Halves: 1: .2, 5: .175, 2: .15, 6: .125 | 7: .125 (tie with 6, lower index wins), 3: .1, ...

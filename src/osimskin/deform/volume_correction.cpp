@@ -6,8 +6,8 @@
 
 #include <fmt/format.h>
 
-#include "osimskin/core/area_weighted_normals.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
 
 namespace osimskin::deform {
 
@@ -124,7 +124,7 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
   held_.assign(static_cast<std::size_t>(m), 0);
   measure(rest, false);
   rest_volume_ = volume_;
-  rest_whole_volume_ = signed_volume(rest, triangles_);
+  rest_whole_volume_ = geometry::signed_volume(rest, triangles_);
 }
 
 // volume_: the joints' cone volumes about centres_ at skin; with the jacobian, also normals_
@@ -176,7 +176,7 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
   }
   stats_ = {};
   const bool measure_whole = options_.whole_skin;
-  if (measure_whole) stats_.volume_before = signed_volume(skin, triangles_);
+  if (measure_whole) stats_.volume_before = geometry::signed_volume(skin, triangles_);
   if (joints_.empty()) return;
   for (std::size_t j = 0; j < joints_.size(); ++j) {
     const int child = joints_[j].child_body;
@@ -227,11 +227,11 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
     // dV/da for the field f_i n_i is sum_i f_i |N_i| / 6 (N_i the unnormalised area-weighted
     // normal, 6 dV/dv_i on a closed mesh); two steps take the quadratic term out.
     for (int step = 0; step < 2; ++step) {
-      area_weighted_normal_sums(skin, triangles_, normals_);
+      geometry::area_weighted_normal_sums(skin, triangles_, normals_);
       double slope = 0.0;
       for (int v : moving_vertices_) slope += whole_field_[static_cast<std::size_t>(v)] * normals_.row(v).norm() / 6.0;
       if (!(slope > 0.0)) break;
-      const double a = std::clamp((rest_whole_volume_ - signed_volume(skin, triangles_)) / slope,
+      const double a = std::clamp((rest_whole_volume_ - geometry::signed_volume(skin, triangles_)) / slope,
                                   -options_.max_displacement, options_.max_displacement);
       for (int v : moving_vertices_) {
         const double len = normals_.row(v).norm();
@@ -239,7 +239,7 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
       }
     }
   }
-  if (measure_whole) stats_.volume_after = signed_volume(skin, triangles_);
+  if (measure_whole) stats_.volume_after = geometry::signed_volume(skin, triangles_);
   for (int v : moving_vertices_) {
     stats_.largest_displacement = std::max(stats_.largest_displacement, (skin.row(v) - start_.row(v)).norm());
   }

@@ -37,7 +37,6 @@
 #include <Eigen/LU>
 
 #include "osimskin/core/rigid_transform.hpp"
-#include "osimskin/deform/types.hpp"
 #include "osimskin/fit/fitted_body.hpp"
 
 namespace osimskin::deform {

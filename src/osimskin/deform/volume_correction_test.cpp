@@ -6,15 +6,15 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/deform/mesh_volume.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/deform/skin_joints.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "support/synthetic_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/osim/model.hpp"
 
@@ -26,7 +26,7 @@ constexpr double kPi = std::numbers::pi;
 Eigen::Matrix3d rotation(const Eigen::Vector3d& axis, double angle) { return axis_angle_rotation(axis.normalized(), angle); }
 
 struct Chain {
-  TubeChainSpec spec;
+  test::TubeChainSpec spec;
   fit::FittedBody body;
   std::vector<SkinJoint> joints;
 };
@@ -35,7 +35,7 @@ struct Chain {
 Chain chain(int segments) {
   Chain c;
   c.spec.segments = segments;
-  c.body = tube_chain(c.spec);
+  c.body = test::tube_chain(c.spec);
   for (int s = 1; s < segments; ++s) {
     c.joints.push_back({s, s + 1, Eigen::Vector3d(s * c.spec.segment_length, 0, 0)});
   }
@@ -43,13 +43,13 @@ Chain chain(int segments) {
 }
 
 std::vector<RigidTransform> bones_for(const Chain& c, const std::vector<Eigen::Matrix3d>& joints) {
-  const auto x = tube_chain_ground_transforms(c.spec, joints);
+  const auto x = test::tube_chain_ground_transforms(c.spec, joints);
   std::vector<RigidTransform> bones(x.size());
   bone_transforms(x, inverse_bind(c.body.bind), bones);
   return bones;
 }
 
-double volume(const MatrixX3dR& v, const MatrixX3iR& f) { return signed_volume(v, f); }
+double volume(const MatrixX3dR& v, const MatrixX3iR& f) { return geometry::signed_volume(v, f); }
 
 TEST(VolumeCorrection, LeavesTheRestPoseAndRigidMotionsAlone) {
   const Chain c = chain(2);

@@ -78,7 +78,7 @@ int add_mesh(Document& d, json mesh) {
 }
 
 // Indices of a triangle mesh, 16-bit where they fit.
-int add_triangle_indices(Document& d, const fit::MatrixX3iR& tri, std::size_t vertex_count, bool meshopt) {
+int add_triangle_indices(Document& d, const MatrixX3iR& tri, std::size_t vertex_count, bool meshopt) {
   const std::size_t n = static_cast<std::size_t>(tri.rows()) * 3;
   std::vector<std::uint32_t> idx(tri.data(), tri.data() + n);
   const bool small = vertex_count < 65536;
@@ -135,7 +135,7 @@ int add_sparse_vec3(Document& d, std::span<const float> delta, float eps, bool m
 }
 
 // A small sphere (radius 1) for the markers: an octahedron subdivided twice, on the unit sphere.
-void unit_sphere(std::vector<float>& v, fit::MatrixX3iR& f) {
+void unit_sphere(std::vector<float>& v, MatrixX3iR& f) {
   std::vector<Eigen::Vector3d> p{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
   std::vector<std::array<int, 3>> t{{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
   for (int level = 0; level < 2; ++level) {
@@ -164,7 +164,7 @@ void unit_sphere(std::vector<float>& v, fit::MatrixX3iR& f) {
 
 }  // namespace
 
-void vertex_normals(std::span<const float> p, const fit::MatrixX3iR& tri, std::span<float> n) {
+void vertex_normals(std::span<const float> p, const MatrixX3iR& tri, std::span<float> n) {
   std::fill(n.begin(), n.end(), 0.0f);
   for (Eigen::Index f = 0; f < tri.rows(); ++f) {
     const auto a = static_cast<std::size_t>(tri(f, 0)), b = static_cast<std::size_t>(tri(f, 1)), c = static_cast<std::size_t>(tri(f, 2));
@@ -479,7 +479,7 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
   json marker_nodes = json::array();
   if (!model.markers.empty()) {
     std::vector<float> sp;
-    fit::MatrixX3iR sf;
+    MatrixX3iR sf;
     unit_sphere(sp, sf);
     for (auto& x : sp) x *= 0.01f;
     std::vector<float> sn(sp.size());

@@ -64,6 +64,6 @@ struct GltfOptions {
 gltf::Document build_gltf(const ExportScene& scene, const GltfOptions& options);
 
 // Area-weighted vertex normals of a triangle mesh. positions: V x 3 floats; normals: out, V x 3.
-void vertex_normals(std::span<const float> positions, const fit::MatrixX3iR& triangles, std::span<float> normals);
+void vertex_normals(std::span<const float> positions, const MatrixX3iR& triangles, std::span<float> normals);
 
 }  // namespace osimskin::exporter

@@ -9,7 +9,7 @@
 
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
-#include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/geometry/surface_distance.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
 
@@ -138,8 +138,8 @@ int SkinProximity::nearest_vertex(const Eigen::Vector3d& p) const {
   return best;
 }
 
-SurfacePoint SkinProximity::closest_point(const Eigen::Vector3d& p) const {
-  SurfacePoint best;
+geometry::SurfacePoint SkinProximity::closest_point(const Eigen::Vector3d& p) const {
+  geometry::SurfacePoint best;
   best.distance = 1e300;
   const int v0 = nearest_vertex(p);
   if (v0 < 0) return best;
@@ -162,7 +162,7 @@ SurfacePoint SkinProximity::closest_point(const Eigen::Vector3d& p) const {
   tris.erase(std::unique(tris.begin(), tris.end()), tris.end());
   for (int f : tris) {
     Eigen::Vector3d bc;
-    const Eigen::Vector3d q = closest_point_on_triangle(p, v_.row(f_(f, 0)).transpose(), v_.row(f_(f, 1)).transpose(),
+    const Eigen::Vector3d q = geometry::closest_point_on_triangle(p, v_.row(f_(f, 0)).transpose(), v_.row(f_(f, 1)).transpose(),
                                                         v_.row(f_(f, 2)).transpose(), &bc);
     const double d = (q - p).norm();
     if (d < best.distance) {
@@ -226,7 +226,7 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
     }
     if (bone_points.size() < 20) return t;
     for (const auto& m : markers) {
-      const SurfacePoint sp = skin.closest_point(m);
+      const geometry::SurfacePoint sp = skin.closest_point(m);
       if (sp.triangle < 0) continue;
       double w = 0.0;
       for (int k = 0; k < 3; ++k) w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
@@ -276,7 +276,7 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
       add(s + bone_margin[i], v.row(k).transpose(), n, part_weight[static_cast<std::size_t>(k)], w_bone);
     }
     for (const auto& m : own_markers) {
-      const SurfacePoint sp = skin.closest_point(m);
+      const geometry::SurfacePoint sp = skin.closest_point(m);
       if (sp.triangle < 0) continue;
       const Eigen::Vector3d diff = m - sp.point;
       const double dist = diff.norm();

@@ -9,7 +9,7 @@
 // bone_targets() turns the samples that lie outside the skin, or closer under it than a margin,
 // into point targets for the pose solve: each pulled inward along the skin's normal at its
 // nearest skin vertex to `margin` under the surface (a hinge: samples deep enough pull nothing).
-// The skin's inside is decided exactly by ray crossing (deform::InsideMeshTester); the depth is
+// The skin's inside is decided exactly by ray crossing (geometry::InsideMeshTester); the depth is
 // the point-to-plane distance to the nearest skin vertex, found in a uniform grid.
 #pragma once
 
@@ -20,9 +20,9 @@
 #include <Eigen/Core>
 
 #include "osimskin/core/rigid_transform.hpp"
-#include "osimskin/deform/inside_mesh.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
 #include "osimskin/fit/fitted_body.hpp"
-#include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/geometry/surface_distance.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::fit {
@@ -55,7 +55,7 @@ class SkinProximity {
   int nearest_vertex(const Eigen::Vector3d& p) const;  // -1 for an empty skin
   // The closest point among the triangles around the nearest vertex (its two rings): the
   // surface's closest point wherever the nearest vertex is near it (away from thin folds).
-  SurfacePoint closest_point(const Eigen::Vector3d& p) const;
+  geometry::SurfacePoint closest_point(const Eigen::Vector3d& p) const;
   // That closest point's distance, negative inside: surface_distance.hpp's signed_distance
   // without its two passes over every triangle (for points near the skin, such as markers).
   double signed_surface_distance(const Eigen::Vector3d& p) const {
@@ -68,7 +68,7 @@ class SkinProximity {
   const MatrixX3iR& f_;
   MatrixX3dR n_;
   std::vector<int> vt_start_, vt_items_;  // vertex -> incident triangles
-  deform::InsideMeshTester tester_;
+  geometry::InsideMeshTester tester_;
   Eigen::Vector3d lo_ = Eigen::Vector3d::Zero();
   double cell_ = 0.04;
   Eigen::Vector3i dims_ = Eigen::Vector3i::Ones();

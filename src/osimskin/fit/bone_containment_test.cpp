@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::fit {

@@ -1,7 +1,7 @@
 // Joint-centre correspondences between an OpenSim model and a body template: the template's
 // hip, knee, ankle, toe, lumbar, neck, shoulder, elbow and wrist joints against the model's
 // joints that connect bodies of the same roles. With the model's markers carried onto the skin,
-// these play the role of the paper's hand-placed markers (step 1 of PIPELINE.md).
+// these play the role of the paper's hand-placed markers (step 1 of src/osimskin/README.md).
 #pragma once
 
 #include <string>

@@ -18,7 +18,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/fit/bone_containment.hpp"
 #include "osimskin/fit/internal_markers.hpp"
-#include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/geometry/surface_distance.hpp"
 #include "osimskin/fit/hip_joints.hpp"
 #include "osimskin/fit/skin_refinement.hpp"
 #include "osimskin/fit/trunk_height.hpp"
@@ -243,7 +243,7 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   const Eigen::VectorXd p_default = p;
   // A group's template point is the mean of its correspondences' points, each the mean of its
   // joints; its derivative by each shape parameter likewise.
-  auto point = [&](const io::MatrixX3dR& joints, const std::vector<int>& group) {
+  auto point = [&](const MatrixX3dR& joints, const std::vector<int>& group) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
     for (int i : group) {
       Eigen::Vector3d si = Eigen::Vector3d::Zero();
@@ -261,7 +261,7 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
     }
     return Eigen::Vector3d(s / static_cast<double>(group.size()));
   };
-  auto rms = [&](const io::MatrixX3dR& joints) {
+  auto rms = [&](const MatrixX3dR& joints) {
     double sum = 0.0;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const double d = (point(joints, pairs[k].first) - point(joints, pairs[k].second)).norm() - model_len[k];
@@ -271,7 +271,7 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   };
   auto true_rms = [&](const Eigen::VectorXd& params) {
     const body::BodyTemplate t = body::instantiate(assets, body::shape_parameters_from_vector(assets, params));
-    io::MatrixX3dR joints(static_cast<Eigen::Index>(t.joints.size()), 3);
+    MatrixX3dR joints(static_cast<Eigen::Index>(t.joints.size()), 3);
     for (std::size_t j = 0; j < t.joints.size(); ++j) joints.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
     return rms(joints);
   };

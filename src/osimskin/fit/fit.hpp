@@ -1,4 +1,4 @@
-// Fitting a body template to an OpenSim model with no hand work (steps 1-3 of PIPELINE.md):
+// Fitting a body template to an OpenSim model with no hand work (steps 1-3 of src/osimskin/README.md):
 //  1. map the model's bodies to the template's bones (body_map.hpp);
 //  2. find joint-centre correspondences (correspondences.hpp);
 //  3. fit the template's shape targets so that its segment lengths match the model's, and its

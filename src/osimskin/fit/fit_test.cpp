@@ -9,16 +9,16 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/error.hpp"
-#include "osimskin/deform/inside_mesh.hpp"
-#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/fit/internal_markers.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
-#include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/geometry/surface_distance.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
@@ -145,11 +145,11 @@ TEST(FitSurface, SignedDistanceOfACube) {
   v << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1;
   MatrixX3iR f(12, 3);
   f << 0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6, 3, 0, 4, 3, 4, 7;
-  EXPECT_NEAR(winding_number(v, f, Eigen::Vector3d(0.5, 0.5, 0.5)), 1.0, 1e-9);
-  EXPECT_NEAR(winding_number(v, f, Eigen::Vector3d(2, 0.5, 0.5)), 0.0, 1e-9);
-  EXPECT_NEAR(signed_distance(v, f, Eigen::Vector3d(0.5, 0.5, 0.25)), -0.25, 1e-12);
-  EXPECT_NEAR(signed_distance(v, f, Eigen::Vector3d(0.5, 0.5, 1.5)), 0.5, 1e-12);
-  EXPECT_NEAR(signed_distance(v, f, Eigen::Vector3d(2, 2, 0.5)), std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(geometry::winding_number(v, f, Eigen::Vector3d(0.5, 0.5, 0.5)), 1.0, 1e-9);
+  EXPECT_NEAR(geometry::winding_number(v, f, Eigen::Vector3d(2, 0.5, 0.5)), 0.0, 1e-9);
+  EXPECT_NEAR(geometry::signed_distance(v, f, Eigen::Vector3d(0.5, 0.5, 0.25)), -0.25, 1e-12);
+  EXPECT_NEAR(geometry::signed_distance(v, f, Eigen::Vector3d(0.5, 0.5, 1.5)), 0.5, 1e-12);
+  EXPECT_NEAR(geometry::signed_distance(v, f, Eigen::Vector3d(2, 2, 0.5)), std::sqrt(2.0), 1e-12);
 }
 
 // The share of the trunk's and head's bone-mesh vertices (the model's hat_* meshes: spine, ribs,
@@ -157,7 +157,7 @@ TEST(FitSurface, SignedDistanceOfACube) {
 double torso_containment(const osim::Model& model, const std::filesystem::path& model_file, const FitResult& r,
                          std::string* per_mesh) {
   const osim::BoneMeshes bones = osim::load_bone_meshes(model, model_file.parent_path(), {}, test::data_dir());
-  const deform::InsideMeshTester tester(r.body.rest_vertices, r.body.triangles);
+  const geometry::InsideMeshTester tester(r.body.rest_vertices, r.body.triangles);
   std::size_t inside = 0, total = 0;
   for (const auto& b : bones.meshes) {
     if (b.mesh_file.find("hat_") == std::string::npos || b.body <= 0) continue;
@@ -385,7 +385,7 @@ TEST(FitHips, ThighsStayApartAtTheBindPose) {
   const osim::Model model = osim::read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
   auto thigh_pairs = [&](const FitResult& r) {
     std::vector<std::pair<int, int>> pairs;
-    count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
+    geometry::count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
     auto is_thigh_or_pelvis = [&](int f) {
       const std::string& n = model.bodies[static_cast<std::size_t>(r.body.weight_bodies(r.body.triangles(f, 0), 0))].name;
       return n == "femur_r" || n == "femur_l" || n == "pelvis";
@@ -430,7 +430,7 @@ TEST(FitRefinement, MakesNoSelfIntersections) {
     made += s["intersecting_pairs_made"].get<std::size_t>() + s["crossing_pairs_drawn_apart"].get<std::size_t>();
     // The whole bind-pose skin: no crossing pair but between the digits of one hand or foot.
     std::vector<std::pair<int, int>> pairs;
-    count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
+    geometry::count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
     const std::vector<int> region = dominant_body(r.body);
     auto group = [&](int f) {
       const std::string& n = model.bodies[static_cast<std::size_t>(region[static_cast<std::size_t>(r.body.triangles(f, 0))])].name;

@@ -18,13 +18,9 @@
 #include <Eigen/Core>
 
 #include "osimskin/core/rigid_transform.hpp"
+#include "osimskin/geometry/mesh_arrays.hpp"
 
 namespace osimskin::fit {
-
-using MatrixX3dR = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-using MatrixX3iR = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
-using MatrixX4iR = Eigen::Matrix<int, Eigen::Dynamic, 4, Eigen::RowMajor>;
-using MatrixX4fR = Eigen::Matrix<float, Eigen::Dynamic, 4, Eigen::RowMajor>;
 
 struct FittedBody {
   std::string template_name;           // "makehuman", "bash", or a test's name

@@ -1,7 +1,7 @@
 #include "osimskin/fit/skin_refinement.hpp"
 
 
-#include "osimskin/core/self_intersection.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,8 +10,8 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
 
-#include "osimskin/core/area_weighted_normals.hpp"
-#include "osimskin/core/cotangent_laplacian.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
+#include "osimskin/geometry/cotangent_laplacian.hpp"
 
 namespace osimskin::fit {
 
@@ -27,8 +27,8 @@ SkinRefiner::SkinRefiner(const MatrixX3dR& rest, const MatrixX3iR& triangles, do
     : impl_(std::make_unique<Impl>()) {
   impl_->rest = rest;
   impl_->triangles = triangles;
-  const Eigen::SparseMatrix<double> l = cotangent_laplacian(rest, triangles);
-  const Eigen::VectorXd m = barycentric_vertex_areas(rest, triangles);
+  const Eigen::SparseMatrix<double> l = geometry::cotangent_laplacian(rest, triangles);
+  const Eigen::VectorXd m = geometry::barycentric_vertex_areas(rest, triangles);
   const double mean_area = m.size() > 0 ? std::max(m.mean(), 1e-12) : 1.0;
   Eigen::VectorXd m_inv(m.size());
   for (Eigen::Index i = 0; i < m.size(); ++i) m_inv[i] = 1.0 / std::max(m[i], 1e-3 * mean_area);
@@ -112,13 +112,13 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
   // cheaper than all of the rest skin's pairs).
   const auto at_rest = [&](const std::pair<int, int>& pr) {
     auto corner = [&](int f, int k) { return Eigen::Vector3d(rest.row(triangles(f, k)).transpose()); };
-    return triangles_intersect(corner(pr.first, 0), corner(pr.first, 1), corner(pr.first, 2), corner(pr.second, 0),
+    return geometry::triangles_intersect(corner(pr.first, 0), corner(pr.first, 1), corner(pr.first, 2), corner(pr.second, 0),
                                corner(pr.second, 1), corner(pr.second, 2));
   };
   const auto nv = static_cast<std::size_t>(rest.rows());
   std::vector<int> ring(nv);
   for (int pass = 0; pass <= kMaxPasses; ++pass) {
-    count_self_intersections(vertices, triangles, &pairs);
+    geometry::count_self_intersections(vertices, triangles, &pairs);
     std::vector<int> seeds;
     std::size_t fresh = 0;
     for (const auto& pr : pairs) {
@@ -174,7 +174,7 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std
   std::vector<double> amount(nv);
   MatrixX3dR normals(vertices.rows(), 3);
   for (int pass = 0; pass <= kMaxPasses; ++pass) {
-    count_self_intersections(vertices, triangles, &pairs);
+    geometry::count_self_intersections(vertices, triangles, &pairs);
     std::size_t crossing = 0;
     std::fill(amount.begin(), amount.end(), 0.0);
     for (const auto& pr : pairs) {
@@ -191,7 +191,7 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std
     if (pass == 0) out.crossing_pairs_before = crossing;
     out.crossing_pairs_after = crossing;
     if (crossing == 0 || pass == kMaxPasses) break;
-    area_weighted_normal_sums(vertices, triangles, normals);
+    geometry::area_weighted_normal_sums(vertices, triangles, normals);
     for (std::size_t v = 0; v < nv; ++v) {
       const double len = normals.row(static_cast<Eigen::Index>(v)).norm();
       if (amount[v] > 0.0 && len > 0.0) {
@@ -222,7 +222,7 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
       return Eigen::Vector3d((b - a).cross(c - a).normalized());
     };
     for (std::size_t i = 0; i < markers.size(); ++i) {
-      const SurfacePoint sp = skin.closest_point(markers[i]);
+      const geometry::SurfacePoint sp = skin.closest_point(markers[i]);
       if (sp.triangle < 0) continue;
       const double s = skin.inside(markers[i]) ? -sp.distance : sp.distance;
       const double band = std::clamp(s, options.inside_band, options.outside_band);
@@ -239,7 +239,7 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
       inside += std::signbit(s);  // negative, -0 included, exactly when inside
       const double need = -bones.margin[i];
       if (s <= need && !bone_active[i]) continue;
-      const SurfacePoint sp = skin.closest_point(bone_points[i]);
+      const geometry::SurfacePoint sp = skin.closest_point(bone_points[i]);
       if (sp.triangle < 0) continue;
       violated |= s > need + 1e-3;
       bone_active[i] = true;

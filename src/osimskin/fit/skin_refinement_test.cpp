@@ -5,15 +5,15 @@
 
 #include <gtest/gtest.h>
 
-#include "osimskin/core/self_intersection.hpp"
-#include "osimskin/deform/synthetic_body.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
+#include "support/synthetic_body.hpp"
 #include "osimskin/fit/skin_refinement.hpp"
-#include "osimskin/fit/surface_distance.hpp"
+#include "osimskin/geometry/surface_distance.hpp"
 
 namespace osimskin::fit {
 namespace {
 
-deform::SimpleMesh ball() { return deform::icosphere(4, 0.1); }  // 5120 triangles, radius 10 cm
+test::SimpleMesh ball() { return test::icosphere(4, 0.1); }  // 5120 triangles, radius 10 cm
 
 TEST(SkinRefiner, NoConstraintsMoveNothing) {
   const auto m = ball();
@@ -70,9 +70,9 @@ TEST(SkinRefinement, BonesEndUnderTheSkinAndMarkersInTheirBand) {
   const SkinRefinementResult res = refine_skin(m.vertices, m.triangles, markers, bones, {RigidTransform{}}, o);
   EXPECT_EQ(res.bones_inside_before, 0.0);
   EXPECT_EQ(res.bones_inside_after, 1.0);
-  EXPECT_LE(signed_distance(m.vertices, m.triangles, bones.local[0]), -0.003) << "the bone lies its margin under the skin, nearly";
+  EXPECT_LE(geometry::signed_distance(m.vertices, m.triangles, bones.local[0]), -0.003) << "the bone lies its margin under the skin, nearly";
   for (const auto& p : markers) {
-    const double s = signed_distance(m.vertices, m.triangles, p);
+    const double s = geometry::signed_distance(m.vertices, m.triangles, p);
     EXPECT_GE(s, o.inside_band - 0.002) << p.transpose();
     EXPECT_LE(s, o.outside_band + 0.002) << p.transpose();
   }
@@ -85,7 +85,7 @@ TEST(SkinRefinement, BonesEndUnderTheSkinAndMarkersInTheirBand) {
 // pushed out that far, the first ball passes into the second; untangled, the displacement fades
 // where it would, and the skin keeps no crossing pair.
 TEST(SkinRefinement, FadesTheDisplacementWhereItWouldCrossTheSkin) {
-  const deform::SimpleMesh two = deform::concatenate(ball(), deform::icosphere(4, 0.1, Eigen::Vector3d(0.203, 0, 0)));
+  const test::SimpleMesh two = test::concatenate(ball(), test::icosphere(4, 0.1, Eigen::Vector3d(0.203, 0, 0)));
   BoneCloud bones;
   for (int i = -3; i <= 3; ++i) {
     for (int k = -3; k <= 3; ++k) {
@@ -95,12 +95,12 @@ TEST(SkinRefinement, FadesTheDisplacementWhereItWouldCrossTheSkin) {
       bones.weight.push_back(1.0);
     }
   }
-  ASSERT_EQ(count_self_intersections(two.vertices, two.triangles), 0u);
+  ASSERT_EQ(geometry::count_self_intersections(two.vertices, two.triangles), 0u);
   SkinRefinementOptions tangled;
   tangled.untangle = false;
   MatrixX3dR a = two.vertices;
   const SkinRefinementResult ra = refine_skin(a, two.triangles, {}, bones, {RigidTransform{}}, tangled);
-  EXPECT_GT(count_self_intersections(a, two.triangles), 0u) << "the case: the first ball pushed into the second; max "
+  EXPECT_GT(geometry::count_self_intersections(a, two.triangles), 0u) << "the case: the first ball pushed into the second; max "
                                                             << ra.max_displacement;
   EXPECT_EQ(ra.intersecting_pairs_made, 0u) << "not looked for";
   MatrixX3dR b = two.vertices;
@@ -108,7 +108,7 @@ TEST(SkinRefinement, FadesTheDisplacementWhereItWouldCrossTheSkin) {
   EXPECT_GT(rb.intersecting_pairs_made, 0u);
   EXPECT_EQ(rb.intersecting_pairs_left, 0u);
   EXPECT_GE(rb.untangle_passes, 1);
-  EXPECT_EQ(count_self_intersections(b, two.triangles), 0u);
+  EXPECT_EQ(geometry::count_self_intersections(b, two.triangles), 0u);
   // Away from the gap the displacement is the same.
   for (Eigen::Index v = 0; v < b.rows(); ++v) {
     if (two.vertices(v, 0) < 0.0) {

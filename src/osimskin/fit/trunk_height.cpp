@@ -79,7 +79,7 @@ TrunkStretch stretch_trunk_to_model(body::BodyTemplate& tmpl, const BodyMap& map
     (tmpl.vertices.rowwise() - p.transpose()).rowwise().squaredNorm().minCoeff(&best);
     marker_vertex.push_back(best);
   }
-  const io::MatrixX3dR before = tmpl.vertices;
+  const MatrixX3dR before = tmpl.vertices;
   for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
     const Eigen::Vector3d p = tmpl.vertices.row(v).transpose();
     double w_group[3] = {0.0, 0.0, 0.0};

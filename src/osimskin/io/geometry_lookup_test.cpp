@@ -5,7 +5,7 @@
 
 #include <fstream>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::io {
 namespace {

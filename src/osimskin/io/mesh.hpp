@@ -17,10 +17,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-namespace osimskin::io {
+#include "osimskin/geometry/mesh_arrays.hpp"
 
-using MatrixX3dR = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-using MatrixX3iR = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+namespace osimskin::io {
 
 struct TriangleMesh {
   MatrixX3dR vertices;   // V x 3

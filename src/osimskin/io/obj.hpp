@@ -21,11 +21,10 @@
 
 #include <Eigen/Core>
 
+#include "osimskin/geometry/mesh_arrays.hpp"
 #include "osimskin/io/mesh.hpp"
 
 namespace osimskin::io {
-
-using MatrixX2dR = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
 
 struct ObjMesh {
   MatrixX3dR positions;  // N x 3, the file's units (MakeHuman: decimetres)

@@ -13,7 +13,9 @@
 #include <string>
 #include <utility>
 
-#include "../../../tests/test_data.hpp"
+#include "support/fuzz_corpus.hpp"
+#include "support/input_error.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/mesh.hpp"
 
@@ -22,14 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what();
-  }
-}
+using test::expect_input_error;
 
 int group_of(const ObjMesh& obj, const std::string& name) {
   const auto it = std::find(obj.group_names.begin(), obj.group_names.end(), name);
@@ -249,15 +244,11 @@ TEST(ObjMalformed, Inputs) {
 TEST(ObjFuzzCorpus, ValidOnesParseHostileOnesAreInputErrors) {
   // Files named valid-* must parse; every other one is a hostile input that must be rejected
   // with an InputError (a crash, another exception or silent acceptance fails).
-  const fs::path dir = fs::path(OSIMSKIN_SOURCE_DIR) / "fuzz" / "corpus" / "obj";
-  ASSERT_TRUE(fs::is_directory(dir)) << dir;
-  std::size_t count = 0;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    SCOPED_TRACE(entry.path().string());
-    const bool valid = entry.path().filename().string().rfind("valid-", 0) == 0;
+  for (const fs::path& file : test::fuzz_corpus("obj")) {
+    SCOPED_TRACE(file.string());
+    const bool valid = test::must_be_read(file);
     try {
-      const auto mesh = to_triangle_mesh(parse_obj(read_file_bytes(entry.path()), entry.path()));
+      const auto mesh = to_triangle_mesh(parse_obj(read_file_bytes(file), file));
       if (mesh.triangles.size()) {
         EXPECT_GE(mesh.triangles.minCoeff(), 0);
         EXPECT_LT(mesh.triangles.maxCoeff(), mesh.vertices.rows());
@@ -266,9 +257,7 @@ TEST(ObjFuzzCorpus, ValidOnesParseHostileOnesAreInputErrors) {
     } catch (const InputError& e) {
       EXPECT_FALSE(valid) << e.what();
     }
-    ++count;
   }
-  EXPECT_GT(count, 0u);
 }
 
 }  // namespace

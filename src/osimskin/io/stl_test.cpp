@@ -12,21 +12,15 @@
 #include <string>
 #include <utility>
 
-#include "../../../tests/test_data.hpp"
+#include "support/input_error.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/mesh.hpp"
 
 namespace osimskin::io {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what();
-  }
-}
+using test::expect_input_error;
 
 // A unit square in z = 0 as two triangles sharing the edge (1,0,0)-(0,1,0).
 constexpr float kSquare[2][3][3] = {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{1, 0, 0}, {1, 1, 0}, {0, 1, 0}}};

@@ -13,7 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/fuzz_corpus.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
 
@@ -638,26 +639,21 @@ TEST(Storage, ResamplesActivationsOntoTheMotionTimes) {
 // Inputs the fuzzer found (and the hand-made edge cases kept beside them) read or are
 // refused with an InputError; anything else escapes and fails the test.
 TEST(Storage, FuzzRegressionInputsReadOrAreRefused) {
-  const fs::path corpus = fs::path(OSIMSKIN_SOURCE_DIR) / "fuzz" / "corpus" / "storage";
-  ASSERT_TRUE(fs::is_directory(corpus)) << corpus;
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(corpus)) {
-    if (!entry.is_regular_file()) continue;
-    ++files;
+  for (const fs::path& file : test::fuzz_corpus("storage")) {
+    SCOPED_TRACE(file.string());
     try {
-      const Table t = parse_storage(read_bytes(entry.path()), entry.path());
-      EXPECT_EQ(t.values.rows(), static_cast<Eigen::Index>(t.rows())) << entry.path();
-      EXPECT_EQ(t.values.cols(), static_cast<Eigen::Index>(t.labels.size())) << entry.path();
+      const Table t = parse_storage(read_bytes(file), file);
+      EXPECT_EQ(t.values.rows(), static_cast<Eigen::Index>(t.rows()));
+      EXPECT_EQ(t.values.cols(), static_cast<Eigen::Index>(t.labels.size()));
       // What the fuzz target does with a table that reads.
       if (t.rows() > 0) {
         const Eigen::MatrixXd r =
             resample_linear(t, {t.time.front() - 1, t.time.front(), t.time.back(), t.time.back() + 1});
-        EXPECT_EQ(r.cols(), t.values.cols()) << entry.path();
+        EXPECT_EQ(r.cols(), t.values.cols());
       }
     } catch (const InputError&) {
     }
   }
-  EXPECT_GT(files, 0u);
 }
 
 }  // namespace

@@ -9,7 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/fuzz_corpus.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 
 namespace osimskin::io {
@@ -313,22 +314,17 @@ TEST(Trc, AcceptsAHeaderWithNoMarkersOrNoFrames) {
 }
 
 TEST(Trc, FuzzRegressionInputsReadOrAreRefused) {
-  const fs::path corpus = fs::path(OSIMSKIN_SOURCE_DIR) / "fuzz" / "corpus" / "trc";
-  ASSERT_TRUE(fs::is_directory(corpus)) << corpus;
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(corpus)) {
-    if (!entry.is_regular_file()) continue;
-    ++files;
+  for (const fs::path& file : test::fuzz_corpus("trc")) {
+    SCOPED_TRACE(file.string());
     try {
-      const MarkerTable t = parse_trc(read_bytes(entry.path()), entry.path());
-      EXPECT_EQ(t.xyz.cols(), static_cast<Eigen::Index>(3 * t.markers.size())) << entry.path();
-      EXPECT_EQ(t.xyz.rows(), static_cast<Eigen::Index>(t.frames())) << entry.path();
-      EXPECT_EQ(t.frame_numbers.size(), t.frames()) << entry.path();
+      const MarkerTable t = parse_trc(read_bytes(file), file);
+      EXPECT_EQ(t.xyz.cols(), static_cast<Eigen::Index>(3 * t.markers.size()));
+      EXPECT_EQ(t.xyz.rows(), static_cast<Eigen::Index>(t.frames()));
+      EXPECT_EQ(t.frame_numbers.size(), t.frames());
       if (t.frames() > 0 && !t.markers.empty()) (void)t.position(t.frames() - 1, t.markers.size() - 1);
     } catch (const InputError&) {
     }
   }
-  EXPECT_GT(files, 0u);
 }
 
 }  // namespace

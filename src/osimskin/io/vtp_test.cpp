@@ -26,7 +26,9 @@
 #include <string>
 #include <vector>
 
-#include "../../../tests/test_data.hpp"
+#include "support/fuzz_corpus.hpp"
+#include "support/input_error.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/mesh.hpp"
 
@@ -35,14 +37,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what();
-  }
-}
+using test::expect_input_error;
 
 std::string from_hex(std::string_view hex) {
   std::string out;
@@ -877,16 +872,11 @@ TEST(VtpMalformed, EveryTruncationOfACompressedFileIsAnInputError) {
 TEST(VtpFuzzCorpus, ValidOnesParseHostileOnesAreInputErrors) {
   // Files named valid-* must parse; every other one is a hostile input that must be rejected
   // with an InputError (a crash, another exception or silent acceptance fails).
-  const fs::path dir = fs::path(OSIMSKIN_SOURCE_DIR) / "fuzz" / "corpus" / "vtp";
-  ASSERT_TRUE(fs::is_directory(dir)) << dir;
-  std::size_t count = 0;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    SCOPED_TRACE(entry.path().string());
-    const std::string bytes = read_file_bytes(entry.path());
-    const bool valid = entry.path().filename().string().rfind("valid-", 0) == 0;
+  for (const fs::path& file : test::fuzz_corpus("vtp")) {
+    SCOPED_TRACE(file.string());
+    const bool valid = test::must_be_read(file);
     try {
-      const auto mesh = parse_vtp(bytes, entry.path());
+      const auto mesh = parse_vtp(read_file_bytes(file), file);
       if (mesh.triangles.size()) {
         EXPECT_GE(mesh.triangles.minCoeff(), 0);
         EXPECT_LT(mesh.triangles.maxCoeff(), mesh.vertices.rows());
@@ -895,9 +885,7 @@ TEST(VtpFuzzCorpus, ValidOnesParseHostileOnesAreInputErrors) {
     } catch (const InputError& e) {
       EXPECT_FALSE(valid) << e.what();
     }
-    ++count;
   }
-  EXPECT_GT(count, 0u);
 }
 
 }  // namespace

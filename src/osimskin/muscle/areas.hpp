@@ -1,4 +1,4 @@
-// Areas of influence of muscles on the skin (step 6 of PIPELINE.md), computed once in the bind
+// Areas of influence of muscles on the skin (step 6 of src/osimskin/README.md), computed once in the bind
 // pose q0 against each muscle's path at q0, as BASH does, and kept better than the paper:
 //   - a vertex is in a muscle's area when it lies within max_distance (C_maxDist, 8 cm) of a
 //     segment of the muscle's path polyline (the paper's rule);

@@ -1,4 +1,4 @@
-// Muscle intensity on the skin (step 6 of PIPELINE.md; Schleicher et al., GRAPP 2021, eq. 5):
+// Muscle intensity on the skin (step 6 of src/osimskin/README.md; Schleicher et al., GRAPP 2021, eq. 5):
 //
 //   i_F(t) = a_F(t) * Fmax_F / C_maxMeasure,      C_maxMeasure = 14 000 N,
 //

@@ -5,7 +5,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/motion.hpp"
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/xml.hpp"
 

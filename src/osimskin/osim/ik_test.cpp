@@ -12,7 +12,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/io/trc.hpp"

@@ -14,7 +14,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/wrapped_path.hpp"
 

@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"

@@ -5,7 +5,7 @@
 
 #include <random>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 
 namespace osimskin::render {

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::render {
 namespace {

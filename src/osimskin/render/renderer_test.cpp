@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "../../../tests/test_data.hpp"
+#include "support/test_data.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/bone_meshes.hpp"

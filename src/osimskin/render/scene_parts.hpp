@@ -32,7 +32,7 @@ inline Eigen::Matrix4f to_matrix(const RigidTransform& x) {
 }
 
 // V x 3 doubles to the renderer's V * 3 floats.
-inline std::vector<float> to_floats(const fit::MatrixX3dR& v) {
+inline std::vector<float> to_floats(const MatrixX3dR& v) {
   std::vector<float> out(static_cast<std::size_t>(v.size()));
   for (Eigen::Index k = 0; k < v.size(); ++k) out[static_cast<std::size_t>(k)] = static_cast<float>(v.data()[k]);
   return out;

@@ -1,6 +1,6 @@
 #include "osimskin/render/skin_animation.hpp"
 
-#include "osimskin/deform/vertex_normals.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::render {
@@ -36,7 +36,7 @@ void SkinAnimation::evaluate(std::size_t i, AnimationFrame& out) {
   out.positions.resize(3 * v);
   for (std::size_t k = 0; k < 3 * v; ++k) out.positions[k] = static_cast<float>(out.skin.data()[k]);
   out.normals.resize(3 * v);
-  deform::vertex_normals(out.skin, body_.triangles, out.normals);
+  geometry::vertex_normals(out.skin, body_.triangles, out.normals);
 
   const std::size_t muscles = model_.muscles.size();
   out.activation.resize(muscles);

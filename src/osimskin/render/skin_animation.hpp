@@ -35,7 +35,7 @@ struct AnimationFrame {
   double time = 0.0;
   std::vector<double> q;
   std::vector<RigidTransform> x_gb;          // per body
-  fit::MatrixX3dR skin;                      // V x 3
+  MatrixX3dR skin;                      // V x 3
   std::vector<float> positions, normals;     // V * 3, what the renderer takes
   std::vector<float> intensity;              // V
   std::vector<float> colours;                // V * 3, sRGB

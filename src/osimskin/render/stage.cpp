@@ -7,7 +7,7 @@
 
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
-#include "osimskin/deform/vertex_normals.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/render/legend_overlay.hpp"
 #include "osimskin/render/scene_parts.hpp"
 #include "osimskin/render/text_raster.hpp"
@@ -54,7 +54,7 @@ SubjectBounds subject_bounds(const osim::Model& model, const fit::FittedBody& bo
   // Twenty or so frames spread over the times bound the motion well; SCAPE moves the skin by
   // millimetres against DQS, which frames nothing differently, and costs a factorization.
   deform::SkinDeformer deformer(model, body, method == deform::Method::scape ? deform::Method::dqs : method);
-  fit::MatrixX3dR skin(body.rest_vertices.rows(), 3);
+  MatrixX3dR skin(body.rest_vertices.rows(), 3);
   std::vector<double> q(model.dof());
   const std::size_t n = std::max<std::size_t>(times.size(), 1);
   const std::size_t step = std::max<std::size_t>(1, n / 24);
@@ -89,7 +89,7 @@ struct Stage::Impl {
   // stages: template, fitted rest, LBS, SCAPE
   int stage_skins[4] = {-1, -1, -1, -1};
   std::optional<deform::SkinDeformer> lbs, scape;
-  fit::MatrixX3dR stage_positions;
+  MatrixX3dR stage_positions;
   std::vector<float> scratch_p, scratch_n, scratch_c;
   Eigen::AlignedBox3f stage_bounds[2];
   std::optional<FollowCamera> follow[2];
@@ -178,7 +178,7 @@ struct Stage::Impl {
 };
 
 Stage::Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody& body, const osim::BoneMeshes& bones,
-             const SubjectBounds& bounds, StageOptions options, const fit::MatrixX3dR* generic_template)
+             const SubjectBounds& bounds, StageOptions options, const MatrixX3dR* generic_template)
     : impl_(std::make_unique<Impl>(renderer, model, body, bounds, std::move(options))) {
   Impl& s = *impl_;
   const std::span<const std::uint32_t> triangles(reinterpret_cast<const std::uint32_t*>(body.triangles.data()),
@@ -204,10 +204,10 @@ Stage::Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody
                                                                                                : muscle::ColourOptions{}.skin.data(), 3, &c[3 * v]);
       return c;
     }();
-    const auto upload_rest = [&](int id, const fit::MatrixX3dR& v, int slot) {
+    const auto upload_rest = [&](int id, const MatrixX3dR& v, int slot) {
       const std::vector<float> p = to_floats(v);
       std::vector<float> n(p.size());
-      deform::vertex_normals(v, body.triangles, n);
+      geometry::vertex_normals(v, body.triangles, n);
       renderer.update_skin(id, p, n, skin_colour);
       s.stage_bounds[slot] = bounds_of(p);
     };
@@ -306,11 +306,11 @@ void Stage::draw(const AnimationFrame& frame, Image& out) {
       s.lbs->deform(frame.q.data(), s.stage_positions);
       s.scratch_p = to_floats(s.stage_positions);
       s.scratch_n.resize(s.scratch_p.size());
-      deform::vertex_normals(s.stage_positions, s.body.triangles, s.scratch_n);
+      geometry::vertex_normals(s.stage_positions, s.body.triangles, s.scratch_n);
       r.update_skin(s.stage_skins[2], s.scratch_p, s.scratch_n, frame.colours);
       s.scape->deform(frame.q.data(), s.stage_positions);
       s.scratch_p = to_floats(s.stage_positions);
-      deform::vertex_normals(s.stage_positions, s.body.triangles, s.scratch_n);
+      geometry::vertex_normals(s.stage_positions, s.body.triangles, s.scratch_n);
       r.update_skin(s.stage_skins[3], s.scratch_p, s.scratch_n, frame.colours);
       CameraSpec spec = s.options.camera;
       if (spec.kind == CameraSpec::Kind::follow) spec.kind = CameraSpec::Kind::side;

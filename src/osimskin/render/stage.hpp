@@ -62,7 +62,7 @@ class Stage {
  public:
   // generic_template: the unfitted template's rest vertices (stages layout; may be null).
   Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody& body, const osim::BoneMeshes& bones,
-        const SubjectBounds& bounds, StageOptions options, const fit::MatrixX3dR* generic_template = nullptr);
+        const SubjectBounds& bounds, StageOptions options, const MatrixX3dR* generic_template = nullptr);
   ~Stage();
   Stage(const Stage&) = delete;
   Stage& operator=(const Stage&) = delete;
