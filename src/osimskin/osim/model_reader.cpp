@@ -17,6 +17,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 #include "osimskin/io/xml.hpp"
+#include "osimskin/osim/function_xml.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::osim {
