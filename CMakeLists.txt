@@ -33,6 +33,8 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavut
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 # glTF export (export/): meshoptimizer for vertex quantization and compression.
 find_package(meshoptimizer REQUIRED)
+# Content hashes (core/content_hash): Debian's libxxhash, found through its pkg-config file.
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 add_library(osimskin_warnings INTERFACE)
 target_compile_options(osimskin_warnings INTERFACE -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
@@ -59,6 +61,7 @@ target_link_libraries(osimskin
   PUBLIC pugixml::pugixml
   PRIVATE ZLIB::ZLIB osimskin_warnings
   PRIVATE PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
+target_link_libraries(osimskin PRIVATE PkgConfig::XXHASH)
 target_compile_definitions(osimskin PRIVATE OSIMSKIN_VERSION="${PROJECT_VERSION}")
 
 # Cached fits are keyed by a hash of every source a fit's result depends on (fit, body templates,

@@ -12,7 +12,7 @@ packages=(
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libavfilter-dev
   libstb-dev fonts-dejavu-core ffmpeg
-  libtinygltf-dev libmeshoptimizer-dev
+  libtinygltf-dev libmeshoptimizer-dev libxxhash-dev
   libglfw3-dev libimgui-dev xvfb xauth
   chromium
 )

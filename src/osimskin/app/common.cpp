@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "osimskin/core/content_hash.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/osim/scale_set.hpp"
 
@@ -102,7 +103,7 @@ fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::pat
   std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " + fit::fit_code_stamp() + '\0';
   if (!scale_set.empty()) key += file_contents(scale_set);
   const auto cache = body::default_cache_dir() / "fits" /
-                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), std::hash<std::string>{}(key));
+                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), content_hash(key));
   if (std::filesystem::exists(cache)) {
     try {
       fit::FittedBody body = fit::read_fit(cache);

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "osimskin/core/atomic_file.hpp"
+#include "osimskin/core/content_hash.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 #include "osimskin/io/obj.hpp"
@@ -580,6 +581,7 @@ Eigen::Vector3d nan3() { return Eigen::Vector3d::Constant(std::numeric_limits<do
 //   char magic[8] "osimskMH", u32 format version, u32 byte-order mark 0x01020304,
 //   u64 source key (hash of every source file's path, size and modification time),
 //   u64 payload size, u64 payload checksum, u64 reserved (0),
+// (the key and the checksum are XXH64, core/content_hash: a few milliseconds for the 25 MB),
 // then the payload: base vertices, body vertex map, triangles, joints, bones, weights, measure
 // names, the target count and total entry count, then each target (name, indices, offsets);
 // every array is preceded by its length (see write_payload). A target's offsets are stored as
@@ -594,61 +596,6 @@ constexpr char kMagic[8] = {'o', 's', 'i', 'm', 's', 'k', 'M', 'H'};
 constexpr std::uint32_t kFormatVersion = 2;
 constexpr std::uint32_t kByteOrderMark = 0x01020304;
 constexpr std::size_t kHeaderSize = 48;
-
-// 64-bit hash (the xxHash64 construction): fast enough to check 24 MB in a few milliseconds.
-class Hash64 {
- public:
-  static std::uint64_t of(const void* data, std::size_t n, std::uint64_t seed = 0) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    const unsigned char* const end = p + n;
-    std::uint64_t h;
-    if (n >= 32) {
-      std::uint64_t v1 = seed + P1 + P2, v2 = seed + P2, v3 = seed, v4 = seed - P1;
-      const unsigned char* const limit = end - 32;
-      do {
-        v1 = round(v1, read64(p));
-        v2 = round(v2, read64(p + 8));
-        v3 = round(v3, read64(p + 16));
-        v4 = round(v4, read64(p + 24));
-        p += 32;
-      } while (p <= limit);
-      h = std::rotl(v1, 1) + std::rotl(v2, 7) + std::rotl(v3, 12) + std::rotl(v4, 18);
-      h = merge(h, v1);
-      h = merge(h, v2);
-      h = merge(h, v3);
-      h = merge(h, v4);
-    } else {
-      h = seed + P5;
-    }
-    h += static_cast<std::uint64_t>(n);
-    for (; p + 8 <= end; p += 8) h = std::rotl(h ^ round(0, read64(p)), 27) * P1 + P4;
-    if (p + 4 <= end) {
-      std::uint32_t w;
-      std::memcpy(&w, p, 4);
-      h = std::rotl(h ^ (static_cast<std::uint64_t>(w) * P1), 23) * P2 + P3;
-      p += 4;
-    }
-    for (; p < end; ++p) h = std::rotl(h ^ (static_cast<std::uint64_t>(*p) * P5), 11) * P1;
-    h ^= h >> 33;
-    h *= P2;
-    h ^= h >> 29;
-    h *= P3;
-    h ^= h >> 32;
-    return h;
-  }
-
- private:
-  static constexpr std::uint64_t P1 = 0x9E3779B185EBCA87ULL, P2 = 0xC2B2AE3D27D4EB4FULL,
-                                 P3 = 0x165667B19E3779F9ULL, P4 = 0x85EBCA77C2B2AE63ULL,
-                                 P5 = 0x27D4EB2F165667C5ULL;
-  static std::uint64_t read64(const unsigned char* p) {
-    std::uint64_t w;
-    std::memcpy(&w, p, 8);
-    return w;
-  }
-  static std::uint64_t round(std::uint64_t acc, std::uint64_t input) { return std::rotl(acc + input * P2, 31) * P1; }
-  static std::uint64_t merge(std::uint64_t h, std::uint64_t v) { return (h ^ round(0, v)) * P1 + P4; }
-};
 
 class Writer {
  public:
@@ -947,7 +894,7 @@ std::uint64_t source_key(const fs::path& dir, const std::vector<Source>& sources
     w.put(static_cast<std::int64_t>(st.st_mtim.tv_sec));
     w.put(static_cast<std::int64_t>(st.st_mtim.tv_nsec));
   }
-  return Hash64::of(w.bytes().data(), w.bytes().size());
+  return content_hash(w.bytes());
 }
 
 // The whole file, mapped read-only (no copy: the pages of the page cache are mapped in one go);
@@ -1003,7 +950,7 @@ CacheState read_cache(const fs::path& file, std::uint64_t key, MakeHumanAssets& 
   const auto checksum = h.get<std::uint64_t>();
   if (size != bytes.size() - kHeaderSize) return CacheState::corrupt;
   const char* payload = bytes.data() + kHeaderSize;
-  if (Hash64::of(payload, static_cast<std::size_t>(size)) != checksum) return CacheState::corrupt;
+  if (content_hash(std::string_view(payload, static_cast<std::size_t>(size))) != checksum) return CacheState::corrupt;
   try {
     out = read_payload(payload, static_cast<std::size_t>(size));
   } catch (const CacheCorrupt&) {
@@ -1022,7 +969,7 @@ void write_cache(const fs::path& file, std::uint64_t key, const MakeHumanAssets&
   h.put(kByteOrderMark);
   h.put(key);
   h.put(static_cast<std::uint64_t>(payload.size()));
-  h.put(Hash64::of(payload.data(), payload.size()));
+  h.put(content_hash(payload));
   h.put(std::uint64_t{0});
   write_file_atomically(file, [&](std::ostream& os) {
     os.write(h.bytes().data(), static_cast<std::streamsize>(h.bytes().size()));
@@ -1094,7 +1041,7 @@ MakeHumanAssets load_makehuman_cached(const fs::path& dir, const fs::path& cache
   if (ec) canonical = fs::absolute(dir);
   const std::string id = canonical.generic_string();
   const fs::path file =
-      cache_dir / fmt::format("makehuman-hm08-{:016x}.bin", Hash64::of(id.data(), id.size(), kFormatVersion));
+      cache_dir / fmt::format("makehuman-hm08-{:016x}.bin", content_hash(id, kFormatVersion));
 
   CacheReport local;
   CacheReport& r = report ? *report : local;
