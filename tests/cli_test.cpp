@@ -203,6 +203,22 @@ TEST(Cli, BadInputExitsTwoWithTheFileAndLine) {
   EXPECT_NE(r.err.find("nodata"), std::string::npos) << r.err;
 }
 
+// A bad value that the library reads is reported with the option that carried it: the library
+// names the value ("muscle list", "data folder"), the command line names the option.
+TEST(Cli, ABadValueIsReportedWithItsOption) {
+  const auto dir = test::scratch_dir("cli-option-values");
+  const std::string model = "'" + data("opensim-models/Models/Gait2392_Simbody/subject01.osim").string() + "'";
+  const std::string motion = "'" + data("opensim-models/Tutorials/Intro_to_Musculoskeletal_Modeling/normal.mot").string() + "'";
+  auto r = run_cli("export " + model + " " + motion + " --muscles nosuchmuscle -o '" + (dir / "a.gltf").string() + "'");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--muscles: no muscle of model"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'nosuchmuscle'"), std::string::npos) << r.err;
+  r = run_cli("--data '" + (dir / "nodata").string() + "' fit " + model + " -o '" + (dir / "a.fit").string() + "'");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("nodata: --data: not a folder"), std::string::npos) << r.err;
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
 // Every model, motion and marker file in the shared data goes through `info`: it loads (0) or is
 // refused with a message (2); nothing crashes.
 TEST(Cli, InfoOnEveryFileInTheSharedDataLoadsOrRefuses) {

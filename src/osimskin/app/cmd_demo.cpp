@@ -8,6 +8,7 @@
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
 #include "osimskin/app/export_job.hpp"
+#include "osimskin/app/option_error.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -30,7 +31,7 @@ constexpr const char* kDemoActivations =
 constexpr std::pair<const char*, double> kDemoMoments[] = {{"stance", 1.30}, {"swing", 1.55}};
 
 void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
-  const auto data = resolve_data_dir(g.data_dir);
+  const auto data = for_option("--data", [&] { return resolve_data_dir(g.data_dir); });
   const auto model_file = data / kDemoModel;
   const auto motion_file = data / kDemoMotion;
   const auto activations_file = data / kDemoActivations;

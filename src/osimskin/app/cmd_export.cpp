@@ -12,6 +12,7 @@
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
 #include "osimskin/app/export_job.hpp"
+#include "osimskin/app/option_error.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -195,7 +196,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   colours.map = a.colour_map;
   if (colours.mode == muscle::ColourMode::map) (void)muscle::colour_map(colours.map);  // an unknown map fails here
   std::vector<bool> shown;
-  if (!a.muscles.empty()) shown = muscle::select_muscles(model, a.muscles);
+  if (!a.muscles.empty()) shown = for_option("--muscles", [&] { return muscle::select_muscles(model, a.muscles); });
 
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
 
@@ -227,8 +228,9 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   fit::MatrixX3dR skin(static_cast<Eigen::Index>(nv), 3);
   if (baked) {
     scene.baked.resize(k_count * nv * 3);
-    deformer.emplace(model, body, deform::parse_method(a.deform), deform::parse_volume_mode(a.volume),
-                     deform::parse_contact_mode(a.contact));
+    deformer.emplace(model, body, for_option("--deform", [&] { return deform::parse_method(a.deform); }),
+                     for_option("--volume", [&] { return deform::parse_volume_mode(a.volume); }),
+                     for_option("--contact", [&] { return deform::parse_contact_mode(a.contact); }));
   }
   scene.deform = baked ? deformer->description() : std::string("lbs");
   {

@@ -4,6 +4,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/option_error.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -55,7 +56,7 @@ void run_fit(const FitArgs& a, const GlobalOptions& g) {
   options.fit_shape = !a.no_shape;
   options.refine_skin = !a.no_refine;
   options.holdout_folds = a.holdout;
-  options.data_dir = resolve_data_dir(g.data_dir);
+  options.data_dir = for_option("--data", [&] { return resolve_data_dir(g.data_dir); });
   if (!a.body_map.empty()) options.body_map_file = a.body_map;
   const fit::FitResult result = fit::fit_body(model, options);
   fit::write_fit(a.out, result.body, result.report);

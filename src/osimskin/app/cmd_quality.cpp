@@ -15,6 +15,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/option_error.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -295,8 +296,8 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   fit::MatrixX3dR lbs(nv, 3), skin(nv, 3), bone_points(bones.local.rows(), 3);
   deform::SkinDeformer reference(model, body, deform::Method::lbs, deform::VolumeMode::free);
   deform::InsideMeshTester inside;
-  const deform::VolumeMode volume_mode = deform::parse_volume_mode(a.volume);
-  const deform::ContactMode contact_mode = deform::parse_contact_mode(a.contact);
+  const deform::VolumeMode volume_mode = for_option("--volume", [&] { return deform::parse_volume_mode(a.volume); });
+  const deform::ContactMode contact_mode = for_option("--contact", [&] { return deform::parse_contact_mode(a.contact); });
   nlohmann::json described = nlohmann::json::object();
   std::vector<std::uint8_t> flags(static_cast<std::size_t>(bones.local.rows()));
   std::vector<bool> buried(model.bodies.size());  // per body, per frame: bones in two layers of skin
@@ -315,7 +316,8 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
     std::vector<double> region_max(regions.size(), 0.0), joint_min(sites.size(), std::numeric_limits<double>::infinity()),
         candy_min(forearms.size(), std::numeric_limits<double>::infinity());
     std::vector<std::size_t> joint_unmeasured(sites.size(), 0);
-    deform::SkinDeformer deformer(model, body, deform::parse_method(method), volume_mode, contact_mode);
+    deform::SkinDeformer deformer(model, body, for_option("--deform", [&] { return deform::parse_method(method); }), volume_mode,
+                                  contact_mode);
     described[method] = deformer.description();
     Progress progress("quality " + method, frames.size(), !g.quiet && !g.json);
     for (std::size_t k = 0; k < frames.size(); ++k) {

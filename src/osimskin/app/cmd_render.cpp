@@ -6,6 +6,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/option_error.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/render/camera.hpp"
@@ -45,9 +46,9 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
   s.stage.joint_centres = a.joints;
   s.stage.legend = !a.no_legend;
   s.stage.caption = !a.no_caption;
-  s.animation.method = deform::parse_method(a.deform);
-  s.animation.volume = deform::parse_volume_mode(a.volume);
-  s.animation.contact = deform::parse_contact_mode(a.contact);
+  s.animation.method = for_option("--deform", [&] { return deform::parse_method(a.deform); });
+  s.animation.volume = for_option("--volume", [&] { return deform::parse_volume_mode(a.volume); });
+  s.animation.contact = for_option("--contact", [&] { return deform::parse_contact_mode(a.contact); });
   s.animation.areas.max_distance = a.max_dist;
   s.animation.areas.falloff = a.falloff;
   s.animation.intensity.max_measure = a.max_measure;
@@ -55,7 +56,7 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
   s.animation.colours.mode = a.colour_mode == "paper" ? muscle::ColourMode::paper : muscle::ColourMode::map;
   s.animation.colours.map = a.colour_map;
   muscle::colour_map(a.colour_map);  // an unknown name fails here, before any work
-  if (!a.muscles.empty()) s.animation.shown_muscles = muscle::select_muscles(model, a.muscles);
+  if (!a.muscles.empty()) s.animation.shown_muscles = for_option("--muscles", [&] { return muscle::select_muscles(model, a.muscles); });
   return s;
 }
 

@@ -30,6 +30,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/option_error.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/app/viewer_scene.hpp"
 #include "osimskin/app/viewer_script.hpp"
@@ -1117,9 +1118,9 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
   scripted_ = !script_.empty();
   speed_ = a_.speed;
   // Everything that can be checked is checked before the window opens.
-  options_.method = deform::parse_method(a_.deform);
-  options_.volume = deform::parse_volume_mode(a_.volume);
-  options_.contact = deform::parse_contact_mode(a_.contact);
+  options_.method = for_option("--deform", [&] { return deform::parse_method(a_.deform); });
+  options_.volume = for_option("--volume", [&] { return deform::parse_volume_mode(a_.volume); });
+  options_.contact = for_option("--contact", [&] { return deform::parse_contact_mode(a_.contact); });
   options_.areas.max_distance = a_.max_dist;
   options_.areas.falloff = a_.falloff;
   options_.intensity.max_measure = a_.max_measure;
@@ -1134,7 +1135,7 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
 
   const auto started = Clock::now();
   load_inputs();
-  if (!a_.muscles.empty()) shown_ = muscle::select_muscles(in_->model, a_.muscles);
+  if (!a_.muscles.empty()) shown_ = for_option("--muscles", [&] { return muscle::select_muscles(in_->model, a_.muscles); });
   if (a_.frame >= 0) {
     if (static_cast<std::size_t>(a_.frame) >= in_->motion.frames()) {
       throw InputError(a_.motion.string(), "--frame", fmt::format("frame {} is outside the motion (frames 0 .. {})", a_.frame,

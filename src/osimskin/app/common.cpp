@@ -1,4 +1,5 @@
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/option_error.hpp"
 
 #include <fmt/format.h>
 
@@ -116,7 +117,7 @@ fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::pat
   }
   fit::FitOptions options;
   options.template_name = template_name;
-  options.data_dir = resolve_data_dir(g.data_dir);
+  options.data_dir = for_option("--data", [&] { return resolve_data_dir(g.data_dir); });
   const fit::FitResult result = fit::fit_body(model, options);
   std::error_code ec;
   std::filesystem::create_directories(cache.parent_path(), ec);
@@ -192,8 +193,9 @@ void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v,
 
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
                          fit::MatrixX3dR& out, const std::string& volume, const std::string& contact) {
-  deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume),
-                                deform::parse_contact_mode(contact));
+  deform::SkinDeformer deformer(model, body, for_option("--deform", [&] { return deform::parse_method(method); }),
+                                for_option("--volume", [&] { return deform::parse_volume_mode(volume); }),
+                                for_option("--contact", [&] { return deform::parse_contact_mode(contact); }));
   out.resize(body.rest_vertices.rows(), 3);
   deformer.deform(q, out);
   return deformer.description();

@@ -24,12 +24,12 @@ bool is_dir(const fs::path& p) {
 }
 }  // namespace
 
-fs::path resolve_data_dir(const std::optional<fs::path>& from_command_line) {
-  if (from_command_line) {
-    if (!is_dir(*from_command_line)) {
-      throw InputError(from_command_line->string(), "", "--data: not a folder (expected the shared data folder, e.g. ../shared/data)");
+fs::path resolve_data_dir(const std::optional<fs::path>& given) {
+  if (given) {
+    if (!is_dir(*given)) {
+      throw InputError(given->string(), "data folder", "not a folder (expected the shared data folder, e.g. ../shared/data)");
     }
-    return *from_command_line;
+    return *given;
   }
   if (const char* env = std::getenv("OSIMSKIN_DATA"); env && *env) {
     if (!is_dir(env)) {
@@ -56,8 +56,7 @@ fs::path resolve_data_dir(const std::optional<fs::path>& from_command_line) {
   if (is_dir(from_source)) return from_source;
   std::string list;
   for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t.string();
-  throw InputError("", "", "cannot find the data folder (tried " + list +
-                               "); pass --data DIR or set OSIMSKIN_DATA");
+  throw InputError("", "data folder", "cannot find the shared data folder (tried " + list + "); give it, or set OSIMSKIN_DATA");
 }
 
 }  // namespace osimskin

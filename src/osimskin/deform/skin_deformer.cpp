@@ -17,7 +17,7 @@ Method parse_method(std::string_view name) {
   if (name == "lbs") return Method::lbs;
   if (name == "dqs") return Method::dqs;
   if (name == "scape") return Method::scape;
-  throw InputError("", "--deform", fmt::format("'{}' is not a skinning method: expected lbs, dqs or scape", name));
+  throw InputError("", "skinning method", fmt::format("'{}' is not a skinning method: expected lbs, dqs or scape", name));
 }
 
 const char* method_name(Method m) {
@@ -33,7 +33,7 @@ VolumeMode parse_volume_mode(std::string_view name) {
   if (name == "auto") return VolumeMode::automatic;
   if (name == "keep") return VolumeMode::keep;
   if (name == "free") return VolumeMode::free;
-  throw InputError("", "--volume", fmt::format("'{}' is not a volume mode: expected auto, keep or free", name));
+  throw InputError("", "volume mode", fmt::format("'{}' is not a volume mode: expected auto, keep or free", name));
 }
 
 bool keeps_volume(Method method, VolumeMode mode) {
@@ -44,7 +44,7 @@ ContactMode parse_contact_mode(std::string_view name) {
   if (name == "auto") return ContactMode::automatic;
   if (name == "on") return ContactMode::on;
   if (name == "off") return ContactMode::off;
-  throw InputError("", "--contact", fmt::format("'{}' is not a contact mode: expected auto, on or off", name));
+  throw InputError("", "contact mode", fmt::format("'{}' is not a contact mode: expected auto, on or off", name));
 }
 
 bool resolves_contact(Method method, ContactMode mode) {

@@ -28,19 +28,19 @@ namespace osimskin::deform {
 
 enum class Method { lbs, dqs, scape };
 
-// "lbs", "dqs", "scape"; InputError (where "--deform") otherwise.
+// "lbs", "dqs", "scape"; InputError (where "skinning method") otherwise.
 Method parse_method(std::string_view name);
 const char* method_name(Method m);
 
 // Whether the skin's volume is held at the joints: automatic = for dqs and scape, not for lbs.
 enum class VolumeMode { automatic, keep, free };
-// "auto", "keep", "free"; InputError (where "--volume") otherwise.
+// "auto", "keep", "free"; InputError (where "volume mode") otherwise.
 VolumeMode parse_volume_mode(std::string_view name);
 bool keeps_volume(Method method, VolumeMode mode);
 
 // Whether parts pressed into each other are put in contact: automatic = for dqs and scape.
 enum class ContactMode { automatic, on, off };
-// "auto", "on", "off"; InputError (where "--contact") otherwise.
+// "auto", "on", "off"; InputError (where "contact mode") otherwise.
 ContactMode parse_contact_mode(std::string_view name);
 bool resolves_contact(Method method, ContactMode mode);
 

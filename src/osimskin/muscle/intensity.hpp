@@ -65,9 +65,9 @@ SkinInfluence skin_influence(const osim::Model& model, const std::vector<MuscleA
 void skin_intensity(const SkinInfluence& influence, std::span<const double> activation, const IntensityOptions& options,
                     std::span<float> intensity);
 
-// "--muscles a,b,c": which model muscles are shown (one flag per Model::muscles). Names are
+// A muscle list "a,b,c": which model muscles are shown (one flag per Model::muscles). Names are
 // exact; `*` in a name matches any run of characters (`gas*_r`, `*_l`). Spaces around names are
-// ignored. InputError (file empty, where "--muscles") for an empty list, or for a name or
+// ignored. InputError (file empty, where "muscle list") for an empty list, or for a name or
 // pattern that matches no muscle, suggesting the closest names of the model.
 std::vector<bool> select_muscles(const osim::Model& model, std::string_view comma_list);
 

@@ -120,7 +120,7 @@ std::string error_of(const osim::Model& m, std::string_view list) {
     select_muscles(m, list);
   } catch (const InputError& e) {
     EXPECT_EQ(e.file(), "");
-    EXPECT_EQ(e.where(), "--muscles");
+    EXPECT_EQ(e.where(), "muscle list");
     return e.message();
   }
   ADD_FAILURE() << "no InputError for '" << list << "'";

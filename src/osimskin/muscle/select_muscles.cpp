@@ -1,4 +1,4 @@
-// "--muscles a,b,c" (intensity.hpp): names and `*` patterns to flags per model muscle.
+// A muscle list "a,b,c" (intensity.hpp): names and `*` patterns to flags per model muscle.
 #include <algorithm>
 #include <string>
 
@@ -95,16 +95,16 @@ std::vector<bool> select_muscles(const osim::Model& model, std::string_view comm
         const std::string close = suggestions(model, item);
         const std::string first = model.muscles.empty() ? std::string() : model.muscles.front().name;
         if (!close.empty()) {
-          throw_input("", "--muscles", "no muscle of model '{}' is named '{}'; did you mean {}?", model.name, item, close);
+          throw_input("", "muscle list", "no muscle of model '{}' is named '{}'; did you mean {}?", model.name, item, close);
         }
-        throw_input("", "--muscles", "no muscle of model '{}' is named '{}' (expected names of its {} muscles, e.g. '{}', or a pattern such as '*_r')",
+        throw_input("", "muscle list", "no muscle of model '{}' is named '{}' (expected names of its {} muscles, e.g. '{}', or a pattern such as '*_r')",
                     model.name, item, model.muscles.size(), first);
       }
     }
     if (comma == std::string_view::npos) break;
     rest.remove_prefix(comma + 1);
   }
-  if (!any) throw_input("", "--muscles", "expected a comma-separated list of muscle names (e.g. 'soleus_r,gasmed_r' or 'gas*_r'), got '{}'", comma_list);
+  if (!any) throw_input("", "muscle list", "expected a comma-separated list of muscle names (e.g. 'soleus_r,gasmed_r' or 'gas*_r'), got '{}'", comma_list);
   return shown;
 }
 

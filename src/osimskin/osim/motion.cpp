@@ -286,8 +286,8 @@ void sample_motion(const Motion& motion, double t, std::span<double> q) {
 }
 
 std::vector<double> frame_times(double start, double end, double fps, double speed) {
-  if (!(fps > 0.0) || !std::isfinite(fps)) throw InputError("", "--fps", fmt::format("the frame rate must be positive, not {}", fps));
-  if (!(speed > 0.0) || !std::isfinite(speed)) throw InputError("", "--speed", fmt::format("the speed must be positive, not {}", speed));
+  if (!(fps > 0.0) || !std::isfinite(fps)) throw InputError("", "frame rate", fmt::format("the frame rate must be positive, not {}", fps));
+  if (!(speed > 0.0) || !std::isfinite(speed)) throw InputError("", "speed", fmt::format("the speed must be positive, not {}", speed));
   if (!(end >= start)) throw std::invalid_argument("frame_times: the end is before the start");
   std::vector<double> out;
   const double step = speed / fps;

@@ -62,7 +62,7 @@ void sample_motion(const Motion& motion, double t, std::span<double> q);
 
 // Times from `start` to `end` (inclusive where it falls on the grid) at `fps` frames per second
 // of output, advancing the motion `speed` times faster than real time: frame k shows
-// start + k * speed / fps. InputError (where "--fps"/"--speed") for non-positive values.
+// start + k * speed / fps. InputError (where "frame rate" or "speed") for non-positive values.
 std::vector<double> frame_times(double start, double end, double fps, double speed = 1.0);
 
 struct UnitsDecision {
