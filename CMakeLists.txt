@@ -30,6 +30,8 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavut
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 # glTF export (export/): meshoptimizer for vertex quantization and compression.
 find_package(meshoptimizer REQUIRED)
+# Content hashes (core/content_hash): Debian's libxxhash, found through its pkg-config file.
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 add_library(osimskin_warnings INTERFACE)
 target_compile_options(osimskin_warnings INTERFACE -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
@@ -94,7 +96,7 @@ function(osimskin_layer layer)
   endif()
 endfunction()
 
-osimskin_layer(core LIBS Eigen3::Eigen fmt::fmt)
+osimskin_layer(core LIBS Eigen3::Eigen fmt::fmt PRIVATE_LIBS PkgConfig::XXHASH)
 osimskin_layer(geometry LAYERS core)
 osimskin_layer(io LAYERS geometry core LIBS pugixml::pugixml PRIVATE_LIBS ZLIB::ZLIB)
 osimskin_layer(osim LAYERS io core LIBS pugixml::pugixml)

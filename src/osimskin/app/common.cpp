@@ -1,9 +1,10 @@
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/option_error.hpp"
 
 #include <fmt/format.h>
 
+#include "osimskin/core/content_hash.hpp"
 #include "osimskin/core/error.hpp"
-#include "osimskin/deform/subdivide_body.hpp"
 #include "osimskin/osim/scale_set.hpp"
 
 namespace osimskin::app {
@@ -74,7 +75,7 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
 
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/data_dir.hpp"
-#include "osimskin/geometry/subdivide.hpp"
+#include "osimskin/deform/subdivide_body.hpp"
 #include "osimskin/fit/fit.hpp"
 
 namespace osimskin::app {
@@ -103,7 +104,7 @@ fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::pat
   std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " + fit::fit_code_stamp() + '\0';
   if (!scale_set.empty()) key += file_contents(scale_set);
   const auto cache = body::default_cache_dir() / "fits" /
-                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), std::hash<std::string>{}(key));
+                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), content_hash(key));
   if (std::filesystem::exists(cache)) {
     try {
       fit::FittedBody body = fit::read_fit(cache);
@@ -116,7 +117,7 @@ fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::pat
   }
   fit::FitOptions options;
   options.template_name = template_name;
-  options.data_dir = resolve_data_dir(g.data_dir);
+  options.data_dir = for_option("--data", [&] { return resolve_data_dir(g.data_dir); });
   const fit::FitResult result = fit::fit_body(model, options);
   std::error_code ec;
   std::filesystem::create_directories(cache.parent_path(), ec);
@@ -192,8 +193,9 @@ void write_skin_obj(const std::filesystem::path& file, const MatrixX3dR& v, cons
 
 std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
                          MatrixX3dR& out, const std::string& volume, const std::string& contact) {
-  deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume),
-                                deform::parse_contact_mode(contact));
+  deform::SkinDeformer deformer(model, body, for_option("--deform", [&] { return deform::parse_method(method); }),
+                                for_option("--volume", [&] { return deform::parse_volume_mode(volume); }),
+                                for_option("--contact", [&] { return deform::parse_contact_mode(contact); }));
   out.resize(body.rest_vertices.rows(), 3);
   deformer.deform(q, out);
   return deformer.description();
