@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "support/input_error.hpp"
 #include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 
@@ -204,14 +205,9 @@ fs::path linked_model_dir(const std::string& name, const std::set<std::string>& 
   return out;
 }
 
+// An InputError naming the fragment, about the file.
 void expect_input_error(const std::function<void()>& f, const fs::path& file, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError about " << file << " mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_EQ(fs::path(e.file()), file) << e.what();
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
+  if (const auto e = test::expect_input_error(f, fragment)) EXPECT_EQ(fs::path(e->file()), file) << e->what();
 }
 
 TEST(BashTemplate, MissingFilesAreInputErrorsNamingThem) {

@@ -15,6 +15,7 @@
 #include <set>
 #include <string>
 
+#include "support/input_error.hpp"
 #include "support/test_data.hpp"
 #include "osimskin/body/template.hpp"
 #include "osimskin/core/error.hpp"
@@ -41,14 +42,7 @@ const MakeHumanAssets& assets() {
   return a;
 }
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what();
-  }
-}
+using test::expect_input_error;
 
 double height_of(const BodyTemplate& t) { return bounds(t).sizes().y(); }
 

@@ -11,18 +11,12 @@
 #include <vector>
 
 #include "osimskin/core/error.hpp"
+#include "support/input_error.hpp"
 
 namespace osimskin::body {
 namespace {
 
-void expect_input_error(const std::function<void()>& f, const std::string& fragment) {
-  try {
-    f();
-    ADD_FAILURE() << "expected an InputError mentioning \"" << fragment << "\"";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what();
-  }
-}
+using test::expect_input_error;
 
 // A unit cube, outward triangles.
 BodyTemplate cube() {

@@ -15,7 +15,7 @@ namespace osimskin {
 
 namespace fs = std::filesystem;
 
-fs::path source_dir() { return test::source_dir(); }
+fs::path source_dir() { return fs::path(OSIMSKIN_SOURCE_DIR); }
 
 namespace {
 bool is_dir(const fs::path& p) {
