@@ -155,12 +155,19 @@ fs::path ik_marker_errors_file(const IKSetup& setup) {
 // ---------------------------------------------------------------------------------------------
 // Solver
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
+PoseSolverOptions pose_solver_options(const IKOptions& options) {
+  PoseSolverOptions o;
+  o.max_iterations = options.max_iterations;
+  o.max_trials = 10 * options.max_iterations;
+  o.step_tolerance = options.step_tolerance;
+  o.relative_goal_tolerance = options.relative_goal_tolerance;
+  o.secant = options.secant;
+  o.bound_restart = options.bound_restart;
+  return o;
 }
 
 IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup& setup, IKOptions options)
-    : model_(&model), trc_(&trc), options_(options), ws_(model) {
+    : model_(&model), trc_(&trc), pose_(model, pose_solver_options(options)) {
   const std::size_t dof = model.dof();
   for (const auto& w : setup.warnings) warnings_.push_back(w);
 
@@ -213,32 +220,17 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
     warnings_.push_back(fmt::format("only {} marker(s) to track", markers_.size()));
   }
 
-  // Free variables: coordinates that are neither locked nor coupled.
-  defaults_ = default_coordinates(model);
-  column_of_.assign(dof, -1);
+  // Coupled coordinates are no free variables (the pose solver's free set).
   for (std::size_t c = 0; c < dof; ++c) {
     const Coordinate& coord = model.coordinates[c];
-    if (coord.coupler >= 0) {
-      if (coord.locked) {
-        warnings_.push_back(fmt::format("coordinate {} is both locked and coupled; it follows its coupler", coord.name));
-      }
-      if (coord.clamped) {
-        warnings_.push_back(fmt::format("coordinate {} is coupled; its range is not enforced (only free coordinates' are)",
-                                        coord.name));
-      }
-      continue;
+    if (coord.coupler < 0) continue;
+    if (coord.locked) {
+      warnings_.push_back(fmt::format("coordinate {} is both locked and coupled; it follows its coupler", coord.name));
     }
-    if (coord.locked) continue;
-    column_of_[c] = static_cast<int>(free_.size());
-    free_.push_back(static_cast<int>(c));
-  }
-  const auto n = static_cast<Eigen::Index>(free_.size());
-  lower_.resize(n);
-  upper_.resize(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const Coordinate& coord = model.coordinates[static_cast<std::size_t>(free_[static_cast<std::size_t>(k)])];
-    lower_[k] = coord.clamped ? coord.range_min : -kInf;
-    upper_[k] = coord.clamped ? coord.range_max : kInf;
+    if (coord.clamped) {
+      warnings_.push_back(fmt::format("coordinate {} is coupled; its range is not enforced (only free coordinates' are)",
+                                      coord.name));
+    }
   }
 
   // Coordinate goals (AssemblySolver::setupGoals): locked coordinates' references are dropped,
@@ -291,30 +283,17 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
     goals_.push_back(std::move(goal));
   }
 
-  // Buffers for the hot path.
-  const auto rows = static_cast<Eigen::Index>(3 * markers_.size() + goals_.size());
-  q_ = defaults_;
-  r_ = Eigen::VectorXd::Zero(rows);
-  r_trial_ = Eigen::VectorXd::Zero(rows);
-  J_ = Eigen::MatrixXd::Zero(rows, n);
-  H_ = Eigen::MatrixXd::Zero(n, n);
-  A_ = Eigen::MatrixXd::Zero(n, n);
-  g_ = Eigen::VectorXd::Zero(n);
-  x_ = Eigen::VectorXd::Zero(n);
-  x_trial_ = Eigen::VectorXd::Zero(n);
-  step_ = Eigen::VectorXd::Zero(n);
-  rhs_ = Eigen::VectorXd::Zero(n);
-  g_prev_ = Eigen::VectorXd::Zero(n);
-  gy_ = Eigen::VectorXd::Zero(n);
-  ss_ = Eigen::VectorXd::Zero(n);
-  S_ = Eigen::MatrixXd::Zero(n, n);
-  s_before_restart_ = S_;
-  restart_start_ = q_;
-  restart_result_.q = q_;
-  fixed_.assign(static_cast<std::size_t>(n), 0);
-  row_scale_.assign(markers_.size(), 0.0);
-  positions_.assign(markers_.size(), Eigen::Vector3d::Zero());
-  llt_.compute(Eigen::MatrixXd::Identity(n, n));  // sizes its storage once
+  // The pose solver's targets: one point per marker in use (its observation set per frame), one
+  // goal per coordinate task (its value set per frame).
+  auto& points = pose_.points();
+  points.resize(markers_.size());
+  for (std::size_t i = 0; i < markers_.size(); ++i) {
+    const Marker& mk = model.markers[static_cast<std::size_t>(markers_[i].model_marker)];
+    points[i] = {mk.body, mk.location, Eigen::Vector3d::Zero(), markers_[i].weight};
+  }
+  auto& pose_goals = pose_.goals();
+  for (const auto& g : goals_) pose_goals.push_back({g.coordinate, g.weight, g.value});
+  solution_.q = default_coordinates(model);
 }
 
 std::pair<std::size_t, std::size_t> IKSolver::frame_range(double time_start, double time_end) const {
@@ -347,17 +326,15 @@ void IKSolver::check_frame(std::size_t frame) const {
   }
 }
 
-double IKSolver::residual(std::size_t frame, double time) {
+void IKSolver::set_frame(std::size_t frame) {
   const io::MarkerTable& trc = *trc_;
-  const Model& model = *model_;
   const auto row = static_cast<Eigen::Index>(frame);
   double total_weight = 0.0;
-  for (const auto& m : markers_) {
-    if (m.weight <= 0.0) continue;
-    const auto c = static_cast<Eigen::Index>(3 * m.trc_marker);
-    if (std::isfinite(trc.xyz(row, c)) && std::isfinite(trc.xyz(row, c + 1)) && std::isfinite(trc.xyz(row, c + 2))) {
-      total_weight += m.weight;
-    }
+  auto& points = pose_.points();
+  for (std::size_t i = 0; i < markers_.size(); ++i) {
+    const auto c = static_cast<Eigen::Index>(3 * markers_[i].trc_marker);
+    points[i].target = Eigen::Vector3d(trc.xyz(row, c), trc.xyz(row, c + 1), trc.xyz(row, c + 2));
+    if (markers_[i].weight > 0.0 && points[i].target.allFinite()) total_weight += markers_[i].weight;
   }
   if (!(total_weight > 0.0)) {
     const int frame_number = frame < trc.frame_numbers.size() ? trc.frame_numbers[frame] : static_cast<int>(frame + 1);
@@ -366,63 +343,18 @@ double IKSolver::residual(std::size_t frame, double time) {
                                  "weight 0); IK needs at least one",
                                  frame_number, trc.time[frame], markers_.size()));
   }
-  const auto x_gb = ws_.body_transforms();
-  for (std::size_t i = 0; i < markers_.size(); ++i) {
-    const IKMarker& m = markers_[i];
-    const Marker& mk = model.markers[static_cast<std::size_t>(m.model_marker)];
-    positions_[i] = x_gb[static_cast<std::size_t>(mk.body)].apply(mk.location);
-    const auto c = static_cast<Eigen::Index>(3 * m.trc_marker);
-    const Eigen::Vector3d o(trc.xyz(row, c), trc.xyz(row, c + 1), trc.xyz(row, c + 2));
-    const auto r = static_cast<Eigen::Index>(3 * i);
-    if (m.weight > 0.0 && o.allFinite()) {
-      const double s = std::sqrt(m.weight / total_weight);
-      row_scale_[i] = s;
-      r_trial_.segment<3>(r) = s * (positions_[i] - o);
-    } else {
-      row_scale_[i] = 0.0;
-      r_trial_.segment<3>(r).setZero();
-    }
-  }
-  const auto base = static_cast<Eigen::Index>(3 * markers_.size());
+  const double time = trc.time[frame];
+  auto& pose_goals = pose_.goals();
   for (std::size_t j = 0; j < goals_.size(); ++j) {
     const IKCoordinateGoal& g = goals_[j];
-    const double v = g.reference ? g.reference->value(time) : g.value;
-    r_trial_[base + static_cast<Eigen::Index>(j)] = std::sqrt(g.weight) * (q_[g.coordinate] - v);
+    pose_goals[j].value = g.reference ? g.reference->value(time) : g.value;
   }
-  return 0.5 * r_trial_.squaredNorm();
-}
-
-void IKSolver::jacobian() {
-  const Model& model = *model_;
-  for (std::size_t i = 0; i < markers_.size(); ++i) {
-    auto block = J_.middleRows(static_cast<Eigen::Index>(3 * i), 3);
-    if (row_scale_[i] == 0.0) {
-      block.setZero();
-      continue;
-    }
-    const Marker& mk = model.markers[static_cast<std::size_t>(markers_[i].model_marker)];
-    point_jacobian(ws_, mk.body, positions_[i], column_of_, block);
-    block *= row_scale_[i];
-  }
-  const auto base = static_cast<Eigen::Index>(3 * markers_.size());
-  for (std::size_t j = 0; j < goals_.size(); ++j) {
-    const auto row = base + static_cast<Eigen::Index>(j);
-    J_.row(row).setZero();
-    const CoordinateDependence d = ws_.dependence(goals_[j].coordinate);
-    const int col = column_of_[static_cast<std::size_t>(d.independent)];
-    if (col >= 0) J_(row, col) = std::sqrt(goals_[j].weight) * d.factor;
-  }
-}
-
-void IKSolver::set_free(const Eigen::VectorXd& x) {
-  for (std::size_t k = 0; k < free_.size(); ++k) q_[free_[k]] = x[static_cast<Eigen::Index>(k)];
-  apply_couplers(*model_, q_);
-  ws_.update(q_.data(), CouplerMode::fold);
+  current_frame_ = frame;
 }
 
 void IKSolver::measure(IKFrameResult& out) const {
   const io::MarkerTable& trc = *trc_;
-  out.q = q_;
+  const auto positions = pose_.positions();
   out.weighted_squared_error = 0.0;
   out.total_squared_error = 0.0;
   out.max_error = 0.0;
@@ -434,7 +366,7 @@ void IKSolver::measure(IKFrameResult& out) const {
     const auto c = static_cast<Eigen::Index>(3 * markers_[i].trc_marker);
     const Eigen::Vector3d o(trc.xyz(row, c), trc.xyz(row, c + 1), trc.xyz(row, c + 2));
     if (!o.allFinite()) continue;  // Simbody reports a missing observation's error as 0
-    const double e2 = (positions_[i] - o).squaredNorm();
+    const double e2 = (positions[i] - o).squaredNorm();
     out.total_squared_error += e2;
     if (markers_[i].weight > 0.0) {
       out.weighted_squared_error += markers_[i].weight * e2;
@@ -461,199 +393,18 @@ void IKSolver::solve_frame(std::size_t frame, const Eigen::VectorXd& initial, IK
     throw std::invalid_argument(fmt::format("IKSolver::solve_frame: initial has {} values, the model {} coordinates",
                                             initial.size(), model_->dof()));
   }
-  solve_from(frame, initial, out);
-  out.restarted = false;
-  if (!options_.bound_restart) return;
-  restart_start_ = out.q;
-  bool at_bound = false;
-  for (std::size_t k = 0; k < free_.size(); ++k) {
-    const auto kk = static_cast<Eigen::Index>(k);
-    const double v = out.q[free_[k]];
-    if (v <= lower_[kk] || v >= upper_[kk]) {  // only finite bounds can be reached
-      restart_start_[free_[k]] = 0.5 * (lower_[kk] + upper_[kk]);
-      at_bound = true;
-    }
-  }
-  if (!at_bound) return;
-  s_before_restart_ = S_;
-  solve_from(frame, restart_start_, restart_result_);
-  const int iterations = out.iterations + restart_result_.iterations;
-  // A margin above round-off, so that two starts reaching one minimum do not swap.
-  if (restart_result_.goal < out.goal * (1.0 - 1e-9)) {
-    std::swap(out, restart_result_);
-    out.restarted = true;
-  } else {
-    S_ = s_before_restart_;
-  }
-  out.iterations = iterations;
-}
-
-void IKSolver::solve_from(std::size_t frame, const Eigen::VectorXd& initial, IKFrameResult& out) {
-  const Model& model = *model_;
-  current_frame_ = frame;
-  const double time = trc_->time[frame];
-  q_ = initial;
-  for (std::size_t c = 0; c < model.dof(); ++c) {
-    if (model.coordinates[c].locked && model.coordinates[c].coupler < 0) {
-      q_[static_cast<Eigen::Index>(c)] = model.coordinates[c].default_value;
-    }
-  }
-  const auto n = static_cast<Eigen::Index>(free_.size());
-  for (Eigen::Index k = 0; k < n; ++k) {
-    x_[k] = std::clamp(q_[free_[static_cast<std::size_t>(k)]], lower_[k], upper_[k]);
-  }
-  set_free(x_);
-  double goal = residual(frame, time);
-  r_.swap(r_trial_);
-  jacobian();
-  g_.noalias() = J_.transpose() * r_;
-  H_.noalias() = J_.transpose() * J_;
-  if (!options_.secant || frame_index_of_s_ == static_cast<std::size_t>(-1) ||
-      (frame != frame_index_of_s_ + 1 && frame != frame_index_of_s_)) {
-    S_.setZero();  // the curvature estimate is carried over only from the neighbouring frame
-  }
-
-  int iterations = 0, trials = 0;
-  bool converged = n == 0;
-  bool at_x = true;  // whether ws_, q_ and positions_ are those of x_
-  double lambda = 1e-3;
-  const int max_trials = 10 * options_.max_iterations;
-
-  // Tries one step on the model (H + S or H, plus damping mu); on success moves there,
-  // relinearises, updates S and returns true. `tiny`: the step was below the tolerance (not
-  // taken), or, when taken, lowered the goal by a negligible fraction.
-  auto attempt = [&](double mu, bool with_s, bool& tiny) {
-    ++trials;
-    tiny = false;
-    A_ = H_;
-    if (with_s) A_ += S_;
-    double max_diag = 0.0;
-    for (Eigen::Index k = 0; k < n; ++k) max_diag = std::max(max_diag, H_(k, k));
-    const double floor = std::max(max_diag, 1e-300) * 1e-14;
-    for (Eigen::Index k = 0; k < n; ++k) {
-      if (fixed_[static_cast<std::size_t>(k)]) {
-        A_.row(k).setZero();
-        A_.col(k).setZero();
-        A_(k, k) = 1.0;
-        rhs_[k] = 0.0;
-      } else {
-        A_(k, k) += mu * std::max(H_(k, k), floor) + floor;
-        rhs_[k] = -g_[k];
-      }
-    }
-    llt_.compute(A_);
-    if (llt_.info() != Eigen::Success) return false;
-    step_ = llt_.solve(rhs_);
-    x_trial_ = (x_ + step_).cwiseMax(lower_).cwiseMin(upper_);
-    if ((x_trial_ - x_).cwiseAbs().maxCoeff() < options_.step_tolerance) {
-      tiny = true;
-      return false;
-    }
-    set_free(x_trial_);
-    at_x = false;
-    const double trial_goal = residual(frame, time);
-    if (!(trial_goal < goal)) return false;
-    tiny = goal - trial_goal <= options_.relative_goal_tolerance * goal ||
-           (x_trial_ - x_).cwiseAbs().maxCoeff() < 10.0 * options_.step_tolerance;
-    goal = trial_goal;
-    x_.swap(x_trial_);  // x_trial_ now holds the previous point
-    r_.swap(r_trial_);
-    at_x = true;
-    if (options_.secant) gy_.noalias() = J_.transpose() * r_;  // old Jacobian, new residual
-    g_prev_ = g_;
-    jacobian();
-    g_.noalias() = J_.transpose() * r_;
-    H_.noalias() = J_.transpose() * J_;
-    if (options_.secant) {
-      // Structured secant update of S ~ sum r_i Hess(r_i) (Dennis, Gay & Welsch 1981, NL2SOL):
-      // S s should match y# = (J_new - J_old)^T r_new, with y = g_new - g_old.
-      step_ = x_ - x_trial_;
-      gy_ = g_ - gy_;  // y#
-      g_prev_ = g_ - g_prev_;  // y
-      const double ys = g_prev_.dot(step_);
-      if (ys > 1e-300) {
-        ss_.noalias() = S_ * step_;
-        const double sss = step_.dot(ss_);
-        if (sss != 0.0) {
-          const double tau = std::min(1.0, std::abs(step_.dot(gy_)) / std::abs(sss));  // size S down
-          S_ *= tau;
-          ss_ *= tau;
-        }
-        rhs_ = gy_ - ss_;  // v = y# - S s
-        const double c = rhs_.dot(step_) / (ys * ys);
-        for (Eigen::Index j = 0; j < n; ++j) {
-          for (Eigen::Index i = 0; i < n; ++i) {
-            S_(i, j) += (rhs_[i] * g_prev_[j] + g_prev_[i] * rhs_[j]) / ys - c * g_prev_[i] * g_prev_[j];
-          }
-        }
-      }
-    }
-    return true;
-  };
-
-  while (!converged && iterations < options_.max_iterations && trials < max_trials) {
-    ++iterations;
-    // Bounds: a variable at a bound whose descent direction points outside stays there.
-    bool any_free = false;
-    for (Eigen::Index k = 0; k < n; ++k) {
-      const bool hold = (x_[k] <= lower_[k] && g_[k] > 0.0) || (x_[k] >= upper_[k] && g_[k] < 0.0);
-      fixed_[static_cast<std::size_t>(k)] = hold ? 1 : 0;
-      if (!hold && g_[k] != 0.0) any_free = true;
-    }
-    if (!any_free) {
-      converged = true;
-      break;
-    }
-    bool tiny = false;
-    // 1. The full step of the augmented model (Gauss-Newton plus the secant curvature).
-    if (options_.secant && attempt(0.0, true, tiny)) {
-      if (tiny) converged = true;
-      lambda = std::max(lambda * 0.1, 1e-8);
-      continue;
-    }
-    if (tiny) {
-      converged = true;
-      break;
-    }
-    if (options_.secant) S_.setZero();  // the augmented model failed: drop its curvature
-    // 2. The Gauss-Newton step.
-    if (attempt(0.0, false, tiny)) {
-      if (tiny) converged = true;
-      lambda = std::max(lambda * 0.1, 1e-8);
-      continue;
-    }
-    if (tiny) {
-      converged = true;
-      break;
-    }
-    // 3. Levenberg-Marquardt: raise the damping until the goal goes down.
-    bool improved = false;
-    while (trials < max_trials) {
-      bool small = false;
-      if (attempt(lambda, false, small)) {
-        improved = true;
-        lambda = std::max(lambda * 0.1, 1e-8);
-        break;
-      }
-      lambda *= 10.0;
-      if (lambda > 1e12) break;
-    }
-    if (!improved) {
-      // No step lowers the goal, however short: a minimum to within round-off.
-      converged = true;
-      break;
-    }
-  }
-  frame_index_of_s_ = frame;
-  if (!at_x) {
-    set_free(x_);
-    goal = residual(frame, time);
-    r_.swap(r_trial_);
-  }
+  set_frame(frame);
+  // The curvature estimate is carried over only from the neighbouring frame.
+  const bool warm = frame_of_curvature_ != static_cast<std::size_t>(-1) &&
+                    (frame == frame_of_curvature_ + 1 || frame == frame_of_curvature_);
+  pose_.solve(initial, solution_, warm);
+  frame_of_curvature_ = frame;
+  out.q = solution_.q;
   measure(out);
-  out.goal = goal;
-  out.iterations = iterations;
-  out.converged = converged;
+  out.goal = solution_.goal;
+  out.iterations = solution_.iterations;
+  out.converged = solution_.converged;
+  out.restarted = solution_.restarted;
 }
 
 IKFrameResult IKSolver::evaluate(std::size_t frame, const Eigen::VectorXd& q) {
@@ -662,12 +413,11 @@ IKFrameResult IKSolver::evaluate(std::size_t frame, const Eigen::VectorXd& q) {
     throw std::invalid_argument(fmt::format("IKSolver::evaluate: q has {} values, the model {} coordinates", q.size(),
                                             model_->dof()));
   }
-  current_frame_ = frame;
-  q_ = q;
-  apply_couplers(*model_, q_);
-  ws_.update(q_.data(), CouplerMode::fold);
+  set_frame(frame);
   IKFrameResult out;
-  out.goal = residual(frame, trc_->time[frame]);
+  out.goal = pose_.evaluate(q);
+  out.q = q;
+  apply_couplers(*model_, out.q);
   measure(out);
   out.converged = true;
   return out;

@@ -12,24 +12,12 @@
 // constraints), coupled coordinates follow their CoordinateCouplerConstraint (OpenSim's IK
 // enforces constraints strictly whatever constraint_weight says) and are no free variables.
 //
-// The minimiser works on the residual form of the goal with the analytic Jacobian
-// (jacobian.hpp): bounded Gauss-Newton steps on the model J^T J + S, where S is a structured
-// secant estimate of the residuals' curvature (Dennis, Gay & Welsch's NL2SOL update; real
-// marker data leaves residuals of centimetres, where plain Gauss-Newton converges only
-// linearly), falling back to plain Gauss-Newton and then Levenberg-Marquardt damping when a step
-// does not lower the goal; variables at a bound that the gradient pushes outward are held there
-// for the step, and every step is projected into the box. Frames are warm-started from the
-// previous solution (the first from the model's default pose, as OpenSim's assemble() does) and
-// iterated to a far tighter tolerance than OpenSim's accuracy (1e-5), so the solver reaches
-// OpenSim's optimum or a lower goal.
-//
-// A projected method can stop at a corner of the box that an interior-point method (OpenSim's
-// IPOPT) steps around: on the Rajagopal walk the default pose's elbow starts at its lower bound
-// and the first frame settled with the left arm at two bounds (elbow 0, arm rotation -90 deg),
-// a minimum 7.7 mm RMS worse than OpenSim's, which warm starts then carried for 78 frames. So a
-// frame whose solution holds any free coordinate at a bound is solved once more from that
-// solution with those coordinates moved to the middle of their ranges, and the lower goal is
-// kept (IKOptions::bound_restart).
+// The goal is minimised by the pose solver (pose_solver.hpp), one frame at a time: the markers
+// become point targets at the frame's observations, the coordinate tasks coordinate goals.
+// Frames are warm-started from the previous solution (the first from the model's default pose,
+// as OpenSim's assemble() does) and iterated to a far tighter tolerance than OpenSim's accuracy
+// (1e-5), so the solver reaches OpenSim's optimum or a lower goal; a frame whose solution holds
+// a free coordinate at a bound is solved again from mid-range (IKOptions::bound_restart).
 //
 // This is OpenSim 4.x's marker selection. OpenSim 3.x also tracked, at weight 1, the .trc
 // markers that had no applied task.
@@ -49,13 +37,12 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "osimskin/io/storage.hpp"
 #include "osimskin/io/trc.hpp"
-#include "osimskin/osim/jacobian.hpp"
 #include "osimskin/osim/model.hpp"
+#include "osimskin/osim/pose_solver.hpp"
 
 namespace osimskin {
 class Progress;
@@ -121,9 +108,12 @@ struct IKOptions {
   // large residuals into nearly superlinear convergence; carried from frame to frame.
   bool secant = true;
   // Re-solve a frame whose solution holds a free coordinate at a bound from the middle of that
-  // coordinate's range, keeping the lower goal (see the top of this file).
+  // coordinate's range, keeping the lower goal (pose_solver.hpp).
   bool bound_restart = true;
 };
+
+// The pose solver's options for IK (its defaults, with these).
+PoseSolverOptions pose_solver_options(const IKOptions& options);
 
 // One marker in use: a model marker that the .trc also names.
 struct IKMarker {
@@ -168,7 +158,7 @@ class IKSolver {
   const std::vector<IKMarker>& markers() const { return markers_; }
   const std::vector<IKCoordinateGoal>& coordinate_goals() const { return goals_; }
   // Coordinate indices of the free variables (not locked, not coupled).
-  const std::vector<int>& free_coordinates() const { return free_; }
+  const std::vector<int>& free_coordinates() const { return pose_.free_coordinates(); }
   const std::vector<std::string>& warnings() const { return warnings_; }
 
   // The .trc frames OpenSim's IK tool solves for a time range: the range is cut to the data,
@@ -190,46 +180,22 @@ class IKSolver {
   IKFrameResult evaluate(std::size_t frame, const Eigen::VectorXd& q);
 
  private:
-  // From ws_ (updated at q_): marker positions, per-marker row scales and the residual in
-  // r_trial_; returns the goal (|r|^2 / 2). InputError when no marker counts in the frame.
-  double residual(std::size_t frame, double time);
-  // J_ at the point residual() last saw (ws_, positions_, row scales).
-  void jacobian();
-  // q_ from the free variables x (couplers applied) and ws_ updated there.
-  void set_free(const Eigen::VectorXd& x);
-  // The reported errors at the point residual() last saw.
+  // The frame's observations and goal values into the pose solver's targets. InputError when
+  // no marker counts in the frame.
+  void set_frame(std::size_t frame);
+  // The reported errors at the pose solver's last solution or evaluation.
   void measure(IKFrameResult& out) const;
   void check_frame(std::size_t frame) const;
-  // One local solve from `initial` (solve_frame without the bound restart).
-  void solve_from(std::size_t frame, const Eigen::VectorXd& initial, IKFrameResult& out);
 
   const Model* model_;
   const io::MarkerTable* trc_;
-  IKOptions options_;
   std::vector<IKMarker> markers_;
   std::vector<IKCoordinateGoal> goals_;
-  std::vector<int> free_;          // free variable -> coordinate
-  std::vector<int> column_of_;     // coordinate -> free variable or -1
-  Eigen::VectorXd lower_, upper_;  // per free variable
-  Eigen::VectorXd defaults_;       // default coordinates, couplers applied
   std::vector<std::string> warnings_;
-
-  JacobianWorkspace ws_;
-  Eigen::VectorXd q_;              // full coordinates being iterated
-  Eigen::VectorXd r_, r_trial_;
-  Eigen::MatrixXd J_, H_, A_, S_;
-  Eigen::VectorXd g_, g_prev_, gy_, ss_, x_, x_trial_, step_, rhs_;
-  std::size_t frame_index_of_s_ = static_cast<std::size_t>(-1);  // the frame S_ was last updated at
-  std::vector<char> fixed_;                 // per free variable: held at its bound this iteration
-  std::vector<double> row_scale_;           // per marker: sqrt(w / W), 0 when not counted
-  std::vector<Eigen::Vector3d> positions_;  // model marker positions in ground (per marker in use)
+  PoseSolver pose_;
+  PoseSolution solution_;
   std::size_t current_frame_ = 0;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
-  // The bound restart's start, result and the curvature estimate to put back when the restart
-  // is not kept (so that a frame it does not improve continues exactly as without it).
-  Eigen::VectorXd restart_start_;
-  IKFrameResult restart_result_;
-  Eigen::MatrixXd s_before_restart_;
+  std::size_t frame_of_curvature_ = static_cast<std::size_t>(-1);  // the frame the last solve was for
 };
 
 // A whole time range, warm-started frame to frame.
