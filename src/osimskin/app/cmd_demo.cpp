@@ -13,6 +13,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit/fit_file.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
 

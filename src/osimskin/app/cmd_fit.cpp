@@ -8,6 +8,7 @@
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit/fit_file.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
 namespace osimskin::app {

@@ -75,6 +75,7 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/deform/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit/fit_file.hpp"
 
 namespace osimskin::app {
 

@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <map>
 #include <optional>
 
@@ -14,7 +12,6 @@
 
 #include "osimskin/body/bash_template.hpp"
 #include "osimskin/body/makehuman.hpp"
-#include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/fit/bone_containment.hpp"
 #include "osimskin/fit/internal_markers.hpp"
@@ -988,111 +985,6 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
   pose_fit(model, options, tmpl, shape_report, result, t_start);
   result.report["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return result;
-}
-
-// ---- Fit files ---------------------------------------------------------------------------------
-
-namespace {
-constexpr char kFitMagic[8] = {'O', 'S', 'K', 'F', 'I', 'T', '0', '1'};
-
-template <typename Matrix>
-void write_matrix(std::ostream& out, const Matrix& m) {
-  out.write(reinterpret_cast<const char*>(m.data()), static_cast<std::streamsize>(sizeof(typename Matrix::Scalar) * m.size()));
-}
-
-template <typename Matrix>
-void read_matrix(std::istream& in, Matrix& m, Eigen::Index rows, const std::filesystem::path& file) {
-  m.resize(rows, Matrix::ColsAtCompileTime);
-  in.read(reinterpret_cast<char*>(m.data()), static_cast<std::streamsize>(sizeof(typename Matrix::Scalar) * m.size()));
-  if (!in) throw InputError(file.string(), "", "fit file is truncated (expected its arrays after the header)");
-}
-}  // namespace
-
-void write_fit(const std::filesystem::path& file, const FittedBody& body, const nlohmann::json& report) {
-  json header;
-  header["template"] = body.template_name;
-  header["model"] = body.model_name;
-  header["bodies"] = body.body_names;
-  header["vertices"] = body.vertex_count();
-  header["triangles"] = body.triangle_count();
-  header["q0"] = std::vector<double>(body.q0.data(), body.q0.data() + body.q0.size());
-  json bind = json::array();
-  for (const auto& x : body.bind) {
-    bind.push_back(std::vector<double>{x.rotation(0, 0), x.rotation(0, 1), x.rotation(0, 2), x.rotation(1, 0), x.rotation(1, 1),
-                                       x.rotation(1, 2), x.rotation(2, 0), x.rotation(2, 1), x.rotation(2, 2),
-                                       x.translation.x(), x.translation.y(), x.translation.z()});
-  }
-  header["bind"] = bind;
-  header["report"] = report;
-  const std::string text = header.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  write_file_atomically(file, [&](std::ostream& out) {
-    out.write(kFitMagic, sizeof kFitMagic);
-    const std::uint64_t n = text.size();
-    out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    out.write(text.data(), static_cast<std::streamsize>(n));
-    write_matrix(out, body.rest_vertices);
-    write_matrix(out, body.triangles);
-    write_matrix(out, body.weight_bodies);
-    write_matrix(out, body.weight_values);
-  });
-}
-
-FittedBody read_fit(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string(), "", "cannot open the fit file");
-  char magic[8];
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, kFitMagic, sizeof magic) != 0) {
-    throw InputError(file.string(), "", "not an osimskin fit file (written by `osimskin fit -o FILE`)");
-  }
-  std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!in || n > (1u << 28)) throw InputError(file.string(), "", "fit file header is corrupt");
-  std::string text(n, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(n));
-  if (!in) throw InputError(file.string(), "", "fit file is truncated (in its header)");
-  FittedBody body;
-  try {
-    const json h = json::parse(text);
-    body.template_name = h.at("template");
-    body.model_name = h.at("model");
-    body.body_names = h.at("bodies").get<std::vector<std::string>>();
-    const auto q0 = h.at("q0").get<std::vector<double>>();
-    body.q0 = Eigen::Map<const Eigen::VectorXd>(q0.data(), static_cast<Eigen::Index>(q0.size()));
-    for (const auto& b : h.at("bind")) {
-      const auto v = b.get<std::vector<double>>();
-      if (v.size() != 12) throw InputError(file.string(), "", "fit file: a bind transform needs 12 numbers");
-      RigidTransform x;
-      x.rotation << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
-      x.translation = Eigen::Vector3d(v[9], v[10], v[11]);
-      body.bind.push_back(x);
-    }
-    const auto nv = h.at("vertices").get<Eigen::Index>(), nt = h.at("triangles").get<Eigen::Index>();
-    if (nv < 0 || nt < 0 || nv > 10'000'000 || nt > 20'000'000) throw InputError(file.string(), "", "fit file: implausible sizes");
-    read_matrix(in, body.rest_vertices, nv, file);
-    read_matrix(in, body.triangles, nt, file);
-    read_matrix(in, body.weight_bodies, nv, file);
-    read_matrix(in, body.weight_values, nv, file);
-  } catch (const json::exception& e) {
-    throw InputError(file.string(), "", std::string("fit file header is not what osimskin writes: ") + e.what());
-  }
-  if (body.triangles.size() > 0 && (body.triangles.minCoeff() < 0 || body.triangles.maxCoeff() >= body.rest_vertices.rows())) {
-    throw InputError(file.string(), "", "fit file: triangle indices out of range");
-  }
-  if (body.weight_bodies.size() > 0 && body.weight_bodies.maxCoeff() >= static_cast<int>(body.body_names.size())) {
-    throw InputError(file.string(), "", "fit file: weight body indices out of range");
-  }
-  if (body.bind.size() != body.body_names.size()) throw InputError(file.string(), "", "fit file: one bind transform per body expected");
-  return body;
-}
-
-void check_fit_matches_model(const FittedBody& body, const osim::Model& model, const std::filesystem::path& file) {
-  bool same = body.body_names.size() == model.bodies.size() && static_cast<std::size_t>(body.q0.size()) == model.dof();
-  for (std::size_t b = 0; same && b < model.bodies.size(); ++b) same = body.body_names[b] == model.bodies[b].name;
-  if (!same) {
-    throw InputError(file.string(), "", "this fit was made for model \"" + body.model_name + "\", whose bodies differ from \"" +
-                                            model.name + "\"'s: run `osimskin fit` on this model");
-  }
 }
 
 }  // namespace osimskin::fit

@@ -80,11 +80,4 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options);
 // part of the key of cached fits, so that a changed fit does not reuse fits made by an older one.
 const char* fit_code_stamp();
 
-// Fit files: the FittedBody in a compact binary form (magic, version, a JSON header with the
-// names, then raw arrays), written atomically. read_fit checks the file against the model it is
-// used with (same bodies) and refuses a stale or corrupt file with InputError.
-void write_fit(const std::filesystem::path& file, const FittedBody& body, const nlohmann::json& report);
-FittedBody read_fit(const std::filesystem::path& file);
-void check_fit_matches_model(const FittedBody& body, const osim::Model& model, const std::filesystem::path& file);
-
 }  // namespace osimskin::fit

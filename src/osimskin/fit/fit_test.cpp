@@ -16,6 +16,7 @@
 #include "osimskin/core/self_intersection.hpp"
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit/fit_file.hpp"
 #include "osimskin/fit/internal_markers.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/fit/surface_distance.hpp"
@@ -307,17 +308,7 @@ TEST(Fit, MissingTemplateFilesAreAClearError) {
   EXPECT_THROW(fit_body(model, o), InputError);
 }
 
-TEST(Fit, AStaleOrCorruptFitFileIsRefused) {
-  const auto dir = test::scratch_dir("fit-corrupt");
-  {
-    std::ofstream(dir / "x.fit") << "OSKFIT01garbage";
-  }
-  EXPECT_THROW(read_fit(dir / "x.fit"), InputError);
-  {
-    std::ofstream(dir / "y.fit") << "hello";
-  }
-  EXPECT_THROW(read_fit(dir / "y.fit"), InputError);
-}
+// Fit files: fit_file_test.cpp.
 
 
 // Markers at joint centres are not on the skin (internal_markers.hpp): the Hamner model's
