@@ -31,12 +31,19 @@ double margin_of(std::string_view original) {
 }
 }  // namespace
 
-BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies, const std::filesystem::path& data_dir,
-                          std::size_t per_body, double body_weight) {
-  BoneCloud cloud;
-  for (int b : bodies) {
-    if (b <= 0 || b >= static_cast<int>(model.bodies.size())) continue;
-    std::vector<std::pair<Eigen::Vector3d, double>> points;
+BoneVertices load_bone_vertices(const osim::Model& model, const std::filesystem::path& data_dir,
+                                const std::vector<int>* bodies) {
+  BoneVertices out;
+  out.points.resize(model.bodies.size());
+  out.margin.resize(model.bodies.size());
+  std::vector<char> wanted(model.bodies.size(), bodies == nullptr ? 1 : 0);
+  if (bodies != nullptr) {
+    for (int b : *bodies) {
+      if (b >= 0 && b < static_cast<int>(model.bodies.size())) wanted[static_cast<std::size_t>(b)] = 1;
+    }
+  }
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    if (!wanted[b]) continue;
     for (const auto& g : model.bodies[b].geometry) {
       if (!g.visible) continue;  // hidden geometry (a phantom scapula block) is no bone
       const auto file = io::find_geometry_file(g.mesh_file, model.file.parent_path(), {}, data_dir);
@@ -45,23 +52,40 @@ BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodi
         const auto mesh = io::read_mesh(*file);
         const double m = margin_of(g.mesh_file);
         for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
-          points.emplace_back(g.offset.apply(mesh.vertices.row(v).transpose().cwiseProduct(g.scale_factors)), m);
+          out.points[b].push_back(g.offset.apply(mesh.vertices.row(v).transpose().cwiseProduct(g.scale_factors)));
+          out.margin[b].push_back(m);
         }
       } catch (const InputError&) {
-        // An unreadable bone mesh only leaves its bone out of the objective.
+        // An unreadable bone mesh only leaves its bone out.
       }
     }
+  }
+  return out;
+}
+
+BoneCloud sample_bone_cloud(const BoneVertices& vertices, const std::vector<int>& bodies, std::size_t per_body,
+                            double body_weight) {
+  BoneCloud cloud;
+  for (int b : bodies) {
+    if (b <= 0 || b >= static_cast<int>(vertices.points.size())) continue;
+    const auto& points = vertices.points[static_cast<std::size_t>(b)];
+    const auto& margin = vertices.margin[static_cast<std::size_t>(b)];
     if (points.empty()) continue;
     const std::size_t step = std::max<std::size_t>(1, (points.size() + per_body - 1) / per_body);
     const std::size_t n = (points.size() + step - 1) / step;
     for (std::size_t i = 0; i < points.size(); i += step) {
       cloud.body.push_back(b);
-      cloud.local.push_back(points[i].first);
-      cloud.margin.push_back(points[i].second);
+      cloud.local.push_back(points[i]);
+      cloud.margin.push_back(margin[i]);
       cloud.weight.push_back(body_weight / static_cast<double>(n));
     }
   }
   return cloud;
+}
+
+BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies, const std::filesystem::path& data_dir,
+                          std::size_t per_body, double body_weight) {
+  return sample_bone_cloud(load_bone_vertices(model, data_dir, &bodies), bodies, per_body, body_weight);
 }
 
 SkinProximity::SkinProximity(const MatrixX3dR& vertices, const MatrixX3iR& triangles)

@@ -35,13 +35,27 @@ struct BoneCloud {
   bool empty() const { return body.empty(); }
 };
 
-// The bone meshes of `bodies` (mesh files looked up as the renderer does; missing or unreadable
-// meshes are skipped), at most `per_body` samples per body, spread over its meshes by their
-// vertex counts. Margins: 4 mm under the skin for the bones close under it (skull and jaw, where
-// face and scalp are thin; shin, kneecap, ankle and foot; forearm; collarbone; the sacrum's back,
-// where the skin of the buttocks' cleft lies on it), 1 cm elsewhere
-// (spinous processes, ribs, vertebrae under the back's muscles, pelvis, femur, humerus). `body_weight` is
-// shared by each body's samples.
+// The bone-mesh vertices of every body (or of `bodies`), in the body's frame (scale factors and
+// the mesh frame's offset applied), each with its mesh's margin (below): mesh files looked up
+// as the renderer does; hidden geometry (a phantom scapula block) is no bone and is not loaded,
+// missing or unreadable meshes are skipped. Read once, before a fit's steps.
+struct BoneVertices {
+  std::vector<std::vector<Eigen::Vector3d>> points;  // per body (Model::bodies order), m
+  std::vector<std::vector<double>> margin;          // per body, per point, m
+};
+BoneVertices load_bone_vertices(const osim::Model& model, const std::filesystem::path& data_dir,
+                                const std::vector<int>* bodies = nullptr);
+
+// The samples of `bodies` (ground and indices out of range skipped): at most `per_body` a body,
+// every k-th of its vertices (its meshes in order). Margins: 4 mm under the skin for the bones
+// close under it (skull and jaw, where face and scalp are thin; shin, kneecap, ankle and foot;
+// forearm; collarbone; the sacrum's back, where the skin of the buttocks' cleft lies on it), 1 cm
+// elsewhere (spinous processes, ribs, vertebrae under the back's muscles, pelvis, femur,
+// humerus). `body_weight` is shared by each body's samples.
+BoneCloud sample_bone_cloud(const BoneVertices& vertices, const std::vector<int>& bodies, std::size_t per_body,
+                            double body_weight);
+
+// load_bone_vertices of `bodies`, then sample_bone_cloud.
 BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies, const std::filesystem::path& data_dir,
                           std::size_t per_body, double body_weight);
 

@@ -2,12 +2,13 @@
 //  1. map the model's bodies to the template's bones (body_map.hpp);
 //  2. find joint-centre correspondences (correspondences.hpp);
 //  3. fit the template's shape targets so that its segment lengths match the model's, and its
-//     mass the model's total mass (MakeHuman only; --no-shape turns it off);
+//     mass the model's total mass (MakeHuman only; --no-shape turns it off; shape_fit.hpp);
 //  4. scale each segment uniformly, not inherited down the hierarchy (eq. 1, segment_scaling.hpp);
 //  5. align the model to the template by inverse kinematics on the joint centres, carry the
 //     model's markers onto the skin (closest surface point), and solve the IK again with joint
-//     centres and markers: q0, the coordinates in which the model takes the template's rest
-//     pose, and X_GB(q0), the bind transforms.
+//     centres and markers (pose_match.hpp, the pose solver osim/pose_solver.hpp): q0, the
+//     coordinates in which the model takes the template's rest pose, and X_GB(q0), the bind
+//     transforms. Steps 4-5 are pose_fit.hpp's; the fit file is fit_file.hpp's.
 #pragma once
 
 #include <filesystem>
