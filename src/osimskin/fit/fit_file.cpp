@@ -108,7 +108,10 @@ void write_fit(const std::filesystem::path& file, const FittedBody& body, const 
 }
 
 FittedBody read_fit(const std::filesystem::path& file) {
-  const std::string bytes = read_input_file(file, "an osimskin fit file (written by `osimskin fit -o FILE`)");
+  return parse_fit(read_input_file(file, "an osimskin fit file (written by `osimskin fit -o FILE`)"), file);
+}
+
+FittedBody parse_fit(const std::string& bytes, const std::filesystem::path& file) {
   auto fail = [&](const std::string& message) { throw InputError(file.string(), "", message); };
   if (bytes.size() < sizeof kFitMagic || std::memcmp(bytes.data(), kFitMagic, sizeof kFitMagic) != 0) {
     if (bytes.size() >= 6 && std::memcmp(bytes.data(), kFitMagic, 6) == 0) {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -31,6 +32,9 @@ void write_fit(const std::filesystem::path& file, const FittedBody& body, const 
 // weights, one bind transform per body. InputError naming the file and what was expected for
 // anything else (a truncated, corrupted or foreign file).
 FittedBody read_fit(const std::filesystem::path& file);
+
+// read_fit's checks on a fit file's bytes (`file` names it in errors); for fuzzing.
+FittedBody parse_fit(const std::string& bytes, const std::filesystem::path& file);
 
 // InputError unless `body` was fitted to a model with `model`'s bodies (names, in order) and
 // coordinates (count): a fit is reused only with its own model.

@@ -88,8 +88,7 @@ TEST(FitFile, EveryTruncationIsAnInputError) {
   const fs::path file = test::scratch_dir("fit-file-truncated") / "cut.fit";
   const std::string& good = good_bytes();
   for (std::size_t n = 0; n < good.size(); ++n) {
-    write_bytes(file, good.substr(0, n));
-    EXPECT_THROW(read_fit(file), InputError) << "cut to " << n << " of " << good.size() << " bytes";
+    EXPECT_THROW(parse_fit(good.substr(0, n), file), InputError) << "cut to " << n << " of " << good.size() << " bytes";
   }
   write_bytes(file, good.substr(0, good.size() - 1));
   expect_input_error([&] { read_fit(file); }, "truncated");
@@ -107,9 +106,8 @@ TEST(FitFile, FlippedBytesAreRefusedOrReadWhole) {
     for (std::size_t i = 0; i < good.size(); ++i) {
       std::string bad = good;
       bad[i] = static_cast<char>(static_cast<unsigned char>(bad[i]) ^ mask);
-      write_bytes(file, bad);
       try {
-        const FittedBody b = read_fit(file);
+        const FittedBody b = parse_fit(bad, file);
         ++read;
         ASSERT_EQ(b.bind.size(), b.body_names.size()) << "byte " << i;
         ASSERT_TRUE(b.rest_vertices.allFinite()) << "byte " << i;
