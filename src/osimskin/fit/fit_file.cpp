@@ -3,12 +3,15 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "osimskin/core/atomic_file.hpp"
+#include "osimskin/core/content_hash.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/input_file.hpp"
 
@@ -76,6 +79,9 @@ void read_matrix(const std::string& bytes, std::size_t& at, Matrix& m, Eigen::In
   at += n;
 }
 
+// The header field holding the XXH64 of every byte after the header, as 16 hex digits.
+constexpr const char* kArraysChecksum = "arrays_xxh64";
+
 }  // namespace
 
 void write_fit(const std::filesystem::path& file, const FittedBody& body, const nlohmann::json& report) {
@@ -94,6 +100,13 @@ void write_fit(const std::filesystem::path& file, const FittedBody& body, const 
   }
   header["bind"] = bind;
   header["report"] = report;
+  // The arrays' checksum, so that a flipped bit that still reads as a plausible number is caught.
+  ContentHasher arrays;
+  arrays.add(std::as_bytes(std::span(body.rest_vertices.data(), static_cast<std::size_t>(body.rest_vertices.size()))));
+  arrays.add(std::as_bytes(std::span(body.triangles.data(), static_cast<std::size_t>(body.triangles.size()))));
+  arrays.add(std::as_bytes(std::span(body.weight_bodies.data(), static_cast<std::size_t>(body.weight_bodies.size()))));
+  arrays.add(std::as_bytes(std::span(body.weight_values.data(), static_cast<std::size_t>(body.weight_values.size()))));
+  header[kArraysChecksum] = fmt::format("{:016x}", arrays.digest());
   const std::string text = header.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   write_file_atomically(file, [&](std::ostream& out) {
     out.write(kFitMagic, sizeof kFitMagic);
@@ -177,6 +190,15 @@ FittedBody parse_fit(const std::string& bytes, const std::filesystem::path& file
                      left - nv * kVertexBytes - nt * kTriangleBytes, nv, nt));
   }
   std::size_t at = static_cast<std::size_t>(kPreamble + n);
+  // Files written before the checksum have none; their arrays are checked by value alone below.
+  if (h.contains(kArraysChecksum)) {
+    const json& expected = h[kArraysChecksum];
+    const std::string got = fmt::format("{:016x}", content_hash(std::string_view(bytes).substr(at)));
+    if (!expected.is_string() || expected.get<std::string>() != got) {
+      fail(fmt::format("the fit file is corrupt: its arrays' checksum (XXH64) is {}, the header says {}", got,
+                       printable(expected.dump())));
+    }
+  }
   read_matrix(bytes, at, body.rest_vertices, static_cast<Eigen::Index>(nv));
   read_matrix(bytes, at, body.triangles, static_cast<Eigen::Index>(nt));
   read_matrix(bytes, at, body.weight_bodies, static_cast<Eigen::Index>(nv));

@@ -5,13 +5,14 @@
 //   8 bytes   n, the header's length (uint64)
 //   n bytes   a JSON header: template, model, bodies (names, Model::bodies order), vertices (V),
 //             triangles (F), q0 (dof numbers), bind (one row-major 3x3 rotation and a
-//             translation, 12 numbers, per body), report (the fit report)
+//             translation, 12 numbers, per body), report (the fit report), arrays_xxh64 (the
+//             XXH64 of every byte after the header, 16 hex digits; absent in older files)
 //   V x 3 doubles   rest_vertices
 //   F x 3 int32     triangles
 //   V x 4 int32     weight_bodies
 //   V x 4 floats    weight_values
 //
-// and nothing after. There is no checksum: a file is validated by its structure (see read_fit).
+// and nothing after. A file is validated by its checksum and its structure (see read_fit).
 #pragma once
 
 #include <filesystem>
@@ -28,7 +29,7 @@ void write_fit(const std::filesystem::path& file, const FittedBody& body, const 
 
 // Reads a fit file (core/input_file.hpp's checks: no folders, devices, FIFOs, files over 1 GiB)
 // and validates it: the magic, the header's length and fields, the arrays' sizes against the
-// bytes left (exactly), finite numbers, triangle and body indices in range, non-negative
+// bytes left (exactly), their checksum, finite numbers, triangle and body indices in range, non-negative
 // weights, one bind transform per body. InputError naming the file and what was expected for
 // anything else (a truncated, corrupted or foreign file).
 FittedBody read_fit(const std::filesystem::path& file);

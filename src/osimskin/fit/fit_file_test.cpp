@@ -5,6 +5,8 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <cstdint>
+#include <cstring>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -101,6 +103,12 @@ TEST(FitFile, EveryTruncationIsAnInputError) {
 TEST(FitFile, FlippedBytesAreRefusedOrReadWhole) {
   const fs::path file = test::scratch_dir("fit-file-flipped") / "flipped.fit";
   const std::string& good = good_bytes();
+  // The arrays start after the 8-byte magic, the 8-byte header length and the header; their
+  // checksum refuses any flip there, even one that still reads as a plausible number.
+  std::uint64_t header_length = 0;
+  std::memcpy(&header_length, good.data() + 8, sizeof header_length);
+  const std::size_t arrays = 16 + static_cast<std::size_t>(header_length);
+  ASSERT_LT(arrays, good.size());
   int refused = 0, read = 0;
   for (const unsigned char mask : {0xFFu, 0x01u}) {
     for (std::size_t i = 0; i < good.size(); ++i) {
@@ -109,6 +117,7 @@ TEST(FitFile, FlippedBytesAreRefusedOrReadWhole) {
       try {
         const FittedBody b = parse_fit(bad, file);
         ++read;
+        ASSERT_LT(i, arrays) << "a flipped bit in the arrays was read";
         ASSERT_EQ(b.bind.size(), b.body_names.size()) << "byte " << i;
         ASSERT_TRUE(b.rest_vertices.allFinite()) << "byte " << i;
         if (b.triangles.size() > 0) {
@@ -124,7 +133,7 @@ TEST(FitFile, FlippedBytesAreRefusedOrReadWhole) {
     }
   }
   EXPECT_GT(refused, 0);
-  EXPECT_GT(read, 0);  // a changed number that is still a number reads
+  EXPECT_GT(read, 0);  // a changed number in the header's report that is still a number reads
 }
 
 TEST(FitFile, ForeignFilesAreRefusedClearly) {
