@@ -67,11 +67,11 @@ CameraSpec parse_camera_spec(std::string_view text) {
       start = comma + 1;
     }
     if (!ok || n < 2) {
-      throw InputError("", "--camera",
+      throw InputError("", "camera",
                        fmt::format("'{}' is not a camera: expected front, side, back, top, follow, or "
                                    "AZ,EL[,DIST] (degrees, degrees, metres; 0,0 is the side view)", t));
     }
-    if (n == 3 && v[2] <= 0.0f) throw InputError("", "--camera", fmt::format("the distance in '{}' must be positive", t));
+    if (n == 3 && v[2] <= 0.0f) throw InputError("", "camera", fmt::format("the distance in '{}' must be positive", t));
     s.kind = K::orbit;
     s.azimuth_degrees = v[0];
     s.elevation_degrees = v[1];

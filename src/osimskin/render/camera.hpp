@@ -36,7 +36,7 @@ struct CameraSpec {
   enum class Kind { front, side, back, top, orbit, follow } kind = Kind::follow;
   float azimuth_degrees = 0.0f, elevation_degrees = 0.0f, distance = 0.0f;  // orbit; distance 0 = fit
 };
-// InputError (where "--camera") for anything else, listing the accepted forms.
+// InputError (where "camera") for anything else, listing the accepted forms.
 CameraSpec parse_camera_spec(std::string_view text);
 std::string to_string(const CameraSpec& spec);
 
