@@ -15,7 +15,8 @@
 #include "osimskin/osim/motion.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/renderer.hpp"
-#include "osimskin/render/skin_animation.hpp"
+#include "osimskin/frames/frame_source.hpp"
+#include "osimskin/frames/subject_bounds.hpp"
 #include "osimskin/render/stage.hpp"
 
 namespace {
@@ -53,15 +54,16 @@ void render_layout(benchmark::State& state, render::Layout layout, int width, in
   const Walk& w = walk();
   const auto gl = render::GlContext::create_headless();
   const std::vector<double> times = osim::frame_times(w.motion.time.front(), w.motion.time.back(), 30.0);
-  render::AnimationOptions animation_options;
-  render::SkinAnimation animation(w.model, w.body, w.motion, &w.activations, times, animation_options);
+  frames::FrameOptions animation_options;
+  animation_options.parts.stage_skins = layout == render::Layout::stages;
+  frames::FrameSource animation(w.model, w.body, w.motion, &w.activations, times, animation_options);
   render::Renderer renderer(width, height, 4);
   render::StageOptions options;
   options.layout = layout;
   options.legend_spec = muscle::legend(animation_options.colours, animation_options.intensity);
-  const render::SubjectBounds bounds = render::subject_bounds(w.model, w.body, w.motion, times, animation_options.method);
+  const frames::SubjectBounds bounds = frames::subject_bounds(w.model, w.body, w.motion, times, animation_options.method);
   render::Stage stage(renderer, w.model, w.body, w.bones, bounds, options);
-  render::AnimationFrame frame;
+  frames::Frame frame;
   render::Image image(width, height);
   std::size_t i = 0;
   // The first frames compile the shaders' variants: warm up outside the timing.

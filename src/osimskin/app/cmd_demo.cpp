@@ -71,16 +71,21 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   io::write_storage(bodies_out, bodies);
   io::write_storage(lengths_out, lengths);
   // The skin: the MakeHuman template fitted to the model, and a stance and a swing frame of the
-  // walk deformed by dual quaternion skinning (the renderer, glTF and page come later).
+  // walk deformed by dual quaternion skinning, as OBJ files (the pictures, glTF and page follow).
   const fit::FittedBody body = load_or_fit(model, model_file, {}, {}, "makehuman", g);
   const auto fit_out = out_dir / "demo_body.fit";
   fit::write_fit(fit_out, body, nlohmann::json::object());
   nlohmann::json skins = nlohmann::json::object();
+  frames::FrameOptions skin_options;
+  skin_options.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
   for (const auto& [name, time] : kDemoMoments) {
     std::size_t f = 0;
     while (f + 1 < motion.frames() && motion.time[f] < time) ++f;
-    fit::MatrixX3dR skin;
-    const std::string method = deform_frame(model, body, motion.frame(f), "dqs", skin);
+    frames::FrameSource source = frames::FrameSource::at_rows(model, body, motion, nullptr, {f}, skin_options);
+    frames::Frame frame;
+    source.evaluate(0, frame);
+    const fit::MatrixX3dR& skin = frame.skin;
+    const std::string method = source.deform_description();
     const auto file = out_dir / (std::string("demo_skin_") + name + ".obj");
     write_skin_obj(file, skin, body.triangles,
                    fmt::format("osimskin demo: {} at t = {:.3f} s ({}), {} skinning", model.name, motion.time[f], name, method));

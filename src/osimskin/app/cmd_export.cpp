@@ -18,6 +18,7 @@
 #include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
+#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/export/gltf_export.hpp"
 #include "osimskin/export/web_page.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
@@ -58,9 +59,16 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   }
   if (a.bones_given && a.bones.empty()) throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
-  const double* q = motion.frame(static_cast<std::size_t>(a.frame));
-  fit::MatrixX3dR skin;
-  const std::string method = deform_frame(model, body, q, a.deform, skin, a.volume, a.contact);
+  frames::FrameOptions fo;
+  fo.method = deform::parse_method(a.deform);
+  fo.volume = deform::parse_volume_mode(a.volume);
+  fo.contact = deform::parse_contact_mode(a.contact);
+  fo.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
+  frames::FrameSource source = frames::FrameSource::at_rows(model, body, motion, nullptr, {static_cast<std::size_t>(a.frame)}, fo);
+  frames::Frame frame;
+  source.evaluate(0, frame);
+  const fit::MatrixX3dR& skin = frame.skin;
+  const std::string method = source.deform_description();
   write_skin_obj(a.out, skin, body.triangles,
                  fmt::format("osimskin: {} at t = {:.4f} s (frame {}), {} skinning, metres, OpenSim axes", model.name,
                              motion.time[static_cast<std::size_t>(a.frame)], a.frame, method));
@@ -68,7 +76,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   std::size_t meshes = 0;
   if (!a.bones.empty()) {
     const std::filesystem::path data_dir = data_dir_or_empty(g);
-    const auto x = osim::body_transforms(model, Eigen::Map<const Eigen::VectorXd>(q, static_cast<Eigen::Index>(model.dof())));
+    const std::vector<RigidTransform>& x = frame.x_gb;
     write_file_atomically(a.bones, [&](std::ostream& out) {
       out << "# osimskin: bone meshes of " << model.name << " posed in ground, metres\n";
       std::size_t base = 1;
@@ -127,38 +135,6 @@ std::pair<std::size_t, std::size_t> frame_range(const std::string& text, const o
   return {static_cast<std::size_t>(from), static_cast<std::size_t>(to)};
 }
 
-// Sample times (motion time) from t0 to t1 at `fps`, the last sample at t1 exactly.
-std::vector<double> sample_times(double t0, double t1, double fps) {
-  std::vector<double> t;
-  const double dt = 1.0 / fps;
-  for (std::size_t k = 0;; ++k) {
-    const double tk = t0 + static_cast<double>(k) * dt;
-    if (tk > t1 - 1e-3 * dt) break;
-    t.push_back(tk);
-  }
-  t.push_back(t1);
-  return t;
-}
-
-// The coordinates at time t, linear between the motion's rows (couplers applied again after).
-void coordinates_at(const osim::Model& model, const osim::Motion& motion, double t, Eigen::VectorXd& q) {
-  const auto& time = motion.time;
-  const std::size_t n = static_cast<std::size_t>(motion.q.cols());
-  std::size_t i = static_cast<std::size_t>(std::upper_bound(time.begin(), time.end(), t) - time.begin());
-  i = std::clamp<std::size_t>(i, 1, time.size() - 1);
-  q.resize(static_cast<Eigen::Index>(n));
-  if (time.size() == 1) {
-    for (std::size_t c = 0; c < n; ++c) q[static_cast<Eigen::Index>(c)] = motion.frame(0)[c];
-    return;
-  }
-  const double span = time[i] - time[i - 1];
-  const double u = span > 0 ? std::clamp((t - time[i - 1]) / span, 0.0, 1.0) : 0.0;
-  const double* a = motion.frame(i - 1);
-  const double* b = motion.frame(i);
-  for (std::size_t c = 0; c < n; ++c) q[static_cast<Eigen::Index>(c)] = (1 - u) * a[c] + u * b[c];
-  osim::apply_couplers(model, q);
-}
-
 }  // namespace
 
 void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
@@ -202,11 +178,11 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   // Samples: by time at --fps, fewer when a baked file would carry too many frames.
   double fps = a.fps;
   const double t0 = motion.time[row0], t1 = motion.time[row1];
-  std::vector<double> times = row1 > row0 ? sample_times(t0, t1, fps) : std::vector<double>{t0};
+  std::vector<double> times = row1 > row0 ? frames::sample_times(t0, t1, fps, 1.0, true) : std::vector<double>{t0};
   if (times.size() == 1) times.push_back(t0 + 1.0 / fps);  // one row: a still, held for one frame
   if (baked && times.size() > static_cast<std::size_t>(a.max_frames)) {
     fps = static_cast<double>(a.max_frames - 1) / (t1 - t0) * (1 - 1e-9);
-    times = sample_times(t0, t1, fps);
+    times = frames::sample_times(t0, t1, fps, 1.0, true);
     warn(g, fmt::format("baked: {:.4g} s at {} fps would be more than --max-frames {} frames; sampling at {:.2f} fps", t1 - t0, a.fps,
                         a.max_frames, fps));
   }
@@ -220,29 +196,25 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   scene.muscle_lines = a.muscle_lines;
   scene.x_gb.resize(k_count * nb);
   for (const double t : times) scene.times.push_back(t - t0);
-  Eigen::VectorXd q;
   // A skinned file carries the bind pose and the bones (a viewer skins by LBS); a baked one the
   // skin of every sample, deformed here.
-  std::optional<deform::SkinDeformer> deformer;
-  fit::MatrixX3dR skin(static_cast<Eigen::Index>(nv), 3);
-  if (baked) {
-    scene.baked.resize(k_count * nv * 3);
-    deformer.emplace(model, body, deform::parse_method(a.deform), deform::parse_volume_mode(a.volume),
-                     deform::parse_contact_mode(a.contact));
-  }
-  scene.deform = baked ? deformer->description() : std::string("lbs");
+  frames::FrameOptions fo;
+  fo.method = deform::parse_method(a.deform);
+  fo.volume = deform::parse_volume_mode(a.volume);
+  fo.contact = deform::parse_contact_mode(a.contact);
+  fo.areas.falloff = a.falloff;
+  fo.shown_muscles = shown;
+  fo.parts = {.skin = baked, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
+  frames::FrameSource source(model, body, motion, activations ? &*activations : nullptr, times, fo);
+  if (baked) scene.baked.resize(k_count * nv * 3);
+  scene.deform = baked ? source.deform_description() : std::string("lbs");
   {
     Progress progress(baked ? "deform " + a.deform : std::string("poses"), k_count, !g.quiet && !g.json);
+    frames::Frame frame;
     for (std::size_t k = 0; k < k_count; ++k) {
-      coordinates_at(model, motion, times[k], q);
-      const std::span<RigidTransform> x(&scene.x_gb[k * nb], nb);
-      if (baked) {
-        deformer->deform(q.data(), skin);  // the kinematics too
-        std::copy(deformer->x_gb().begin(), deformer->x_gb().end(), x.begin());
-        for (std::size_t i = 0; i < nv * 3; ++i) scene.baked[k * nv * 3 + i] = static_cast<float>(skin.data()[i]);
-      } else {
-        osim::body_transforms(model, q.data(), x);
-      }
+      source.evaluate(k, frame);
+      std::copy(frame.x_gb.begin(), frame.x_gb.end(), scene.x_gb.begin() + static_cast<std::ptrdiff_t>(k * nb));
+      if (baked) std::copy(frame.positions.begin(), frame.positions.end(), scene.baked.begin() + static_cast<std::ptrdiff_t>(k * nv * 3));
       progress.update(k + 1);
     }
     progress.finish();
@@ -250,14 +222,9 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
 
   exporter::MuscleActivity activity;
   if (activations) {
-    std::vector<double> motion_times(times);
-    muscle::ResampledActivations r = muscle::resample_activations(*activations, motion_times);
-    for (const auto& w : r.warnings) warn(g, a.activations.string() + ": " + w);
-    muscle::AreaOptions area_options;
-    area_options.falloff = a.falloff;
-    const auto areas = muscle::muscle_areas(model, body, area_options);
-    activity.influence = muscle::skin_influence(model, areas, nv, shown);
-    activity.activations = std::move(r.a);
+    for (const auto& w : source.activations().warnings) warn(g, a.activations.string() + ": " + w);
+    activity.influence = source.influence();
+    activity.activations = source.activations().a;
     activity.intensity.scale = a.intensity_scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
     activity.colours = colours;
     activity.source = a.activations.filename().string();

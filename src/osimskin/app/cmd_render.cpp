@@ -39,8 +39,8 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
     const auto r = parse_range(a.frames, "--frames");
     s.frame_range = std::pair<long, long>(static_cast<long>(r.first), static_cast<long>(r.second));
   }
-  s.stage.layout = render::parse_layout(a.layout);
-  s.stage.camera = render::parse_camera_spec(a.camera);
+  s.stage.layout = parse_option("--layout", [&] { return render::parse_layout(a.layout); });
+  s.stage.camera = parse_option("--camera", [&] { return render::parse_camera_spec(a.camera); });
   s.stage.markers = a.markers;
   s.stage.joint_centres = a.joints;
   s.stage.legend = !a.no_legend;
@@ -66,8 +66,8 @@ void run_render(const RenderArgs& a, const GlobalOptions& g) {
   if (a.max_measure <= 0.0) throw InputError("", "--max-measure", "C_maxMeasure must be a positive force in N");
   if (a.max_dist <= 0.0) throw InputError("", "--max-dist", "C_maxDist must be a positive distance in m");
   // Options are checked before the (slower) loading.
-  (void)render::parse_layout(a.layout);
-  (void)render::parse_camera_spec(a.camera);
+  (void)parse_option("--layout", [&] { return render::parse_layout(a.layout); });
+  (void)parse_option("--camera", [&] { return render::parse_camera_spec(a.camera); });
   (void)parse_size(a.size);
   const bool stages = a.layout == "stages";
   const RenderInputs in = load_render_inputs(a.model, a.motion, a.activations, a.fit, a.scale_set, a.template_name, a.degrees,

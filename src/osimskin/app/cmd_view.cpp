@@ -1,6 +1,6 @@
 // `osimskin view MODEL MOTION [--activations ACT] [--fit FIT]`: the interactive desktop viewer. A
 // GLFW window shows the renderer's picture (viewer_scene.hpp) with Dear ImGui controls on top;
-// frames are computed on the fly (render::SkinAnimation over the motion's own rows), the one
+// frames are computed on the fly (frames::FrameSource over the motion's own rows), the one
 // nearest the wall-clock playback time each window frame. Input files are watched and reloaded.
 // --script (viewer_script.hpp) and --screenshot drive it without a user, for tests and scripts.
 #include <algorithm>
@@ -156,9 +156,9 @@ class Viewer {
   ViewArgs a_;
   const GlobalOptions& g_;
   std::unique_ptr<RenderInputs> in_;
-  render::AnimationOptions options_;
-  std::unique_ptr<render::SkinAnimation> animation_;
-  render::SubjectBounds bounds_;
+  frames::FrameOptions options_;
+  std::unique_ptr<frames::FrameSource> animation_;
+  frames::SubjectBounds bounds_;
   std::unique_ptr<viewer::Scene> scene_;
   viewer::SceneState state_;
   std::optional<muscle::Legend> legend_;
@@ -169,7 +169,7 @@ class Viewer {
   bool imgui_ = false;
   std::string gl_renderer_;
 
-  render::AnimationFrame frame_;
+  frames::Frame frame_;
   std::size_t frame_index_ = 0;
   std::size_t evaluated_ = static_cast<std::size_t>(-1);  // the frame in frame_
   bool frame_dirty_ = true;
@@ -229,7 +229,7 @@ void key_callback(GLFWwindow* window, int key, int /*scancode*/, int action, int
 void Viewer::load_inputs() {
   in_ = std::make_unique<RenderInputs>(load_render_inputs(a_.model, a_.motion, a_.activations, a_.fit, a_.scale_set,
                                                           a_.template_name, a_.degrees, a_.radians, true, g_, a_.subdivide));
-  bounds_ = render::subject_bounds(in_->model, in_->body, in_->motion, in_->motion.time, options_.method);
+  bounds_ = frames::subject_bounds(in_->model, in_->body, in_->motion, in_->motion.time, options_.method);
   shown_.assign(in_->model.muscles.size(), true);
   if (!options_.shown_muscles.empty()) shown_ = options_.shown_muscles;
   watched_.clear();
@@ -242,7 +242,7 @@ void Viewer::load_inputs() {
 void Viewer::rebuild_animation() {
   const bool all = std::all_of(shown_.begin(), shown_.end(), [](bool b) { return b; });
   options_.shown_muscles = all ? std::vector<bool>{} : shown_;
-  animation_ = std::make_unique<render::SkinAnimation>(in_->model, in_->body, in_->motion,
+  animation_ = std::make_unique<frames::FrameSource>(in_->model, in_->body, in_->motion,
                                                        in_->activations ? &*in_->activations : nullptr, in_->motion.time, options_);
   legend_.reset();
   if (animation_->has_activations()) legend_ = muscle::legend(options_.colours, options_.intensity);
@@ -385,7 +385,7 @@ void Viewer::reload_files() {
     animation_.reset();
     scene_.reset();
     in_ = std::move(fresh);
-    bounds_ = render::subject_bounds(in_->model, in_->body, in_->motion, in_->motion.time, options_.method);
+    bounds_ = frames::subject_bounds(in_->model, in_->body, in_->motion, in_->motion.time, options_.method);
     shown_.assign(in_->model.muscles.size(), true);
     selected_ = -1;
     for (std::size_t m = 0; m < in_->model.muscles.size(); ++m) {
@@ -1127,8 +1127,8 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
   options_.colours.mode = a_.colour_mode == "paper" ? muscle::ColourMode::paper : muscle::ColourMode::map;
   options_.colours.map = a_.colour_map;
   muscle::colour_map(a_.colour_map);
-  state_.layout = viewer::parse_view_layout(a_.layout);
-  const render::CameraSpec camera = render::parse_camera_spec(a_.camera);
+  state_.layout = parse_option("--layout", [&] { return viewer::parse_view_layout(a_.layout); });
+  const render::CameraSpec camera = parse_option("--camera", [&] { return render::parse_camera_spec(a_.camera); });
   (void)parse_size(a_.size);
   if (!has_display()) open_window();  // the no-display message, before the slow loading
 

@@ -176,7 +176,6 @@ CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
 }  // namespace osimskin::app
 
 #include "osimskin/core/atomic_file.hpp"
-#include "osimskin/deform/skin_deformer.hpp"
 
 namespace osimskin::app {
 
@@ -187,15 +186,6 @@ void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& v,
     for (Eigen::Index i = 0; i < v.rows(); ++i) out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", v(i, 0), v(i, 1), v(i, 2));
     for (Eigen::Index i = 0; i < f.rows(); ++i) out << "f " << f(i, 0) + 1 << ' ' << f(i, 1) + 1 << ' ' << f(i, 2) + 1 << '\n';
   });
-}
-
-std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out, const std::string& volume, const std::string& contact) {
-  deform::SkinDeformer deformer(model, body, deform::parse_method(method), deform::parse_volume_mode(volume),
-                                deform::parse_contact_mode(contact));
-  out.resize(body.rest_vertices.rows(), 3);
-  deformer.deform(q, out);
-  return deformer.description();
 }
 
 }  // namespace osimskin::app

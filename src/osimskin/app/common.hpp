@@ -5,6 +5,7 @@
 #include <initializer_list>
 
 #include "osimskin/app/app.hpp"
+#include "osimskin/core/error.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
 
@@ -21,6 +22,18 @@ struct NamedPath {
 // folded) and, for files that exist, the file itself (a hard link is the same file). Empty paths
 // are not given and pass.
 void check_output_paths(std::initializer_list<NamedPath> inputs, std::initializer_list<NamedPath> outputs);
+
+// Runs `parse` on a command-line value and names `flag` in the InputError it throws: the library
+// says which element is wrong ("layout", "camera"), the command line knows the flag.
+template <typename Parse>
+auto parse_option(const char* flag, Parse&& parse) -> decltype(parse()) {
+  try {
+    return parse();
+  } catch (const InputError& e) {
+    if (!e.file().empty()) throw;
+    throw InputError("", flag, e.message());
+  }
+}
 
 // Reads a model and, when `scale_set` is not empty, applies that ScaleSet to it.
 osim::Model load_model(const std::filesystem::path& model, const std::filesystem::path& scale_set);
@@ -96,11 +109,6 @@ namespace osimskin::app {
 // Writes a skin (vertices V x 3, triangles F x 3) as an OBJ with one object "skin" (atomically).
 void write_skin_obj(const std::filesystem::path& file, const fit::MatrixX3dR& vertices, const fit::MatrixX3iR& triangles,
                     const std::string& comment);
-
-// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape", the --volume mode
-// ("auto", "keep", "free") and the --contact mode ("auto", "on", "off"); returns the method as run (deform::SkinDeformer::description).
-std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         fit::MatrixX3dR& out, const std::string& volume = "auto", const std::string& contact = "auto");
 
 }  // namespace osimskin::app
 

@@ -12,6 +12,7 @@
 #include "osimskin/core/progress.hpp"
 #include "osimskin/deform/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/frames/subject_bounds.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
 #include "osimskin/render/renderer.hpp"
@@ -80,7 +81,7 @@ std::vector<double> output_times(const osim::Motion& motion, const RenderSetting
                                  "rendered (lower --fps, raise --speed or give --time)",
                                  end - start, s.fps, s.speed, frames, kMaxOutputFrames));
   }
-  return osim::frame_times(start, end, s.fps, s.speed);
+  return frames::sample_times(start, end, s.fps, s.speed);
 }
 
 }  // namespace
@@ -169,12 +170,14 @@ nlohmann::json render_output(const RenderInputs& in, const RenderSettings& setti
     s.stage.trail_ghosts = std::clamp(static_cast<int>((times.back() - times.front()) / s.stage.trail_interval) + 1, 2, 24);
   }
 
-  render::SkinAnimation animation(in.model, in.body, in.motion, in.activations ? &*in.activations : nullptr, times, s.animation);
+  s.animation.parts = {};
+  s.animation.parts.stage_skins = s.stage.layout == render::Layout::stages;
+  frames::FrameSource animation(in.model, in.body, in.motion, in.activations ? &*in.activations : nullptr, times, s.animation);
   for (const auto& w : animation.activations().warnings) warn(g, w);
   if (animation.has_activations()) s.stage.legend_spec = muscle::legend(s.animation.colours, s.animation.intensity);
   const auto gl = render::GlContext::create_headless();
   render::Renderer renderer(s.width, s.height, s.samples);
-  const render::SubjectBounds bounds = render::subject_bounds(in.model, in.body, in.motion, times, s.animation.method);
+  const frames::SubjectBounds bounds = frames::subject_bounds(in.model, in.body, in.motion, times, s.animation.method);
   render::Stage stage(renderer, in.model, in.body, in.bones, bounds, s.stage,
                       in.generic_template ? &*in.generic_template : nullptr);
   const double setup_seconds = seconds_since(started);
@@ -185,7 +188,7 @@ nlohmann::json render_output(const RenderInputs& in, const RenderSettings& setti
     vo.crf = s.crf;
     video.emplace(out, s.width, s.height, s.fps, vo);
   }
-  render::AnimationFrame frame;
+  frames::Frame frame;
   render::Image image(s.width, s.height);
   const std::size_t count = trail_picture ? 1 : times.size();
   Progress progress("render", count, !g.quiet && !g.json);

@@ -17,7 +17,7 @@
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
-#include "osimskin/render/skin_animation.hpp"
+#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/render/stage.hpp"
 
 namespace osimskin::app {
@@ -42,7 +42,7 @@ struct RenderSettings {
   std::optional<std::pair<long, long>> frame_range;     // motion rows, inclusive
   int crf = 20;
   render::StageOptions stage;
-  render::AnimationOptions animation;
+  frames::FrameOptions animation;  // parts: set by render_output from the layout
 };
 
 // Loads model, motion, activations (optional), the fit (read from fit_file or fitted and

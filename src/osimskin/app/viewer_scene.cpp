@@ -8,7 +8,6 @@
 
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/vertex_normals.hpp"
-#include "osimskin/muscle/colour.hpp"
 #include "osimskin/render/scene_parts.hpp"
 
 namespace osimskin::app::viewer {
@@ -18,7 +17,6 @@ namespace {
 using render::bounds_of;
 using render::root_body;
 using render::to_floats;
-using render::to_matrix;
 
 constexpr float kDegrees = 3.14159265358979f / 180.0f;
 constexpr float kLineRadius = 0.004f;
@@ -43,7 +41,7 @@ ViewLayout parse_view_layout(const std::string& name) {
   if (name == "skin") return ViewLayout::skin;
   if (name == "overlay") return ViewLayout::overlay;
   if (name == "side-by-side" || name == "side") return ViewLayout::side_by_side;
-  throw InputError("", "--layout",
+  throw InputError("", "layout",
                    fmt::format("'{}' is not a viewer layout: expected skin, overlay or side-by-side (trail, stages and "
                                "front+side are pictures of `osimskin render --layout`; the viewer switches the skin's "
                                "stage live instead)", name));
@@ -72,7 +70,7 @@ void OrbitCamera::pan(float dx, float dy) {
 
 void OrbitCamera::zoom(float factor) { distance = std::clamp(distance * factor, 0.2f, 50.0f); }
 
-Scene::Scene(const RenderInputs& in, const render::SubjectBounds& bounds, int width, int height, int samples)
+Scene::Scene(const RenderInputs& in, const frames::SubjectBounds& bounds, int width, int height, int samples)
     : in_(in), bounds_(bounds), renderer_(std::make_unique<render::Renderer>(width, height, samples)) {
   const fit::FittedBody& body = in.body;
   const std::span<const std::uint32_t> triangles(reinterpret_cast<const std::uint32_t*>(body.triangles.data()),
@@ -91,13 +89,7 @@ Scene::Scene(const RenderInputs& in, const render::SubjectBounds& bounds, int wi
     template_normals_.resize(template_positions_.size());
     deform::vertex_normals(*in.generic_template, body.triangles, template_normals_);
   }
-  for (const auto& b : in.bones.meshes) {
-    const std::vector<float> p = to_floats(b.mesh.vertices);
-    const std::vector<float> n = b.mesh.normals.rows() == b.mesh.vertices.rows() ? to_floats(b.mesh.normals) : std::vector<float>{};
-    const std::span<const std::uint32_t> t(reinterpret_cast<const std::uint32_t*>(b.mesh.triangles.data()),
-                                           static_cast<std::size_t>(b.mesh.triangles.size()));
-    bone_meshes_.emplace_back(renderer_->add_mesh(p, n, t), b.body);
-  }
+  bone_meshes_ = render::add_bone_meshes(*renderer_, in.bones);
 }
 
 Scene::~Scene() = default;
@@ -105,7 +97,7 @@ Scene::~Scene() = default;
 int Scene::width() const { return renderer_->width(); }
 int Scene::height() const { return renderer_->height(); }
 
-Eigen::Vector3f Scene::follow_point(const render::AnimationFrame& frame) const {
+Eigen::Vector3f Scene::follow_point(const frames::Frame& frame) const {
   const Eigen::Vector3f c = bounds_.around_root.isEmpty() ? Eigen::Vector3f(0, 1, 0) : bounds_.around_root.center();
   const auto root = static_cast<std::size_t>(root_body(in_.model));
   if (root >= frame.x_gb.size()) return c;
@@ -113,7 +105,7 @@ Eigen::Vector3f Scene::follow_point(const render::AnimationFrame& frame) const {
   return {r.x() + c.x(), c.y(), r.z() + c.z()};  // level: the pelvis bobs, the camera does not
 }
 
-Eigen::Vector3f Scene::target(const OrbitCamera& camera, const render::AnimationFrame& frame, SkinStage stage) const {
+Eigen::Vector3f Scene::target(const OrbitCamera& camera, const frames::Frame& frame, SkinStage stage) const {
   if (stage == SkinStage::template_rest && has_template()) return template_box_.center() + camera.offset;
   if (stage == SkinStage::fitted_rest) return fitted_box_.center() + camera.offset;
   return (camera.follow ? follow_point(frame) : camera.anchor) + camera.offset;
@@ -154,7 +146,7 @@ void Scene::reset_camera(SceneState& state) const {
   apply_preset(state, Preset::side);
 }
 
-void Scene::set_follow(OrbitCamera& camera, bool follow, const render::AnimationFrame& frame, SkinStage stage) const {
+void Scene::set_follow(OrbitCamera& camera, bool follow, const frames::Frame& frame, SkinStage stage) const {
   if (camera.follow == follow) return;
   // Keep the picture where it is: the target stays, the pan offset takes up the difference.
   const Eigen::Vector3f now = target(camera, frame, stage);
@@ -166,7 +158,7 @@ void Scene::set_follow(OrbitCamera& camera, bool follow, const render::Animation
   camera.follow = follow;
 }
 
-void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
+void Scene::draw(const frames::Frame& frame, const SceneState& state) {
   render::Renderer& r = *renderer_;
   const int w = r.width(), h = r.height();
   const Layers& L = state.layers;
@@ -213,43 +205,13 @@ void Scene::draw(const render::AnimationFrame& frame, const SceneState& state) {
     view_.shadow_region = box;
   };
   const auto add_skeleton = [&](bool bones, bool lines) {
-    if (bones && posed) {
-      for (const auto& [mesh, b] : bone_meshes_) {
-        render::MeshDraw d;
-        d.mesh = mesh;
-        d.model = to_matrix(frame.x_gb[static_cast<std::size_t>(b)]);
-        if (b == 0) {
-          d.colour = render::kGroundGeometryColour;
-          d.material = render::Material::plastic;
-          d.cast_shadow = false;
-        } else {
-          d.colour = render::kBoneColour;
-        }
-        view_.meshes.push_back(d);
-      }
-    }
-    if (lines && posed) {
-      const std::size_t muscles = frame.path_offsets.empty() ? 0 : frame.path_offsets.size() - 1;
-      for (std::size_t m = 0; m < muscles; ++m) {
-        const render::Rgb colour = muscle::muscle_line_colour(frame.activation[m]);
-        for (std::size_t k = frame.path_offsets[m]; k + 1 < frame.path_offsets[m + 1]; ++k) {
-          view_.tubes.push_back({frame.path_points[k], frame.path_points[k + 1], kLineRadius, colour});
-        }
-        for (std::size_t k = frame.path_offsets[m]; k < frame.path_offsets[m + 1]; ++k) {
-          const bool marked = k >= frame.path_point_marked.size() || frame.path_point_marked[k];  // not on a wrap's arc
-          view_.spheres.push_back({frame.path_points[k], kLineRadius * (marked ? 1.25f : 1.0f), colour});
-        }
-      }
-    }
+    if (bones && posed) render::add_bones(view_, bone_meshes_, frame);
+    if (lines && posed) render::add_muscle_lines(view_, frame, kLineRadius);
   };
   const auto add_points = [&] {
     if (!posed) return;  // markers and joints belong to the posed model
-    if (L.markers) {
-      for (const auto& p : frame.markers) view_.spheres.push_back({p, 0.009f, render::kMarkerColour});
-    }
-    if (L.joints) {
-      for (const auto& p : frame.joint_centres) view_.spheres.push_back({p, 0.012f, render::kJointColour});
-    }
+    if (L.markers) render::add_markers(view_, frame);
+    if (L.joints) render::add_joint_centres(view_, frame);
   };
 
   const auto add_normals = [&] {

@@ -16,8 +16,9 @@
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/render/camera.hpp"
 #include "osimskin/render/renderer.hpp"
-#include "osimskin/render/skin_animation.hpp"
-#include "osimskin/render/stage.hpp"
+#include "osimskin/frames/frame_source.hpp"
+#include "osimskin/frames/subject_bounds.hpp"
+#include "osimskin/render/scene_parts.hpp"
 
 namespace osimskin::app::viewer {
 
@@ -27,7 +28,7 @@ enum class SkinStage { template_rest, fitted_rest, posed };
 
 // What the window shows; layouts as `render --layout` names them (the viewer's subset).
 enum class ViewLayout { skin, overlay, side_by_side };
-ViewLayout parse_view_layout(const std::string& name);  // InputError (where "--layout")
+ViewLayout parse_view_layout(const std::string& name);  // InputError (where "layout")
 const char* view_layout_name(ViewLayout layout);
 
 struct Layers {
@@ -71,7 +72,7 @@ class Scene {
  public:
   // Uploads the skin(s) and bone meshes into a new renderer of width x height (the window's
   // framebuffer). `in` must outlive the scene.
-  Scene(const RenderInputs& in, const render::SubjectBounds& bounds, int width, int height, int samples);
+  Scene(const RenderInputs& in, const frames::SubjectBounds& bounds, int width, int height, int samples);
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -89,10 +90,10 @@ class Scene {
   // The side preset, following, no pan.
   void reset_camera(SceneState& state) const;
   // Switches following on or off without the view jumping.
-  void set_follow(OrbitCamera& camera, bool follow, const render::AnimationFrame& frame, SkinStage stage) const;
+  void set_follow(OrbitCamera& camera, bool follow, const frames::Frame& frame, SkinStage stage) const;
 
   // Renders `frame` as `state` says into the renderer's picture (not read back, not shown).
-  void draw(const render::AnimationFrame& frame, const SceneState& state);
+  void draw(const frames::Frame& frame, const SceneState& state);
   // The skin vertex under window pixel (x, y) (top-left origin, framebuffer pixels) in the last
   // drawn picture's skin view, or -1.
   int pick(float x, float y) const;
@@ -100,16 +101,16 @@ class Scene {
   const render::Camera& last_camera() const { return last_camera_; }
 
  private:
-  Eigen::Vector3f target(const OrbitCamera& camera, const render::AnimationFrame& frame, SkinStage stage) const;
-  Eigen::Vector3f follow_point(const render::AnimationFrame& frame) const;
+  Eigen::Vector3f target(const OrbitCamera& camera, const frames::Frame& frame, SkinStage stage) const;
+  Eigen::Vector3f follow_point(const frames::Frame& frame) const;
 
   const RenderInputs& in_;
-  render::SubjectBounds bounds_;
+  frames::SubjectBounds bounds_;
   std::unique_ptr<render::Renderer> renderer_;
   int skin_ = -1, template_skin_ = -1, fitted_skin_ = -1;
   std::vector<float> template_positions_, fitted_positions_, template_normals_, fitted_normals_;  // rest shapes
   Eigen::AlignedBox3f template_box_, fitted_box_;
-  std::vector<std::pair<int, int>> bone_meshes_;  // renderer mesh id, body
+  std::vector<render::BoneMeshId> bone_meshes_;
   render::View view_;
   // For picking: the skin view of the last draw and the positions it showed.
   render::Viewport last_viewport_;

@@ -11,7 +11,7 @@
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
-#include "osimskin/render/skin_animation.hpp"
+#include "osimskin/frames/frame_source.hpp"
 
 namespace osimskin::render {
 namespace {
@@ -149,10 +149,10 @@ TEST(Renderer, TheSkinCoversTheFrameWhereItsVerticesProject) {
   const Gait2392& g = gait2392();
   const auto gl = GlContext::create_headless();
   Renderer r(kW, kH, 4);
-  AnimationOptions options;
+  frames::FrameOptions options;
   options.colours.skin = {0.2f, 0.85f, 0.2f};  // green: easy to tell from sky and floor
-  SkinAnimation animation(g.model, g.body, g.motion, nullptr, {0.8}, options);
-  AnimationFrame f;
+  frames::FrameSource animation(g.model, g.body, g.motion, nullptr, {0.8}, options);
+  frames::Frame f;
   animation.evaluate(0, f);
   const int skin = r.add_skin(triangles_of(g.body), g.body.vertex_count());
   r.update_skin(skin, f.positions, f.normals, f.colours);
@@ -195,11 +195,11 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
   act.column_of.assign(g.model.muscles.size(), 0);
   std::size_t soleus = 0;
   while (g.model.muscles[soleus].name != "soleus_r") ++soleus;
-  AnimationOptions options;
+  frames::FrameOptions options;
   options.intensity.scale = muscle::IntensityScale::activation;  // full activation = full colour
-  const auto render = [&](double a, AnimationFrame& f) {
+  const auto render = [&](double a, frames::Frame& f) {
     act.values.col(static_cast<Eigen::Index>(soleus)).setConstant(a);
-    SkinAnimation animation(g.model, g.body, g.motion, &act, {1.3}, options);
+    frames::FrameSource animation(g.model, g.body, g.motion, &act, {1.3}, options);
     animation.evaluate(0, f);
     r.update_skin(skin, f.positions, f.normals, f.colours);
     Eigen::AlignedBox3f box;
@@ -215,13 +215,13 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
     r.read_pixels(rgba);
     return std::pair{rgba, v.camera};
   };
-  AnimationFrame off_frame, on_frame;
+  frames::Frame off_frame, on_frame;
   const auto [off, camera] = render(0.0, off_frame);
   const auto [on, unused] = render(1.0, on_frame);
   // Without activations at all, the picture is the zero-activation picture, bit for bit.
   {
-    SkinAnimation plain(g.model, g.body, g.motion, nullptr, {1.3}, options);
-    AnimationFrame f;
+    frames::FrameSource plain(g.model, g.body, g.motion, nullptr, {1.3}, options);
+    frames::Frame f;
     plain.evaluate(0, f);
     EXPECT_EQ(f.colours, off_frame.colours);
   }
@@ -264,10 +264,10 @@ TEST(Renderer, SkeletonAndSkinSilhouettesLineUp) {
   const Gait2392& g = gait2392();
   const auto gl = GlContext::create_headless();
   Renderer r(kW, kH, 1);
-  AnimationOptions options;
+  frames::FrameOptions options;
   options.colours.skin = {0.2f, 0.85f, 0.2f};
-  SkinAnimation animation(g.model, g.body, g.motion, nullptr, {0.8}, options);
-  AnimationFrame f;
+  frames::FrameSource animation(g.model, g.body, g.motion, nullptr, {0.8}, options);
+  frames::Frame f;
   animation.evaluate(0, f);
   const int skin = r.add_skin(triangles_of(g.body), g.body.vertex_count());
   r.update_skin(skin, f.positions, f.normals, f.colours);

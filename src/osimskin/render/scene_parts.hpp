@@ -1,6 +1,6 @@
-// Small pieces every scene builder shares (render::Stage for pictures, the viewer's scene):
-// the colours of OpenSim-style scene parts and conversions from the model's types to the
-// renderer's.
+// The one scene builder for what a frame shows beside the skin, shared by render::Stage (pictures)
+// and the viewer's scene: the bone meshes, the muscle lines, markers and joint centres in
+// OpenSim's colours, and conversions from the model's types to the renderer's.
 #pragma once
 
 #include <span>
@@ -11,6 +11,8 @@
 
 #include "osimskin/core/rigid_transform.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/frames/frame_source.hpp"
+#include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/render/renderer.hpp"
 
@@ -21,8 +23,7 @@ inline constexpr Rgb kGroundGeometryColour{0.60f, 0.62f, 0.64f};  // a treadmill
 inline constexpr Rgb kMarkerColour{1.0f, 0.42f, 0.71f};           // OpenSim's markers are pink
 inline constexpr Rgb kJointColour{0.15f, 0.35f, 0.75f};
 
-// The body the first joint moves (the pelvis of a gait model): what a following camera follows.
-inline int root_body(const osim::Model& model) { return model.joints.empty() ? 0 : model.joints.front().child_body; }
+using frames::root_body;
 
 inline Eigen::Matrix4f to_matrix(const RigidTransform& x) {
   Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
@@ -43,5 +44,23 @@ inline Eigen::AlignedBox3f bounds_of(std::span<const float> p) {
   for (std::size_t k = 0; k + 2 < p.size(); k += 3) box.extend(Eigen::Vector3f(p[k], p[k + 1], p[k + 2]));
   return box;
 }
+
+// A bone mesh in the renderer: its mesh id and the body it moves with.
+struct BoneMeshId {
+  int mesh = -1;
+  int body = 0;
+};
+// Uploads the model's bone meshes (normals computed where a mesh has none).
+std::vector<BoneMeshId> add_bone_meshes(Renderer& renderer, const osim::BoneMeshes& bones);
+
+// The bone meshes posed by the frame's bodies (ground's own geometry, a treadmill or a floor
+// plate, in quiet grey plastic that casts no shadow).
+void add_bones(View& view, std::span<const BoneMeshId> bones, const frames::Frame& frame);
+// The shown muscles' paths as tubes of `radius` (m) in OpenSim's activation colours, with a
+// sphere at each path point (larger at the model's path points than on a wrap's arc).
+void add_muscle_lines(View& view, const frames::Frame& frame, float radius);
+// The model's markers (pink, as OpenSim draws them) and the joint centres (blue).
+void add_markers(View& view, const frames::Frame& frame);
+void add_joint_centres(View& view, const frames::Frame& frame);
 
 }  // namespace osimskin::render

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <deque>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
 #include "osimskin/core/error.hpp"
-#include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/deform/vertex_normals.hpp"
 #include "osimskin/render/legend_overlay.hpp"
 #include "osimskin/render/scene_parts.hpp"
@@ -31,7 +31,7 @@ Layout parse_layout(std::string_view name) {
     if (name == l.name) return l.layout;
   }
   if (name == "side") return Layout::side_by_side;
-  throw InputError("", "--layout",
+  throw InputError("", "layout",
                    fmt::format("'{}' is not a layout: expected skin, side-by-side, overlay, trail, stages or front+side", name));
 }
 
@@ -48,33 +48,6 @@ std::vector<std::string> layout_names() {
   return out;
 }
 
-SubjectBounds subject_bounds(const osim::Model& model, const fit::FittedBody& body, const osim::Motion& motion,
-                             const std::vector<double>& times, deform::Method method) {
-  SubjectBounds out;
-  // Twenty or so frames spread over the times bound the motion well; SCAPE moves the skin by
-  // millimetres against DQS, which frames nothing differently, and costs a factorization.
-  deform::SkinDeformer deformer(model, body, method == deform::Method::scape ? deform::Method::dqs : method);
-  fit::MatrixX3dR skin(body.rest_vertices.rows(), 3);
-  std::vector<double> q(model.dof());
-  const std::size_t n = std::max<std::size_t>(times.size(), 1);
-  const std::size_t step = std::max<std::size_t>(1, n / 24);
-  float lowest = std::numeric_limits<float>::infinity();
-  const int root = root_body(model);
-  for (std::size_t i = 0; i < n; i += step) {
-    osim::sample_motion(motion, times.empty() ? motion.time.front() : times[i], q);
-    deformer.deform(q.data(), skin);
-    const Eigen::Vector3f r = deformer.x_gb()[static_cast<std::size_t>(root)].translation.cast<float>();
-    for (Eigen::Index v = 0; v < skin.rows(); ++v) {
-      const Eigen::Vector3f p = skin.row(v).transpose().cast<float>();
-      out.world.extend(p);
-      out.around_root.extend(Eigen::Vector3f(p.x() - r.x(), p.y(), p.z() - r.z()));
-      lowest = std::min(lowest, p.y());
-    }
-  }
-  out.floor_height = std::isfinite(lowest) ? lowest : 0.0f;
-  return out;
-}
-
 struct Stage::Impl {
   Renderer& renderer;
   const osim::Model& model;
@@ -85,12 +58,9 @@ struct Stage::Impl {
   std::vector<int> ghost_skins;
   std::deque<int> ghosts;  // ghost slots in use, oldest first
   std::optional<double> last_ghost_time;
-  std::vector<std::pair<int, int>> bone_meshes;  // renderer mesh id, body
+  std::vector<BoneMeshId> bone_meshes;
   // stages: template, fitted rest, LBS, SCAPE
   int stage_skins[4] = {-1, -1, -1, -1};
-  std::optional<deform::SkinDeformer> lbs, scape;
-  fit::MatrixX3dR stage_positions;
-  std::vector<float> scratch_p, scratch_n, scratch_c;
   Eigen::AlignedBox3f stage_bounds[2];
   std::optional<FollowCamera> follow[2];
   View view;
@@ -102,7 +72,7 @@ struct Stage::Impl {
     return options.layout == Layout::side_by_side || options.layout == Layout::overlay;
   }
 
-  Camera camera_for(int slot, const CameraSpec& spec, const Viewport& vp, const AnimationFrame& frame) {
+  Camera camera_for(int slot, const CameraSpec& spec, const Viewport& vp, const frames::Frame& frame) {
     const float aspect = static_cast<float>(vp.width) / static_cast<float>(std::max(1, vp.height));
     if (spec.kind != CameraSpec::Kind::follow) return frame_subject(spec, bounds.world, aspect);
     const Eigen::Vector3f root = frame.x_gb.at(static_cast<std::size_t>(root_body(model))).translation.cast<float>();
@@ -115,42 +85,14 @@ struct Stage::Impl {
     return follow[slot]->at(root, frame.time);
   }
 
-  void add_skeleton(const AnimationFrame& frame) {
-    for (const auto& [mesh, b] : bone_meshes) {
-      MeshDraw d;
-      d.mesh = mesh;
-      d.model = to_matrix(frame.x_gb[static_cast<std::size_t>(b)]);
-      if (b == 0) {
-        d.colour = kGroundGeometryColour;
-        d.material = Material::plastic;
-        d.cast_shadow = false;
-      } else {
-        d.colour = kBoneColour;
-      }
-      view.meshes.push_back(d);
-    }
-    const std::size_t muscles = frame.path_offsets.empty() ? 0 : frame.path_offsets.size() - 1;
-    for (std::size_t m = 0; m < muscles; ++m) {
-      const Rgb colour = muscle::muscle_line_colour(frame.activation[m]);
-      for (std::size_t k = frame.path_offsets[m]; k + 1 < frame.path_offsets[m + 1]; ++k) {
-        view.tubes.push_back({frame.path_points[k], frame.path_points[k + 1], options.line_radius, colour});
-      }
-      for (std::size_t k = frame.path_offsets[m]; k < frame.path_offsets[m + 1]; ++k) {
-        // OpenSim marks path points; spheres of the tube's own radius round its joints on a
-        // wrap's arc without beading it.
-        const bool marked = k >= frame.path_point_marked.size() || frame.path_point_marked[k];
-        view.spheres.push_back({frame.path_points[k], options.line_radius * (marked ? 1.25f : 1.0f), colour});
-      }
-    }
+  void add_skeleton(const frames::Frame& frame) {
+    add_bones(view, bone_meshes, frame);
+    add_muscle_lines(view, frame, options.line_radius);
   }
 
-  void add_points(const AnimationFrame& frame) {
-    if (options.markers) {
-      for (const auto& p : frame.markers) view.spheres.push_back({p, 0.009f, kMarkerColour});
-    }
-    if (options.joint_centres) {
-      for (const auto& p : frame.joint_centres) view.spheres.push_back({p, 0.012f, kJointColour});
-    }
+  void add_points(const frames::Frame& frame) {
+    if (options.markers) add_markers(view, frame);
+    if (options.joint_centres) add_joint_centres(view, frame);
   }
 
   void begin_view(const Viewport& vp, const Camera& camera, const Eigen::AlignedBox3f& shadow) {
@@ -162,7 +104,7 @@ struct Stage::Impl {
     view.shadow_region = shadow;
   }
 
-  void push_ghost(const AnimationFrame& frame) {
+  void push_ghost(const frames::Frame& frame) {
     if (last_ghost_time && frame.time - *last_ghost_time < options.trail_interval - 1e-9) return;
     last_ghost_time = frame.time;
     int slot;
@@ -187,15 +129,7 @@ Stage::Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody
   if (s.options.layout == Layout::trail) {
     for (int k = 0; k < s.options.trail_ghosts; ++k) s.ghost_skins.push_back(renderer.add_skin(triangles, body.vertex_count()));
   }
-  if (s.needs_bones()) {
-    for (const auto& b : bones.meshes) {
-      const std::vector<float> p = to_floats(b.mesh.vertices);
-      const std::vector<float> n = b.mesh.normals.rows() == b.mesh.vertices.rows() ? to_floats(b.mesh.normals) : std::vector<float>{};
-      const std::span<const std::uint32_t> t(reinterpret_cast<const std::uint32_t*>(b.mesh.triangles.data()),
-                                             static_cast<std::size_t>(b.mesh.triangles.size()));
-      s.bone_meshes.emplace_back(renderer.add_mesh(p, n, t), b.body);
-    }
-  }
+  if (s.needs_bones()) s.bone_meshes = add_bone_meshes(renderer, bones);
   if (s.options.layout == Layout::stages) {
     for (int& id : s.stage_skins) id = renderer.add_skin(triangles, body.vertex_count());
     const std::vector<float> skin_colour = [&] {
@@ -217,9 +151,6 @@ Stage::Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody
       s.stage_skins[0] = -1;
     }
     upload_rest(s.stage_skins[1], body.rest_vertices, 1);
-    s.lbs.emplace(model, body, deform::Method::lbs);
-    s.scape.emplace(model, body, deform::Method::scape);
-    s.stage_positions.resize(body.rest_vertices.rows(), 3);
   }
 }
 
@@ -227,11 +158,11 @@ Stage::~Stage() = default;
 
 const StageOptions& Stage::options() const { return impl_->options; }
 
-void Stage::add_ghost(const AnimationFrame& frame) {
+void Stage::add_ghost(const frames::Frame& frame) {
   if (impl_->options.layout == Layout::trail) impl_->push_ghost(frame);
 }
 
-void Stage::draw(const AnimationFrame& frame, Image& out) {
+void Stage::draw(const frames::Frame& frame, Image& out) {
   Impl& s = *impl_;
   Renderer& r = s.renderer;
   const int w = r.width(), h = r.height();
@@ -303,15 +234,11 @@ void Stage::draw(const AnimationFrame& frame, Image& out) {
     case Layout::stages: {
       const int n = 4;
       const char* names[n] = {"template", "fitted", "LBS", "SCAPE"};
-      s.lbs->deform(frame.q.data(), s.stage_positions);
-      s.scratch_p = to_floats(s.stage_positions);
-      s.scratch_n.resize(s.scratch_p.size());
-      deform::vertex_normals(s.stage_positions, s.body.triangles, s.scratch_n);
-      r.update_skin(s.stage_skins[2], s.scratch_p, s.scratch_n, frame.colours);
-      s.scape->deform(frame.q.data(), s.stage_positions);
-      s.scratch_p = to_floats(s.stage_positions);
-      deform::vertex_normals(s.stage_positions, s.body.triangles, s.scratch_n);
-      r.update_skin(s.stage_skins[3], s.scratch_p, s.scratch_n, frame.colours);
+      if (frame.lbs_positions.empty() || frame.scape_positions.empty()) {
+        throw std::invalid_argument("Stage: the stages layout needs frames with their stage skins (FrameParts::stage_skins)");
+      }
+      r.update_skin(s.stage_skins[2], frame.lbs_positions, frame.lbs_normals, frame.colours);
+      r.update_skin(s.stage_skins[3], frame.scape_positions, frame.scape_normals, frame.colours);
       CameraSpec spec = s.options.camera;
       if (spec.kind == CameraSpec::Kind::follow) spec.kind = CameraSpec::Kind::side;
       for (int k = 0; k < n; ++k) {

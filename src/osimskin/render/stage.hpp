@@ -17,19 +17,20 @@
 #include <vector>
 
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/frames/frame_source.hpp"
+#include "osimskin/frames/subject_bounds.hpp"
 #include "osimskin/muscle/colour.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/render/camera.hpp"
 #include "osimskin/render/image_writer.hpp"
 #include "osimskin/render/renderer.hpp"
-#include "osimskin/render/skin_animation.hpp"
 
 namespace osimskin::render {
 
 enum class Layout { skin, side_by_side, overlay, trail, stages, front_side };
 
-// InputError (where "--layout") listing the layouts.
+// InputError (where "layout") listing the layouts.
 Layout parse_layout(std::string_view name);
 const char* layout_name(Layout layout);
 std::vector<std::string> layout_names();
@@ -47,20 +48,12 @@ struct StageOptions {
   std::optional<muscle::Legend> legend_spec;  // what the legend says (from muscle::legend)
 };
 
-// Where the subject is over the whole motion, for framing: the skin's bounds over sampled
-// frames, their bounds relative to the pelvis (for a following camera) and the floor height
-// (the lowest skin point, so the feet stand on the floor).
-struct SubjectBounds {
-  Eigen::AlignedBox3f world;
-  Eigen::AlignedBox3f around_root;  // relative to the root body's origin (x and z only)
-  float floor_height = 0.0f;
-};
-SubjectBounds subject_bounds(const osim::Model& model, const fit::FittedBody& body, const osim::Motion& motion,
-                             const std::vector<double>& times, deform::Method method);
+using frames::SubjectBounds;
 
 class Stage {
  public:
-  // generic_template: the unfitted template's rest vertices (stages layout; may be null).
+  // generic_template: the unfitted template's rest vertices (stages layout; may be null). The
+  // stages layout draws the frames' LBS and SCAPE skins (frames::FrameParts::stage_skins).
   Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody& body, const osim::BoneMeshes& bones,
         const SubjectBounds& bounds, StageOptions options, const fit::MatrixX3dR* generic_template = nullptr);
   ~Stage();
@@ -69,9 +62,9 @@ class Stage {
 
   // Renders `frame` (whose time must not decrease between calls) into `out` (sized to the
   // renderer). For trail, the frame also becomes a ghost when trail_interval has passed.
-  void draw(const AnimationFrame& frame, Image& out);
+  void draw(const frames::Frame& frame, Image& out);
   // Trail: records a frame as a ghost without drawing (to lead up to a single picture).
-  void add_ghost(const AnimationFrame& frame);
+  void add_ghost(const frames::Frame& frame);
   const StageOptions& options() const;
 
  private:
