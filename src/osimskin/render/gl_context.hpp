@@ -1,7 +1,8 @@
 // A headless OpenGL 3.3 core context through EGL, with no window system: Mesa's surfaceless
 // platform (llvmpipe, the software rasterizer, on a machine without a GPU), else an EGL device
-// (a GPU driver), else the default display. Rendering goes to framebuffer objects
-// (render_target.hpp), so the same drawing code serves a window later.
+// (a GPU driver), else the default display. The renderer draws into its own framebuffer objects
+// (renderer.hpp), so the same drawing code serves the viewer's window (app/cmd_view.cpp), whose
+// context GLFW makes.
 //
 // One context per thread; create() makes it current on the calling thread.
 #pragma once

@@ -1,5 +1,5 @@
 // The scene renderer: OpenGL 3.3 core with shaders, drawing offscreen and reading the picture
-// back, so it runs headless (gl_context.hpp) and, later, inside a window. The background (sky,
+// back, so it runs headless (gl_context.hpp) and inside the viewer's window. The background (sky,
 // floor, shadow) is drawn at one sample a pixel, the scene multisampled over a clear background
 // and composited over it where it covers anything. It knows nothing of OpenSim: callers hand it
 // triangle meshes, tubes and spheres in ground coordinates (metres, Y up) and a camera per view.
@@ -13,6 +13,9 @@
 // materials. A translucent skin (opacity < 1) is drawn last over a depth pre-pass, so only its
 // nearest layer blends over the bones. Optionally the skins' triangle edges (wireframe) and thin
 // unlit lines (vertex normals, guides) on top.
+//
+// A view is drawn as a list of named passes (renderer_state.hpp kViewPasses, render_passes.cpp);
+// each material owns its shaders (materials.hpp); the unit meshes are primitives.hpp's.
 //
 // Requires a current OpenGL context for its whole life (construct and destroy it on that thread).
 #pragma once
