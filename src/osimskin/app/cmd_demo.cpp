@@ -95,8 +95,12 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   GlobalOptions quiet = g;
   quiet.json = false;
   quiet.quiet = g.quiet || g.json;
-  const RenderInputs inputs =
-      load_render_inputs(model_file, motion_file, activations_file, fit_out, {}, "makehuman", false, false, false, quiet);
+  InputArgs input_args;
+  input_args.model = model_file;
+  input_args.motion = motion_file;
+  input_args.activations = activations_file;
+  input_args.fit = fit_out;
+  const RenderInputs inputs = load_render_inputs(input_args, false, quiet);
   nlohmann::json pictures = nlohmann::json::object();
   {
     RenderSettings s;

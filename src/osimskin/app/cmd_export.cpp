@@ -12,6 +12,7 @@
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
 #include "osimskin/app/export_job.hpp"
+#include "osimskin/app/input_options.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -59,10 +60,7 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   }
   if (a.bones_given && a.bones.empty()) throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
-  frames::FrameOptions fo;
-  fo.method = deform::parse_method(a.deform);
-  fo.volume = deform::parse_volume_mode(a.volume);
-  fo.contact = deform::parse_contact_mode(a.contact);
+  frames::FrameOptions fo = frame_options(a);
   fo.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
   frames::FrameSource source = frames::FrameSource::at_rows(model, body, motion, nullptr, {static_cast<std::size_t>(a.frame)}, fo);
   frames::Frame frame;
@@ -161,11 +159,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
   const auto [row0, row1] = frame_range(a.frames, motion, a.motion);
   // An activation file is read before the fit, so that a wrong one fails fast.
-  std::optional<muscle::Activations> activations;
-  if (!a.activations.empty()) {
-    activations = muscle::read_activations(model, a.activations);
-    for (const auto& w : activations->warnings) warn(g, a.activations.string() + ": " + w);
-  }
+  const std::optional<muscle::Activations> activations = load_activations(model, a, g, false);
   muscle::ColourOptions colours;
   colours.mode = a.colour_mode == "paper" ? muscle::ColourMode::paper : muscle::ColourMode::map;
   colours.map = a.colour_map;
@@ -198,10 +192,7 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   for (const double t : times) scene.times.push_back(t - t0);
   // A skinned file carries the bind pose and the bones (a viewer skins by LBS); a baked one the
   // skin of every sample, deformed here.
-  frames::FrameOptions fo;
-  fo.method = deform::parse_method(a.deform);
-  fo.volume = deform::parse_volume_mode(a.volume);
-  fo.contact = deform::parse_contact_mode(a.contact);
+  frames::FrameOptions fo = frame_options(a);
   fo.areas.falloff = a.falloff;
   fo.shown_muscles = shown;
   fo.parts = {.skin = baked, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
@@ -290,19 +281,11 @@ void run_export(const ExportArgs& a, const GlobalOptions& g) {
 void add_export(CLI::App& app, GlobalOptions& g) {
   auto* cmd = app.add_subcommand("export", "Write the skin as OBJ (one frame), glTF 2.0 (.glb/.gltf) or a web page (.html)");
   auto a = std::make_shared<ExportArgs>();
-  cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
-  cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
+  add_input_options(*cmd, *a, {.deform_help = "Skinning: lbs, dqs or scape (OBJ and baked glTF)"});
   cmd->add_option("-o,--output", a->out, "The file to write: .obj, .glb, .gltf or .html")->required();
   cmd->add_option("--frame", a->frame, "OBJ: the motion row to export (0-based)")->capture_default_str();
-  cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
-  add_subdivide_flag(*cmd, a->subdivide);
-  cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs (default) or scape (OBJ and baked glTF)")->check(CLI::IsMember({"lbs", "dqs", "scape"}));
-  add_volume_option(*cmd, a->volume);
-  add_contact_option(*cmd, a->contact);
   auto* bones = cmd->add_option("--bones", a->bones, "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
                     ->expected(0, 1);
-  cmd->add_option("--activations", a->activations, "Muscle activations (.sto: Static Optimization, CMC states, Moco...)");
   cmd->add_option("--gltf", a->form, "glTF form: skinned (default for .glb/.gltf) or baked (default for .html)");
   cmd->add_option("--compress", a->compress, "none (default for skinned) or meshopt (default for baked)")->check(CLI::IsMember({"none", "meshopt"}));
   cmd->add_option("--fps", a->fps, "Samples per second of motion time (glTF/HTML)")->capture_default_str();
@@ -317,7 +300,6 @@ void add_export(CLI::App& app, GlobalOptions& g) {
   cmd->add_flag("--no-colour-fallback", a->no_colour_fallback, "Leave out the COLOR_0 morph targets that generic viewers play");
   cmd->add_option("--page-template", a->page_template, "HTML: the built page template (default: the build's)");
   cmd->add_option("--title", a->title, "HTML: the page title");
-  add_model_reading_options(*cmd, *a);
   cmd->callback([a, bones, &g] {
     a->bones_given = bones->count() > 0;
     run_export(*a, g);

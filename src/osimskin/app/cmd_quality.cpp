@@ -7,6 +7,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/input_options.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/data_dir.hpp"
 #include "osimskin/core/error.hpp"
@@ -17,23 +18,20 @@ namespace osimskin::app {
 
 namespace {
 
-struct QualityArgs {
-  std::filesystem::path model, motion, scale_set, fit, out;
-  std::string deform = "all";
-  std::string volume = "auto";
-  std::string contact = "auto";
-  std::string template_name = "makehuman";
+struct QualityArgs : InputArgs {
+  QualityArgs() { deform = "all"; }
+  std::filesystem::path out;
   int every = 10;
-  bool degrees = false, radians = false, subdivide = false;
 };
 
 void run_quality(const QualityArgs& a, const GlobalOptions& g) {
   check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}, {"--fit", a.fit}}, {{"-o", a.out}});
   const auto t0 = std::chrono::steady_clock::now();
   if (a.every < 1) throw InputError("", "", "--every must be at least 1");
-  const osim::Model model = load_model(a.model, a.scale_set);
-  const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
-  const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
+  const Inputs in = load_inputs(a, g);  // no --activations
+  const osim::Model& model = in.model;
+  const osim::Motion& motion = in.motion;
+  const fit::FittedBody& body = in.body;
   std::filesystem::path data_dir;
   try {
     data_dir = resolve_data_dir(g.data_dir);
@@ -80,17 +78,10 @@ void run_quality(const QualityArgs& a, const GlobalOptions& g) {
 void add_quality(CLI::App& app, GlobalOptions& g) {
   auto* cmd = app.add_subcommand("quality", "Measure how each skinning method keeps the body over a motion");
   auto a = std::make_shared<QualityArgs>();
-  cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
-  cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
-  cmd->add_option("--fit", a->fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd->add_option("--template", a->template_name, "Template for the fit when --fit is not given")->check(CLI::IsMember({"makehuman", "bash"}));
-  add_subdivide_flag(*cmd, a->subdivide);
+  add_input_options(*cmd, *a, {.activations = false, .deform = false});
   cmd->add_option("--deform", a->deform, "lbs, dqs, scape or all (default)")->check(CLI::IsMember({"lbs", "dqs", "scape", "all"}));
-  add_volume_option(*cmd, a->volume);
-  add_contact_option(*cmd, a->contact);
   cmd->add_option("--every", a->every, "Measure every N-th frame")->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Write the per-frame figures of every method (JSON)");
-  add_model_reading_options(*cmd, *a);
   cmd->callback([a, &g] { run_quality(*a, g); });
 }
 

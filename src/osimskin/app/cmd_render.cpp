@@ -6,6 +6,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/input_options.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/render/camera.hpp"
@@ -14,16 +15,14 @@ namespace osimskin::app {
 
 namespace {
 
-struct RenderArgs {
-  std::filesystem::path model, motion, activations, fit, scale_set, out;
-  std::string template_name = "makehuman";
-  std::string size = "1280x720", layout = "side-by-side", camera = "follow", deform = "dqs", volume = "auto", contact = "auto";
+struct RenderArgs : InputArgs {
+  std::filesystem::path out;
+  std::string size = "1280x720", layout = "side-by-side", camera = "follow";
   std::string time, frames, muscles, colour_mode = "map", colour_map = "heat", scale = "force";
   double fps = 30.0, speed = 1.0, max_measure = 14000.0, max_dist = 0.08;
   std::optional<long> frame;  // any value given, negative ones too, is checked against the motion
   int crf = 20, samples = 4;
   bool falloff = false, markers = false, joints = false, no_legend = false, no_caption = false;
-  bool degrees = false, radians = false, subdivide = false;
 };
 
 RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
@@ -45,9 +44,7 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
   s.stage.joint_centres = a.joints;
   s.stage.legend = !a.no_legend;
   s.stage.caption = !a.no_caption;
-  s.animation.method = deform::parse_method(a.deform);
-  s.animation.volume = deform::parse_volume_mode(a.volume);
-  s.animation.contact = deform::parse_contact_mode(a.contact);
+  s.animation = frame_options(a);
   s.animation.areas.max_distance = a.max_dist;
   s.animation.areas.falloff = a.falloff;
   s.animation.intensity.max_measure = a.max_measure;
@@ -70,8 +67,7 @@ void run_render(const RenderArgs& a, const GlobalOptions& g) {
   (void)parse_option("--camera", [&] { return render::parse_camera_spec(a.camera); });
   (void)parse_size(a.size);
   const bool stages = a.layout == "stages";
-  const RenderInputs in = load_render_inputs(a.model, a.motion, a.activations, a.fit, a.scale_set, a.template_name, a.degrees,
-                                             a.radians, stages, g, a.subdivide);
+  const RenderInputs in = load_render_inputs(a, stages, g);
   const RenderSettings s = settings_from(a, in.model);
   const nlohmann::json j = render_output(in, s, a.out, g);
   if (g.json) print_json(j);
@@ -82,10 +78,8 @@ void run_render(const RenderArgs& a, const GlobalOptions& g) {
 void add_render(CLI::App& app, GlobalOptions& g) {
   auto* cmd = app.add_subcommand("render", "Render the skin (and skeleton) headless to .mp4, .gif, .png or a folder of PNGs");
   auto a = std::make_shared<RenderArgs>();
-  cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
-  cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
+  add_input_options(*cmd, *a);
   cmd->add_option("-o,--output", a->out, "Output: .mp4 (H.264), .gif, .png (one frame), or a folder for numbered PNGs")->required();
-  add_body_source_options(*cmd, *a);
   cmd->add_option("--layout", a->layout, "skin, side-by-side, overlay, trail, stages or front+side")->capture_default_str();
   cmd->add_option("--camera", a->camera, "front, side, back, top, follow, or AZ,EL[,DIST] (deg, deg, m)")->capture_default_str();
   cmd->add_option("--size", a->size, "Picture size WIDTHxHEIGHT")->capture_default_str();
@@ -94,9 +88,6 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--frame", a->frame, "One motion row (0-based), for a .png");
   cmd->add_option("--frames", a->frames, "Motion rows FROM:TO (inclusive)");
   cmd->add_option("--time", a->time, "Motion time FROM:TO in seconds");
-  cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs or scape")->check(CLI::IsMember({"lbs", "dqs", "scape"}))->capture_default_str();
-  add_volume_option(*cmd, a->volume);
-  add_contact_option(*cmd, a->contact);
   cmd->add_option("--crf", a->crf, "MP4 quality: x264 constant rate factor (0 lossless .. 51; 18-23 look good)")
       ->check(CLI::Range(0, 51))->capture_default_str();
   cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
@@ -105,7 +96,6 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_flag("--joints", a->joints, "Draw the joint centres");
   cmd->add_flag("--no-legend", a->no_legend, "No colour legend");
   cmd->add_flag("--no-caption", a->no_caption, "No time caption");
-  add_model_reading_options(*cmd, *a);
   cmd->callback([a, &g] { run_render(*a, g); });
 }
 

@@ -33,8 +33,7 @@ void key_callback(GLFWwindow* window, int key, int /*scancode*/, int action, int
 // Setup
 
 void Viewer::load_inputs() {
-  in_ = std::make_unique<RenderInputs>(load_render_inputs(a_.model, a_.motion, a_.activations, a_.fit, a_.scale_set,
-                                                          a_.template_name, a_.degrees, a_.radians, true, g_, a_.subdivide));
+  in_ = std::make_unique<RenderInputs>(load_render_inputs(a_, true, g_));
   bounds_ = frames::subject_bounds(in_->model, in_->body, in_->motion, in_->motion.time, options_.method);
   shown_.assign(in_->model.muscles.size(), true);
   if (!options_.shown_muscles.empty()) shown_ = options_.shown_muscles;
@@ -183,9 +182,7 @@ void Viewer::set_stage(SkinStage stage, std::optional<deform::Method> method) {
 
 void Viewer::reload_files() {
   try {
-    auto fresh = std::make_unique<RenderInputs>(load_render_inputs(a_.model, a_.motion, a_.activations, a_.fit, a_.scale_set,
-                                                                   a_.template_name, a_.degrees, a_.radians, true, g_,
-                                                                   a_.subdivide));
+    auto fresh = std::make_unique<RenderInputs>(load_render_inputs(a_, true, g_));
     // The animation and scene point into the inputs: drop them first.
     std::string selected_name = selected_ >= 0 ? in_->model.muscles[static_cast<std::size_t>(selected_)].name : "";
     animation_.reset();
@@ -270,9 +267,7 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
   scripted_ = !script_.empty();
   speed_ = a_.speed;
   // Everything that can be checked is checked before the window opens.
-  options_.method = deform::parse_method(a_.deform);
-  options_.volume = deform::parse_volume_mode(a_.volume);
-  options_.contact = deform::parse_contact_mode(a_.contact);
+  options_ = frame_options(a_);
   options_.areas.max_distance = a_.max_dist;
   options_.areas.falloff = a_.falloff;
   options_.intensity.max_measure = a_.max_measure;
@@ -462,18 +457,13 @@ void run_view(const ViewArgs& a, const GlobalOptions& g) {
 void add_view(CLI::App& app, GlobalOptions& g) {
   auto* cmd = app.add_subcommand("view", "Interactive viewer: play the motion as skin in a window (GLFW + Dear ImGui)");
   auto a = std::make_shared<ViewArgs>();
-  cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
-  cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
-  add_body_source_options(*cmd, *a);
+  add_input_options(*cmd, *a);
   cmd->add_option("--layout", a->layout, "skin, overlay or side-by-side (switchable in the window)")->capture_default_str();
   cmd->add_option("--camera", a->camera, "Starting camera: front, side, back, top, or AZ,EL[,DIST]")->capture_default_str();
   cmd->add_flag("--no-follow", a->no_follow, "Do not follow the pelvis (F in the window)");
   cmd->add_option("--size", a->size, "Window size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_option("--speed", a->speed, "Playback speed (2 = twice as fast)")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--frame", a->frame, "Start at this motion row (0-based); with --screenshot, the frame saved");
-  cmd->add_option("--deform", a->deform, "Skinning: lbs, dqs or scape")->check(CLI::IsMember({"lbs", "dqs", "scape"}))->capture_default_str();
-  add_volume_option(*cmd, a->volume);
-  add_contact_option(*cmd, a->contact);
   cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
   add_muscle_colour_options(*cmd, *a);
   cmd->add_flag("--markers", a->markers, "Show the model's markers (K)");
@@ -486,7 +476,6 @@ void add_view(CLI::App& app, GlobalOptions& g) {
                   "Scripted input: commands separated by ';' (play N, toggle LAYER, key K, camera P, screenshot FILE, "
                   "quit, ...; @FILE reads them from a file)");
   cmd->add_flag("--no-watch", a->no_watch, "Do not reload the input files when they change");
-  add_model_reading_options(*cmd, *a);
   cmd->callback([a, &g] { run_view(*a, g); });
 }
 

@@ -65,18 +65,6 @@ CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume);
 // The --contact option (deform/skin_deformer.hpp ContactMode), beside --volume.
 CLI::Option* add_contact_option(CLI::App& cmd, std::string& contact);
 
-// The options that say where the body and its activity come from (--activations, --fit,
-// --template, --subdivide), one wording for `render` and `view`. Args has members of those
-// names.
-template <typename Args>
-void add_body_source_options(CLI::App& cmd, Args& a) {
-  cmd.add_option("--activations", a.activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
-  cmd.add_option("--fit", a.fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd.add_option("--template", a.template_name, "Template for the fit when --fit is not given")
-      ->check(CLI::IsMember({"makehuman", "bash"}));
-  add_subdivide_flag(cmd, a.subdivide);
-}
-
 // How muscle activity colours the skin (muscle/intensity.hpp, muscle/colour.hpp), for `render`
 // and `view`.
 template <typename Args>

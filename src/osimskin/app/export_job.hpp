@@ -5,16 +5,13 @@
 #include <string>
 
 #include "osimskin/app/app.hpp"
+#include "osimskin/app/input_options.hpp"
 
 namespace osimskin::app {
 
-struct ExportArgs {
-  std::filesystem::path model, motion, scale_set, fit, out, bones, activations, page_template;
+struct ExportArgs : InputArgs {
+  std::filesystem::path out, bones, page_template;
   bool bones_given = false;
-  std::string deform = "dqs";
-  std::string volume = "auto";
-  std::string contact = "auto";
-  std::string template_name = "makehuman";
   std::string form;  // skinned | baked; default by output type
   std::string compress;  // none | meshopt; default by form
   std::string frames;    // FROM:TO motion rows
@@ -25,8 +22,6 @@ struct ExportArgs {
   long max_frames = 240;
   long frame = 0;
   bool muscle_lines = false, no_colour_fallback = false, falloff = false;
-  bool degrees = false, radians = false;
-  bool subdivide = false;  // one level of Loop subdivision of the fitted body
 };
 
 // Writes a.out as .glb/.gltf (html false) or as a self-contained .html page (html true).

@@ -107,26 +107,19 @@ std::pair<double, double> parse_range(const std::string& text, const char* optio
   return {*a, *b};
 }
 
-RenderInputs load_render_inputs(const std::filesystem::path& model_file, const std::filesystem::path& motion_file,
-                                const std::filesystem::path& activations_file, const std::filesystem::path& fit_file,
-                                const std::filesystem::path& scale_set, const std::string& template_name, bool degrees,
-                                bool radians, bool need_template, const GlobalOptions& g, bool subdivide) {
+RenderInputs load_render_inputs(const InputArgs& a, bool need_template, const GlobalOptions& g) {
   RenderInputs in;
-  in.model_file = model_file;
-  in.motion_file = motion_file;
-  in.activations_file = activations_file;
-  in.model = load_model(model_file, scale_set);
-  in.motion = load_motion(in.model, motion_file, degrees, radians, g);
-  if (in.motion.frames() == 0) throw InputError(motion_file.string(), "", "the motion has no frames");
-  if (!activations_file.empty()) {
-    in.activations = muscle::read_activations(in.model, activations_file);
-    for (const auto& w : in.activations->warnings) warn(g, w);
-    if (!in.activations->missing_muscles.empty()) {
-      warn(g, fmt::format("{}: {} of the model's {} muscles have no column and show no activity", activations_file.string(),
-                          in.activations->missing_muscles.size(), in.model.muscles.size()));
-    }
-  }
-  in.body = load_or_fit(in.model, model_file, scale_set, fit_file, template_name, g, subdivide);
+  in.model_file = a.model;
+  in.motion_file = a.motion;
+  in.activations_file = a.activations;
+  Inputs loaded = load_inputs(a, g);
+  in.model = std::move(loaded.model);
+  in.motion = std::move(loaded.motion);
+  in.activations = std::move(loaded.activations);
+  in.body = std::move(loaded.body);
+  const std::filesystem::path& model_file = a.model;
+  const std::string& template_name = a.template_name;
+  const bool subdivide = a.subdivide;
   std::filesystem::path data_dir;
   try {
     data_dir = resolve_data_dir(g.data_dir);

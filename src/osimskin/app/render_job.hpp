@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "osimskin/app/app.hpp"
+#include "osimskin/app/input_options.hpp"
 #include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
@@ -45,12 +46,9 @@ struct RenderSettings {
   frames::FrameOptions animation;  // parts: set by render_output from the layout
 };
 
-// Loads model, motion, activations (optional), the fit (read from fit_file or fitted and
-// cached; subdivided once with `subdivide`, the generic template too) and the bone meshes.
-RenderInputs load_render_inputs(const std::filesystem::path& model_file, const std::filesystem::path& motion_file,
-                                const std::filesystem::path& activations_file, const std::filesystem::path& fit_file,
-                                const std::filesystem::path& scale_set, const std::string& template_name, bool degrees,
-                                bool radians, bool need_template, const GlobalOptions& g, bool subdivide = false);
+// Loads the inputs (load_inputs: model, motion, activations, the fit, subdivided with
+// --subdivide), the bone meshes and, with need_template, the generic template (subdivided too).
+RenderInputs load_render_inputs(const InputArgs& a, bool need_template, const GlobalOptions& g);
 
 // Renders to `out`; returns a JSON summary (file, frames, size, fps, layout, timings).
 nlohmann::json render_output(const RenderInputs& inputs, const RenderSettings& settings, const std::filesystem::path& out,

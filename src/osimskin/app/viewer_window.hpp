@@ -32,6 +32,7 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/app/input_options.hpp"
 #include "osimskin/app/render_job.hpp"
 #include "osimskin/app/viewer_scene.hpp"
 #include "osimskin/app/viewer_script.hpp"
@@ -51,16 +52,15 @@ inline double seconds_between(Clock::time_point a, Clock::time_point b) { return
 inline constexpr double kRecordFps = 30.0;
 inline constexpr float kTimelineHeight = 150.0f;  // GUI pixels at the bottom of the window
 
-struct ViewArgs {
-  std::filesystem::path model, motion, activations, fit, scale_set, screenshot, output_dir = ".";
-  std::string template_name = "makehuman";
-  std::string size = "1280x720", layout = "skin", camera = "side", deform = "dqs", volume = "auto", contact = "auto";
+struct ViewArgs : InputArgs {
+  std::filesystem::path screenshot, output_dir = ".";
+  std::string size = "1280x720", layout = "skin", camera = "side";
   std::string muscles, colour_mode = "map", colour_map = "heat", scale = "force", script;
   double speed = 1.0, max_measure = 14000.0, max_dist = 0.08;
   long frame = -1;
   int samples = 4;
   bool falloff = false, markers = false, joints = false, bones = false, lines = false, no_follow = false;
-  bool no_watch = false, degrees = false, radians = false, subdivide = false;
+  bool no_watch = false;
 };
 
 class Viewer {
