@@ -1,5 +1,5 @@
 // What a picture shows, laid out: the views of each layout (`--layout`), their cameras, and the
-// captions drawn over the image. A Stage turns one AnimationFrame into a finished RGBA image.
+// captions drawn over the image. A Stage turns one frames::Frame into a finished RGBA image.
 //
 //   skin          the skin alone
 //   side-by-side  the skin beside the OpenSim-style skeleton with muscle lines, same camera
