@@ -74,7 +74,7 @@ endif()
 # fails to link that layer's tests; cmake/check_layers.cmake fails the build on an include that
 # looks up the order. `osimskin` is all of them. Each layer's tests (<layer>/*_test.cpp) are
 # one executable, osimskin_<layer>_tests, linked against that layer alone.
-set(OSIMSKIN_LAYERS core geometry io osim body fit deform muscle render export)
+set(OSIMSKIN_LAYERS core geometry io osim body fit deform muscle frames render export)
 set(OSIMSKIN_LIB_SOURCES "")
 function(osimskin_layer layer)
   cmake_parse_arguments(L "" "" "LAYERS;LIBS;PRIVATE_LIBS;TEST_LIBS" ${ARGN})
@@ -105,7 +105,8 @@ osimskin_layer(fit LAYERS body osim geometry io core LIBS nlohmann_json::nlohman
   TEST_LIBS osimskin_test_bodies)
 osimskin_layer(deform LAYERS fit osim geometry io core PRIVATE_LIBS osimskin_suitesparse TEST_LIBS osimskin_test_bodies)
 osimskin_layer(muscle LAYERS fit osim io core)
-osimskin_layer(render LAYERS muscle deform fit osim geometry core
+osimskin_layer(frames LAYERS muscle deform fit osim geometry io core LIBS nlohmann_json::nlohmann_json TEST_LIBS osimskin_test_bodies)
+osimskin_layer(render LAYERS frames muscle deform fit osim geometry core
   PRIVATE_LIBS PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
 osimskin_layer(export LAYERS muscle fit osim io core LIBS nlohmann_json::nlohmann_json PRIVATE_LIBS meshoptimizer::meshoptimizer)
 # The fall-back search for the shared data (beside the source tree): one file knows the path, so

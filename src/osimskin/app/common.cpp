@@ -3,7 +3,6 @@
 
 #include <fmt/format.h>
 
-#include "osimskin/core/content_hash.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/osim/scale_set.hpp"
 
@@ -75,9 +74,8 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
 
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/data_dir.hpp"
-#include "osimskin/deform/subdivide_body.hpp"
+#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
-#include "osimskin/fit/fit_file.hpp"
 
 namespace osimskin::app {
 
@@ -105,7 +103,7 @@ fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::pat
   std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " + fit::fit_code_stamp() + '\0';
   if (!scale_set.empty()) key += file_contents(scale_set);
   const auto cache = body::default_cache_dir() / "fits" /
-                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), content_hash(key));
+                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), std::hash<std::string>{}(key));
   if (std::filesystem::exists(cache)) {
     try {
       fit::FittedBody body = fit::read_fit(cache);
@@ -179,7 +177,6 @@ CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
 }  // namespace osimskin::app
 
 #include "osimskin/core/atomic_file.hpp"
-#include "osimskin/deform/skin_deformer.hpp"
 
 namespace osimskin::app {
 
@@ -190,16 +187,6 @@ void write_skin_obj(const std::filesystem::path& file, const MatrixX3dR& v, cons
     for (Eigen::Index i = 0; i < v.rows(); ++i) out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", v(i, 0), v(i, 1), v(i, 2));
     for (Eigen::Index i = 0; i < f.rows(); ++i) out << "f " << f(i, 0) + 1 << ' ' << f(i, 1) + 1 << ' ' << f(i, 2) + 1 << '\n';
   });
-}
-
-std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         MatrixX3dR& out, const std::string& volume, const std::string& contact) {
-  deform::SkinDeformer deformer(model, body, for_option("--deform", [&] { return deform::parse_method(method); }),
-                                for_option("--volume", [&] { return deform::parse_volume_mode(volume); }),
-                                for_option("--contact", [&] { return deform::parse_contact_mode(contact); }));
-  out.resize(body.rest_vertices.rows(), 3);
-  deformer.deform(q, out);
-  return deformer.description();
 }
 
 }  // namespace osimskin::app

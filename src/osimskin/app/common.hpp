@@ -5,6 +5,7 @@
 #include <initializer_list>
 
 #include "osimskin/app/app.hpp"
+#include "osimskin/core/error.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
 
@@ -52,18 +53,6 @@ CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume);
 // The --contact option (deform/skin_deformer.hpp ContactMode), beside --volume.
 CLI::Option* add_contact_option(CLI::App& cmd, std::string& contact);
 
-// The options that say where the body and its activity come from (--activations, --fit,
-// --template, --subdivide), one wording for `render` and `view`. Args has members of those
-// names.
-template <typename Args>
-void add_body_source_options(CLI::App& cmd, Args& a) {
-  cmd.add_option("--activations", a.activations, "Muscle activations (.sto: Static Optimization, CMC, Moco, states)");
-  cmd.add_option("--fit", a.fit, "A fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd.add_option("--template", a.template_name, "Template for the fit when --fit is not given")
-      ->check(CLI::IsMember({"makehuman", "bash"}));
-  add_subdivide_flag(cmd, a.subdivide);
-}
-
 // How muscle activity colours the skin (muscle/intensity.hpp, muscle/colour.hpp), for `render`
 // and `view`.
 template <typename Args>
@@ -96,11 +85,6 @@ namespace osimskin::app {
 // Writes a skin (vertices V x 3, triangles F x 3) as an OBJ with one object "skin" (atomically).
 void write_skin_obj(const std::filesystem::path& file, const MatrixX3dR& vertices, const MatrixX3iR& triangles,
                     const std::string& comment);
-
-// Deforms the fitted body to coordinates q with "lbs", "dqs" or "scape", the --volume mode
-// ("auto", "keep", "free") and the --contact mode ("auto", "on", "off"); returns the method as run (deform::SkinDeformer::description).
-std::string deform_frame(const osim::Model& model, const fit::FittedBody& body, const double* q, const std::string& method,
-                         MatrixX3dR& out, const std::string& volume = "auto", const std::string& contact = "auto");
 
 }  // namespace osimskin::app
 

@@ -12,6 +12,7 @@
 #include "osimskin/core/progress.hpp"
 #include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/frames/subject_bounds.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
 #include "osimskin/render/renderer.hpp"
@@ -80,7 +81,7 @@ std::vector<double> output_times(const osim::Motion& motion, const RenderSetting
                                  "rendered (lower --fps, raise --speed or give --time)",
                                  end - start, s.fps, s.speed, frames, kMaxOutputFrames));
   }
-  return osim::frame_times(start, end, s.fps, s.speed);
+  return frames::sample_times(start, end, s.fps, s.speed);
 }
 
 }  // namespace
@@ -106,26 +107,19 @@ std::pair<double, double> parse_range(const std::string& text, const char* optio
   return {*a, *b};
 }
 
-RenderInputs load_render_inputs(const std::filesystem::path& model_file, const std::filesystem::path& motion_file,
-                                const std::filesystem::path& activations_file, const std::filesystem::path& fit_file,
-                                const std::filesystem::path& scale_set, const std::string& template_name, bool degrees,
-                                bool radians, bool need_template, const GlobalOptions& g, bool subdivide) {
+RenderInputs load_render_inputs(const InputArgs& a, bool need_template, const GlobalOptions& g) {
   RenderInputs in;
-  in.model_file = model_file;
-  in.motion_file = motion_file;
-  in.activations_file = activations_file;
-  in.model = load_model(model_file, scale_set);
-  in.motion = load_motion(in.model, motion_file, degrees, radians, g);
-  if (in.motion.frames() == 0) throw InputError(motion_file.string(), "", "the motion has no frames");
-  if (!activations_file.empty()) {
-    in.activations = muscle::read_activations(in.model, activations_file);
-    for (const auto& w : in.activations->warnings) warn(g, w);
-    if (!in.activations->missing_muscles.empty()) {
-      warn(g, fmt::format("{}: {} of the model's {} muscles have no column and show no activity", activations_file.string(),
-                          in.activations->missing_muscles.size(), in.model.muscles.size()));
-    }
-  }
-  in.body = load_or_fit(in.model, model_file, scale_set, fit_file, template_name, g, subdivide);
+  in.model_file = a.model;
+  in.motion_file = a.motion;
+  in.activations_file = a.activations;
+  Inputs loaded = load_inputs(a, g);
+  in.model = std::move(loaded.model);
+  in.motion = std::move(loaded.motion);
+  in.activations = std::move(loaded.activations);
+  in.body = std::move(loaded.body);
+  const std::filesystem::path& model_file = a.model;
+  const std::string& template_name = a.template_name;
+  const bool subdivide = a.subdivide;
   std::filesystem::path data_dir;
   try {
     data_dir = resolve_data_dir(g.data_dir);
@@ -169,12 +163,14 @@ nlohmann::json render_output(const RenderInputs& in, const RenderSettings& setti
     s.stage.trail_ghosts = std::clamp(static_cast<int>((times.back() - times.front()) / s.stage.trail_interval) + 1, 2, 24);
   }
 
-  render::SkinAnimation animation(in.model, in.body, in.motion, in.activations ? &*in.activations : nullptr, times, s.animation);
+  s.animation.parts = {};
+  s.animation.parts.stage_skins = s.stage.layout == render::Layout::stages;
+  frames::FrameSource animation(in.model, in.body, in.motion, in.activations ? &*in.activations : nullptr, times, s.animation);
   for (const auto& w : animation.activations().warnings) warn(g, w);
   if (animation.has_activations()) s.stage.legend_spec = muscle::legend(s.animation.colours, s.animation.intensity);
   const auto gl = render::GlContext::create_headless();
   render::Renderer renderer(s.width, s.height, s.samples);
-  const render::SubjectBounds bounds = render::subject_bounds(in.model, in.body, in.motion, times, s.animation.method);
+  const frames::SubjectBounds bounds = frames::subject_bounds(in.model, in.body, in.motion, times, s.animation.method);
   render::Stage stage(renderer, in.model, in.body, in.bones, bounds, s.stage,
                       in.generic_template ? &*in.generic_template : nullptr);
   const double setup_seconds = seconds_since(started);
@@ -185,7 +181,7 @@ nlohmann::json render_output(const RenderInputs& in, const RenderSettings& setti
     vo.crf = s.crf;
     video.emplace(out, s.width, s.height, s.fps, vo);
   }
-  render::AnimationFrame frame;
+  frames::Frame frame;
   render::Image image(s.width, s.height);
   const std::size_t count = trail_picture ? 1 : times.size();
   Progress progress("render", count, !g.quiet && !g.json);

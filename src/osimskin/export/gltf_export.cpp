@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/muscle/colour_space.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
@@ -165,25 +166,9 @@ void unit_sphere(std::vector<float>& v, MatrixX3iR& f) {
 }  // namespace
 
 void vertex_normals(std::span<const float> p, const MatrixX3iR& tri, std::span<float> n) {
-  std::fill(n.begin(), n.end(), 0.0f);
-  for (Eigen::Index f = 0; f < tri.rows(); ++f) {
-    const auto a = static_cast<std::size_t>(tri(f, 0)), b = static_cast<std::size_t>(tri(f, 1)), c = static_cast<std::size_t>(tri(f, 2));
-    const Eigen::Vector3f pa(p[3 * a], p[3 * a + 1], p[3 * a + 2]), pb(p[3 * b], p[3 * b + 1], p[3 * b + 2]),
-        pc(p[3 * c], p[3 * c + 1], p[3 * c + 2]);
-    const Eigen::Vector3f fn = (pb - pa).cross(pc - pa);  // twice the area, outward: area weighting for free
-    for (const std::size_t v : {a, b, c}) {
-      n[3 * v] += fn.x();
-      n[3 * v + 1] += fn.y();
-      n[3 * v + 2] += fn.z();
-    }
-  }
+  geometry::vertex_normals(p, std::span<const int>(tri.data(), static_cast<std::size_t>(tri.size())), n);
   for (std::size_t v = 0; v < n.size() / 3; ++v) {
-    const float len = std::sqrt(n[3 * v] * n[3 * v] + n[3 * v + 1] * n[3 * v + 1] + n[3 * v + 2] * n[3 * v + 2]);
-    if (len > 0) {
-      for (int k = 0; k < 3; ++k) n[3 * v + static_cast<std::size_t>(k)] /= len;
-    } else {
-      n[3 * v + 1] = 1.0f;  // a vertex of no triangle: any unit normal
-    }
+    if (n[3 * v] == 0.0f && n[3 * v + 1] == 0.0f && n[3 * v + 2] == 0.0f) n[3 * v + 1] = 1.0f;  // glTF wants unit normals
   }
 }
 

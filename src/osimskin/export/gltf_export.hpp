@@ -63,7 +63,8 @@ struct GltfOptions {
 // Builds the document. std::invalid_argument for inconsistent sizes (a bug, not user input).
 gltf::Document build_gltf(const ExportScene& scene, const GltfOptions& options);
 
-// Area-weighted vertex normals of a triangle mesh. positions: V x 3 floats; normals: out, V x 3.
+// Unit area-weighted vertex normals (geometry/vertex_normals.hpp) as glTF wants them: a vertex on
+// no triangle gets (0, 1, 0), not zero. positions: V x 3 floats; normals: out, V x 3.
 void vertex_normals(std::span<const float> positions, const MatrixX3iR& triangles, std::span<float> normals);
 
 }  // namespace osimskin::exporter
