@@ -14,6 +14,7 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/fit/fit_file.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
 
@@ -21,8 +22,10 @@ namespace osimskin::app {
 
 namespace {
 
-constexpr const char* kDemoModel = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
-constexpr const char* kDemoMotion = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
+constexpr const char* kDemoModel =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
+constexpr const char* kDemoMotion =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
 constexpr const char* kDemoActivations =
     "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
     "subject01_StaticOptimization_activation.sto";
@@ -44,9 +47,9 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
 
   const osim::Model model = load_model(model_file, {});
   const osim::Motion motion = load_motion(model, motion_file, false, false, g);
-  say(g, fmt::format("model {}: {} bodies, {} joints, {} coordinates, {} markers, {} muscles, {:.2f} kg",
-                     model.name, model.bodies.size(), model.joints.size(), model.dof(), model.markers.size(),
-                     model.muscles.size(), model.total_mass()));
+  say(g, fmt::format("model {}: {} bodies, {} joints, {} coordinates, {} markers, {} muscles, {:.2f} kg", model.name,
+                     model.bodies.size(), model.joints.size(), model.dof(), model.markers.size(), model.muscles.size(),
+                     model.total_mass()));
 
   io::Table bodies = body_kinematics_table(model, motion.frames()), lengths;
   lengths.name = "Length";
@@ -78,7 +81,8 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
   fit::write_fit(fit_out, body, nlohmann::json::object());
   nlohmann::json skins = nlohmann::json::object();
   frames::FrameOptions skin_options;
-  skin_options.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
+  skin_options.parts = {
+      .skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
   for (const auto& [name, time] : kDemoMoments) {
     std::size_t f = 0;
     while (f + 1 < motion.frames() && motion.time[f] < time) ++f;
@@ -88,8 +92,9 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
     const MatrixX3dR& skin = frame.skin;
     const std::string method = source.deform_description();
     const auto file = out_dir / (std::string("demo_skin_") + name + ".obj");
-    write_skin_obj(file, skin, body.triangles,
-                   fmt::format("osimskin demo: {} at t = {:.3f} s ({}), {} skinning", model.name, motion.time[f], name, method));
+    write_skin_obj(
+        file, skin, body.triangles,
+        fmt::format("osimskin demo: {} at t = {:.3f} s ({}), {} skinning", model.name, motion.time[f], name, method));
     skins[name] = file.string();
   }
   // The pictures, from one load of the inputs (the fit comes from the cache written above).
@@ -120,7 +125,8 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
     RenderSettings s;
     s.stage.layout = render::Layout::front_side;
     s.time_range = std::pair{time, time};
-    pictures[std::string("png_") + name] = render_output(inputs, s, out_dir / (std::string("demo_front_side_") + name + ".png"), quiet);
+    pictures[std::string("png_") + name] =
+        render_output(inputs, s, out_dir / (std::string("demo_front_side_") + name + ".png"), quiet);
   }
   for (const auto& [ext, html] : {std::pair<const char*, bool>{".glb", false}, {".html", true}}) {
     ExportArgs e;
@@ -136,16 +142,23 @@ void run_demo(const std::filesystem::path& out_dir, const GlobalOptions& g) {
     pictures[ext + 1] = e.out.string();
   }
   if (g.json) {
-    print_json({{"model", model_file.string()}, {"motion", motion_file.string()}, {"activations", activations_file.string()},
+    print_json({{"model", model_file.string()},
+                {"motion", motion_file.string()},
+                {"activations", activations_file.string()},
                 {"frames", motion.frames()},
-                {"outputs", {{"bodies", bodies_out.string()}, {"muscle_lengths", lengths_out.string()}, {"fit", fit_out.string()},
-                             {"skins", skins}, {"pictures", pictures}}}});
+                {"outputs",
+                 {{"bodies", bodies_out.string()},
+                  {"muscle_lengths", lengths_out.string()},
+                  {"fit", fit_out.string()},
+                  {"skins", skins},
+                  {"pictures", pictures}}}});
   } else {
     say(g, "wrote " + bodies_out.string());
     say(g, "wrote " + lengths_out.string());
     say(g, "wrote " + fit_out.string());
     for (const auto& [name, file] : skins.items()) say(g, "wrote " + file.get<std::string>() + " (" + name + ")");
-    say(g, "the demo's pictures are in " + out_dir.string() + ": open demo_walk.html in a browser, or play demo_side_by_side.mp4");
+    say(g, "the demo's pictures are in " + out_dir.string() +
+               ": open demo_walk.html in a browser, or play demo_side_by_side.mp4");
   }
 }
 

@@ -3,7 +3,10 @@
 
 #include <fmt/format.h>
 
+#include "osimskin/core/content_hash.hpp"
 #include "osimskin/core/error.hpp"
+#include "osimskin/deform/subdivide_body.hpp"
+#include "osimskin/fit/fit_file.hpp"
 #include "osimskin/osim/scale_set.hpp"
 
 namespace osimskin::app {
@@ -26,8 +29,9 @@ void check_output_paths(std::initializer_list<NamedPath> inputs, std::initialize
     if (out->path.empty()) continue;
     for (const NamedPath& in : inputs) {
       if (!in.path.empty() && same_file(out->path, in.path)) {
-        throw InputError(out->path.string(), out->name,
-                         fmt::format("is also the input {} (expected a new file: writing it would destroy the input)", in.name));
+        throw InputError(
+            out->path.string(), out->name,
+            fmt::format("is also the input {} (expected a new file: writing it would destroy the input)", in.name));
       }
     }
     for (auto other = outputs.begin(); other != out; ++other) {
@@ -52,7 +56,9 @@ osim::Model load_model(const std::filesystem::path& model_file, const std::files
 osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& file, bool degrees, bool radians,
                          const GlobalOptions& g) {
   if (degrees && radians) throw InputError("", "", "--degrees and --radians cannot both be given");
-  const auto units = degrees ? osim::AngleUnits::degrees : radians ? osim::AngleUnits::radians : osim::AngleUnits::automatic;
+  const auto units = degrees   ? osim::AngleUnits::degrees
+                     : radians ? osim::AngleUnits::radians
+                               : osim::AngleUnits::automatic;
   osim::Motion motion = osim::read_motion(model, file, units);
   if (motion.frames() == 0) throw InputError(file.string(), "", "the motion has no data rows");
   say(g, fmt::format("{}: {} frames, {:.4g} .. {:.4g} s; angles read as {}", file.string(), motion.frames(),
@@ -74,7 +80,6 @@ osim::Motion load_motion(const osim::Model& model, const std::filesystem::path& 
 
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/data_dir.hpp"
-#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
 
 namespace osimskin::app {
@@ -100,10 +105,11 @@ fit::FittedBody read_or_fit(const osim::Model& model, const std::filesystem::pat
   // The cache key: what the fit depends on (the fit's own version is in the file's magic).
   // The fit's code changes what a fit is: the version and the fit code's build stamp are part
   // of the key.
-  std::string key = file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " + fit::fit_code_stamp() + '\0';
+  std::string key =
+      file_contents(model_file) + '\0' + template_name + '\0' + OSIMSKIN_VERSION " " + fit::fit_code_stamp() + '\0';
   if (!scale_set.empty()) key += file_contents(scale_set);
-  const auto cache = body::default_cache_dir() / "fits" /
-                     fmt::format("{}-{:016x}.fit", model_file.stem().string(), std::hash<std::string>{}(key));
+  const auto cache =
+      body::default_cache_dir() / "fits" / fmt::format("{}-{:016x}.fit", model_file.stem().string(), content_hash(key));
   if (std::filesystem::exists(cache)) {
     try {
       fit::FittedBody body = fit::read_fit(cache);
@@ -141,10 +147,11 @@ fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::pat
   try {
     fine = deform::loop_subdivide(body);
   } catch (const std::invalid_argument& e) {
-    throw InputError(fit_file.string(), "--subdivide", std::string("the fitted skin cannot be subdivided: ") + e.what());
+    throw InputError(fit_file.string(), "--subdivide",
+                     std::string("the fitted skin cannot be subdivided: ") + e.what());
   }
-  say(g, fmt::format("subdivided the skin once (Loop): {} -> {} vertices, {} -> {} triangles ({:.2f} s)", body.vertex_count(),
-                     fine.vertex_count(), body.triangle_count(), fine.triangle_count(),
+  say(g, fmt::format("subdivided the skin once (Loop): {} -> {} vertices, {} -> {} triangles ({:.2f} s)",
+                     body.vertex_count(), fine.vertex_count(), body.triangle_count(), fine.triangle_count(),
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
   return fine;
 }
@@ -160,18 +167,20 @@ CLI::Option* add_volume_option(CLI::App& cmd, std::string& volume) {
 
 CLI::Option* add_contact_option(CLI::App& cmd, std::string& contact) {
   return cmd
-      .add_option("--contact", contact,
-                  "Flatten the parts of the skin that the skinning presses into each other (the crease of a bent knee, the "
-                  "inner thighs, a hand against the hip) against each other (deform/skin_contact.hpp): on, off, or auto "
-                  "(default: on with dqs and scape, off with lbs, the paper's baseline)")
+      .add_option(
+          "--contact", contact,
+          "Flatten the parts of the skin that the skinning presses into each other (the crease of a bent knee, the "
+          "inner thighs, a hand against the hip) against each other (deform/skin_contact.hpp): on, off, or auto "
+          "(default: on with dqs and scape, off with lbs, the paper's baseline)")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
 }
 
 CLI::Option* add_subdivide_flag(CLI::App& cmd, bool& subdivide) {
-  return cmd.add_flag("--subdivide", subdivide,
-                      "Smooth the fitted skin by one level of Loop subdivision (4x the triangles, weights carried along) "
-                      "before deforming");
+  return cmd.add_flag(
+      "--subdivide", subdivide,
+      "Smooth the fitted skin by one level of Loop subdivision (4x the triangles, weights carried along) "
+      "before deforming");
 }
 
 }  // namespace osimskin::app
@@ -184,8 +193,10 @@ void write_skin_obj(const std::filesystem::path& file, const MatrixX3dR& v, cons
                     const std::string& comment) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "# " << comment << "\no skin\n";
-    for (Eigen::Index i = 0; i < v.rows(); ++i) out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", v(i, 0), v(i, 1), v(i, 2));
-    for (Eigen::Index i = 0; i < f.rows(); ++i) out << "f " << f(i, 0) + 1 << ' ' << f(i, 1) + 1 << ' ' << f(i, 2) + 1 << '\n';
+    for (Eigen::Index i = 0; i < v.rows(); ++i)
+      out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", v(i, 0), v(i, 1), v(i, 2));
+    for (Eigen::Index i = 0; i < f.rows(); ++i)
+      out << "f " << f(i, 0) + 1 << ' ' << f(i, 1) + 1 << ' ' << f(i, 2) + 1 << '\n';
   });
 }
 

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "osimskin/core/error.hpp"
 #include "support/input_error.hpp"
 #include "support/test_data.hpp"
-#include "osimskin/core/error.hpp"
 
 namespace osimskin::body {
 namespace {
@@ -36,10 +36,9 @@ const BodyTemplate& bash() {
   return t;
 }
 
-const std::vector<std::string> kJoints = {"pelvis",   "torso",   "humerus_r", "ulna_r",  "radius_r",
-                                          "hand_r",   "humerus_l", "ulna_l",  "radius_l", "hand_l",
-                                          "femur_r",  "tibia_r", "talus_r",   "calcn_r", "toes_r",
-                                          "femur_l",  "tibia_l", "talus_l",   "calcn_l", "toes_l"};
+const std::vector<std::string> kJoints = {
+    "pelvis",  "torso",   "humerus_r", "ulna_r",  "radius_r", "hand_r",  "humerus_l", "ulna_l",  "radius_l", "hand_l",
+    "femur_r", "tibia_r", "talus_r",   "calcn_r", "toes_r",   "femur_l", "tibia_l",   "talus_l", "calcn_l",  "toes_l"};
 
 const TemplateBone& bone(const std::string& name) {
   const int b = bone_index(bash(), name);
@@ -81,11 +80,11 @@ TEST(BashTemplate, BonesInIndexOrderWithTheirHierarchy) {
   ASSERT_EQ(t.bones.size(), kJoints.size());
   for (std::size_t i = 0; i < kJoints.size(); ++i) EXPECT_EQ(t.bones[i].name, kJoints[i]);
   const std::vector<std::pair<std::string, std::string>> parent_of = {
-      {"pelvis", ""},           {"torso", "pelvis"},     {"humerus_r", "torso"},  {"ulna_r", "humerus_r"},
-      {"radius_r", "ulna_r"},   {"hand_r", "radius_r"},  {"humerus_l", "torso"},  {"ulna_l", "humerus_l"},
-      {"radius_l", "ulna_l"},   {"hand_l", "radius_l"},  {"femur_r", "pelvis"},   {"tibia_r", "femur_r"},
-      {"talus_r", "tibia_r"},   {"calcn_r", "talus_r"},  {"toes_r", "calcn_r"},   {"femur_l", "pelvis"},
-      {"tibia_l", "femur_l"},   {"talus_l", "tibia_l"},  {"calcn_l", "talus_l"},  {"toes_l", "calcn_l"}};
+      {"pelvis", ""},         {"torso", "pelvis"},    {"humerus_r", "torso"}, {"ulna_r", "humerus_r"},
+      {"radius_r", "ulna_r"}, {"hand_r", "radius_r"}, {"humerus_l", "torso"}, {"ulna_l", "humerus_l"},
+      {"radius_l", "ulna_l"}, {"hand_l", "radius_l"}, {"femur_r", "pelvis"},  {"tibia_r", "femur_r"},
+      {"talus_r", "tibia_r"}, {"calcn_r", "talus_r"}, {"toes_r", "calcn_r"},  {"femur_l", "pelvis"},
+      {"tibia_l", "femur_l"}, {"talus_l", "tibia_l"}, {"calcn_l", "talus_l"}, {"toes_l", "calcn_l"}};
   for (const auto& [child, parent] : parent_of) {
     EXPECT_EQ(bone(child).parent, parent.empty() ? -1 : bone_index(t, parent)) << child;
   }
@@ -177,7 +176,8 @@ TEST(BashTemplate, MarkersOnTheSkin) {
   int close = 0;
   for (const auto& [n, p] : t.markers) {
     double best = 1e9;
-    for (Eigen::Index v = 0; v < t.vertices.rows(); ++v) best = std::min(best, (t.vertices.row(v).transpose() - p).norm());
+    for (Eigen::Index v = 0; v < t.vertices.rows(); ++v)
+      best = std::min(best, (t.vertices.row(v).transpose() - p).norm());
     EXPECT_LT(best, 0.05) << n;
     close += best < 0.02;
   }
@@ -186,8 +186,13 @@ TEST(BashTemplate, MarkersOnTheSkin) {
 
 // ---- Damaged folders ----------------------------------------------------------------------------
 
-const std::vector<std::string> kFiles = {"fix_mesh.obj", "fix_weights_numVertex.txt", "fix_weights_jointIDs.txt",
-                                         "fix_weights_values.txt", "markers.obj", "baselineModel.dae", "info.txt"};
+const std::vector<std::string> kFiles = {"fix_mesh.obj",
+                                         "fix_weights_numVertex.txt",
+                                         "fix_weights_jointIDs.txt",
+                                         "fix_weights_values.txt",
+                                         "markers.obj",
+                                         "baselineModel.dae",
+                                         "info.txt"};
 
 // A folder of links to the shared files, with `copied` as writable copies and `left_out` absent.
 fs::path linked_model_dir(const std::string& name, const std::set<std::string>& copied,
@@ -207,7 +212,9 @@ fs::path linked_model_dir(const std::string& name, const std::set<std::string>& 
 
 // An InputError naming the fragment, about the file.
 void expect_input_error(const std::function<void()>& f, const fs::path& file, const std::string& fragment) {
-  if (const auto e = test::expect_input_error(f, fragment)) EXPECT_EQ(fs::path(e->file()), file) << e->what();
+  if (const auto e = test::expect_input_error(f, fragment)) {
+    EXPECT_EQ(fs::path(e->file()), file) << e->what();
+  }
 }
 
 TEST(BashTemplate, MissingFilesAreInputErrorsNamingThem) {

@@ -13,18 +13,18 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/body_regions.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/deform/scape_model.hpp"
-#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/sole_height.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "support/input_error.hpp"
 #include "support/synthetic_body.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::deform {
 namespace {
@@ -54,7 +54,10 @@ struct ModelSpec {
   std::vector<std::array<int, 2>> triangle_joints;
   std::vector<double> regression;  // 63 per triangle
   std::vector<Eigen::Matrix3d> bases;
-  struct J { int part0, part1; Eigen::Vector3d pos, rot; };
+  struct J {
+    int part0, part1;
+    Eigen::Vector3d pos, rot;
+  };
   std::vector<J> joints;
   bool tail = true;
 };
@@ -80,7 +83,7 @@ std::string write_model(const ModelSpec& m) {
     b.i32(static_cast<int>(tris.size()));
     for (int f : tris) b.u32(static_cast<std::uint32_t>(f));
     for (double t : {0.1 * static_cast<double>(p), 0.2, 0.3}) b.f64(t);  // translation
-    for (int i = 0; i < 9; ++i) b.f64(i % 4 == 0 ? 1.0 : 0.0);            // rotation, row-major
+    for (int i = 0; i < 9; ++i) b.f64(i % 4 == 0 ? 1.0 : 0.0);           // rotation, row-major
   }
   b.i32(nt);
   for (const auto& j : m.triangle_joints) {
@@ -152,7 +155,8 @@ ModelSpec cylinder_model(const fit::FittedBody& body, double k) {
   m.triangles = body.triangles;
   m.part_vertices.resize(2);
   for (Eigen::Index v = 0; v < body.rest_vertices.rows(); ++v)
-    if (body.weight_values(v, 0) == 1.0f) m.part_vertices[static_cast<std::size_t>(body.weight_bodies(v, 0) - 1)].push_back(static_cast<int>(v));
+    if (body.weight_values(v, 0) == 1.0f)
+      m.part_vertices[static_cast<std::size_t>(body.weight_bodies(v, 0) - 1)].push_back(static_cast<int>(v));
   const std::vector<int> dominant = triangle_dominant_body(body);
   for (int b : dominant) m.triangle_part.push_back(b - 1);
   m.triangle_joints.assign(static_cast<std::size_t>(body.triangles.rows()), {0, -1});
@@ -161,13 +165,11 @@ ModelSpec cylinder_model(const fit::FittedBody& body, double k) {
     for (int i = 0; i < 3; ++i) {
       double* a = m.regression.data() + f * 63 + static_cast<std::size_t>(i * 3 + i) * 7;
       a[6] = 1.0;
-      a[0] = k;      // r0.x: after the basis, the bend about z
-      a[2] = 0.25;   // r0.z: zero after the basis; would change the result if B were ignored
+      a[0] = k;     // r0.x: after the basis, the bend about z
+      a[2] = 0.25;  // r0.z: zero after the basis; would change the result if B were ignored
     }
   Eigen::Matrix3d basis;
-  basis << 0, 1, 0,
-           0, 0, 1,
-           1, 0, 0;  // B^T r = (r.z, r.x, r.y)
+  basis << 0, 1, 0, 0, 0, 1, 1, 0, 0;  // B^T r = (r.z, r.x, r.y)
   m.bases = {basis};
   m.joints = {{0, 1, Eigen::Vector3d(0.3, 0, 0), Eigen::Vector3d(0.01, 0.02, 0.03)}};
   return m;
@@ -176,7 +178,9 @@ ModelSpec cylinder_model(const fit::FittedBody& body, double k) {
 // An InputError naming the fragment and, unless at_byte is false, the byte it is at.
 void expect_input_error(const std::function<void()>& f, const std::string& fragment, bool at_byte = true) {
   const auto e = test::expect_input_error(f, fragment);
-  if (e && at_byte) EXPECT_NE(e->where().find("byte"), std::string::npos) << e->where();
+  if (e && at_byte) {
+    EXPECT_NE(e->where().find("byte"), std::string::npos) << e->where();
+  }
 }
 
 TEST(ScapeModel, ReadsBashsBinaryLayout) {
@@ -277,7 +281,8 @@ TEST(ScapeModel, PoseDeformationFollowsTheRegressionLayout) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       const double* a = m.regression.data() + 63 + (i * 3 + j) * 7;
-      const double expected = r0.dot(Eigen::Vector3d(a[0], a[1], a[2])) + r1.dot(Eigen::Vector3d(a[3], a[4], a[5])) + a[6];
+      const double expected =
+          r0.dot(Eigen::Vector3d(a[0], a[1], a[2])) + r1.dot(Eigen::Vector3d(a[3], a[4], a[5])) + a[6];
       EXPECT_NEAR(q(i, j), expected, 1e-15);
     }
 }
@@ -286,8 +291,10 @@ TEST(ScapeModel, JointTwistIsTheRotationVectorOfTheRelativeRotation) {
   const Eigen::Matrix3d rz = axis_angle_rotation(Eigen::Vector3d::UnitZ(), 0.8);
   // BASH: r = -getRotVec(R_part1^T R_part0) and getRotVec(R) = -rho(R): a child bent by +0.8 about
   // z relative to its parent has the twist rho(Rz(-0.8)) = (0, 0, -0.8).
-  EXPECT_LT((scape_joint_twist(Eigen::Matrix3d::Identity(), rz, Eigen::Matrix3d::Identity()) - Eigen::Vector3d(0, 0, -0.8)).norm(),
-            1e-14);
+  EXPECT_LT(
+      (scape_joint_twist(Eigen::Matrix3d::Identity(), rz, Eigen::Matrix3d::Identity()) - Eigen::Vector3d(0, 0, -0.8))
+          .norm(),
+      1e-14);
   Eigen::Matrix3d basis;
   basis << 0, 1, 0, 0, 0, 1, 1, 0, 0;
   EXPECT_LT((scape_joint_twist(Eigen::Matrix3d::Identity(), rz, basis) - Eigen::Vector3d(-0.8, 0, 0)).norm(), 1e-14);
@@ -303,7 +310,8 @@ struct Frame {
   MatrixX3dR lbs;
 };
 Frame bend(const Cylinder& c, double angle) {
-  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitZ(), angle)};
+  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(),
+                                            axis_angle_rotation(Eigen::Vector3d::UnitZ(), angle)};
   Frame f;
   f.bones.resize(3);
   bone_transforms(test::tube_chain_ground_transforms(c.spec, joints), inverse_bind(c.body.bind), f.bones);
@@ -335,12 +343,14 @@ TEST(ScapeDeformer, LearnedModelDrivesTheSolve) {
   d0.deform(bent.lbs, bent.bones, out0);
   dk.deform(bent.lbs, bent.bones, outk);
   const double s = 1.0 - k * theta;
-  EXPECT_NEAR(geometry::signed_volume(outk, c.body.triangles) / geometry::signed_volume(out0, c.body.triangles), s * s * s, 1e-9);
+  EXPECT_NEAR(geometry::signed_volume(outk, c.body.triangles) / geometry::signed_volume(out0, c.body.triangles),
+              s * s * s, 1e-9);
   for (const auto& g : dk.gradients()) ASSERT_NEAR(g.determinant(), s * s * s, 1e-9);
   // With Q = I, each triangle follows its part's rotation: the far ends sit where the skin put them.
   double worst_end = 0.0;
   for (Eigen::Index v = 0; v < out0.rows(); ++v)
-    if (std::abs(c.body.rest_vertices(v, 0) - 0.3) > 0.2) worst_end = std::max(worst_end, (out0.row(v) - bent.lbs.row(v)).norm());
+    if (std::abs(c.body.rest_vertices(v, 0) - 0.3) > 0.2)
+      worst_end = std::max(worst_end, (out0.row(v) - bent.lbs.row(v)).norm());
   EXPECT_LT(worst_end, 0.01);
 
   // A body that is not the model's topology is refused.
@@ -425,8 +435,9 @@ TEST(ScapeDeformer, HandWeightsKeepTheForearmOnItsBones) {
   spec.blend = 0.5;
   spec.body_names = {"ground", "torso", "humerus_r", "ulna_r", "hand_r"};
   const fit::FittedBody body = test::tube_chain(spec);
-  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitY(), 0.7),
-                                            axis_angle_rotation(Eigen::Vector3d::UnitZ(), 1.75), Eigen::Matrix3d::Identity()};
+  const std::vector<Eigen::Matrix3d> joints{
+      Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitY(), 0.7),
+      axis_angle_rotation(Eigen::Vector3d::UnitZ(), 1.75), Eigen::Matrix3d::Identity()};
   std::vector<RigidTransform> bones(5);
   bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
   MatrixX3dR lbs(body.rest_vertices.rows(), 3);
@@ -466,8 +477,8 @@ TEST(ScapeDeformer, FootWeightsKeepTheFootWhereSkinningPutIt) {
   spec.blend = 0.5;
   spec.body_names = {"ground", "femur_r", "tibia_r", "calcn_r"};
   const fit::FittedBody body = test::tube_chain(spec);
-  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitZ(), kPi / 2),
-                                            Eigen::Matrix3d::Identity()};
+  const std::vector<Eigen::Matrix3d> joints{
+      Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitZ(), kPi / 2), Eigen::Matrix3d::Identity()};
   std::vector<RigidTransform> bones(4);
   bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(body.bind), bones);
   MatrixX3dR lbs(body.rest_vertices.rows(), 3);

@@ -1,4 +1,5 @@
-// The renderer's geometry primitives: the unit cylinder and sphere that tubes, joints and markers are made of, and an orthographic projection.
+// The renderer's geometry primitives: the unit cylinder and sphere that tubes, joints and markers
+// are made of, and an orthographic projection.
 #pragma once
 
 #include <cstdint>
