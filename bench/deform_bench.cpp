@@ -20,22 +20,22 @@
 #include "support/test_data.hpp"
 
 #include "osimskin/deform/body_regions.hpp"
-#include "osimskin/deform/subdivide_body.hpp"
-#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
-#include "osimskin/geometry/inside_mesh.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/scape_deformer.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
-#include "osimskin/geometry/subdivide.hpp"
-#include "support/synthetic_body.hpp"
+#include "osimskin/deform/subdivide_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
+#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/io/mesh.hpp"
 #include "osimskin/osim/motion.hpp"
+#include "support/synthetic_body.hpp"
 
 namespace {
 
@@ -93,7 +93,8 @@ const Scene& scene() {
 void set_counters(benchmark::State& state) {
   state.counters["vertices"] = static_cast<double>(scene().body.rest_vertices.rows());
   state.counters["triangles"] = static_cast<double>(scene().body.triangles.rows());
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_LinearBlendSkinning(benchmark::State& state) {
@@ -144,7 +145,8 @@ void BM_DualQuaternionSkinning(benchmark::State& state) {
 void BM_DualQuaternionSkinning_KeepVolume(benchmark::State& state) {
   const Scene& s = scene();
   std::vector<SkinJoint> joints;
-  for (int j = 1; j < s.spec.segments; ++j) joints.push_back({j, j + 1, Eigen::Vector3d(j * s.spec.segment_length, 0, 0)});
+  for (int j = 1; j < s.spec.segments; ++j)
+    joints.push_back({j, j + 1, Eigen::Vector3d(j * s.spec.segment_length, 0, 0)});
   VolumeCorrection correction(s.body, joints);
   MatrixX3dR out(s.body.rest_vertices.rows(), 3);
   std::vector<DualQuaternion> q(s.body.bind.size());
@@ -291,7 +293,8 @@ void BM_Eq4Factor_Umfpack(benchmark::State& state) { factor(state, SparseSolver:
 std::vector<Eigen::Matrix3d> some_gradients(Eigen::Index n) {
   std::vector<Eigen::Matrix3d> g(static_cast<std::size_t>(n));
   for (Eigen::Index f = 0; f < n; ++f)
-    g[static_cast<std::size_t>(f)] = axis_angle_rotation(Eigen::Vector3d(1, 2, 3).normalized(), 1e-4 * static_cast<double>(f));
+    g[static_cast<std::size_t>(f)] =
+        axis_angle_rotation(Eigen::Vector3d(1, 2, 3).normalized(), 1e-4 * static_cast<double>(f));
   return g;
 }
 
@@ -408,7 +411,8 @@ const Fitted& hamner() {
     o.data_dir = osimskin::test::data_dir();
     o.cache_dir = std::filesystem::temp_directory_path() / "osimskin-bench-cache";
     k.body = fit::fit_body(k.model, o).body;
-    k.motion = osim::read_motion(k.model, data("opensim-models/Pipelines/Hamner/outputReference/ResultsIK/subject02_running_ik.mot"));
+    k.motion = osim::read_motion(
+        k.model, data("opensim-models/Pipelines/Hamner/outputReference/ResultsIK/subject02_running_ik.mot"));
     return k;
   }();
   return f;
@@ -416,8 +420,10 @@ const Fitted& hamner() {
 void BM_SkinDeformer_Hamner(benchmark::State& state) {
   const Fitted& f = hamner();
   const Method methods[] = {Method::lbs, Method::dqs, Method::dqs, Method::scape, Method::dqs, Method::scape};
-  const VolumeMode volumes[] = {VolumeMode::free, VolumeMode::free, VolumeMode::keep, VolumeMode::keep, VolumeMode::keep, VolumeMode::keep};
-  const ContactMode contacts[] = {ContactMode::off, ContactMode::off, ContactMode::off, ContactMode::off, ContactMode::on, ContactMode::on};
+  const VolumeMode volumes[] = {VolumeMode::free, VolumeMode::free, VolumeMode::keep,
+                                VolumeMode::keep, VolumeMode::keep, VolumeMode::keep};
+  const ContactMode contacts[] = {ContactMode::off, ContactMode::off, ContactMode::off,
+                                  ContactMode::off, ContactMode::on,  ContactMode::on};
   SkinDeformer deformer(f.model, f.body, methods[state.range(0)], volumes[state.range(0)], contacts[state.range(0)]);
   MatrixX3dR out(f.body.rest_vertices.rows(), 3);
   std::size_t frame = 0;

@@ -74,7 +74,8 @@ void solve_range(benchmark::State& state, const IKCase& c, bool bound_restart = 
   const double solved = static_cast<double>(frames) * static_cast<double>(state.iterations());
   state.SetItemsProcessed(static_cast<std::int64_t>(solved));
   state.counters["frames_per_s"] = benchmark::Counter(solved, benchmark::Counter::kIsRate);
-  state.counters["time_per_frame"] = benchmark::Counter(solved, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["time_per_frame"] =
+      benchmark::Counter(solved, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["iterations_per_frame"] = iterations / solved;
   state.counters["rms_error_mm"] = 1e3 * rms / solved;
 }

@@ -25,8 +25,11 @@ struct Case {
 
 const Case& gait2392() {
   static const Case c = [] {
-    Case k{osim::read_model(data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim")), {}};
-    k.motion = osim::read_motion(k.model, data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto"));
+    Case k{osim::read_model(data(
+               "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim")),
+           {}};
+    k.motion = osim::read_motion(
+        k.model, data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto"));
     return k;
   }();
   return c;
@@ -35,7 +38,8 @@ const Case& gait2392() {
 const Case& hamner() {
   static const Case c = [] {
     Case k{osim::read_model(data("opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim")), {}};
-    k.motion = osim::read_motion(k.model, data("opensim-models/Pipelines/Hamner/outputReference/ResultsIK/subject02_running_ik.mot"));
+    k.motion = osim::read_motion(
+        k.model, data("opensim-models/Pipelines/Hamner/outputReference/ResultsIK/subject02_running_ik.mot"));
     return k;
   }();
   return c;
@@ -51,7 +55,8 @@ void body_transforms(benchmark::State& state, const Case& c) {
     if (++f == c.motion.frames()) f = 0;
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_BodyTransforms_Gait2392(benchmark::State& state) { body_transforms(state, gait2392()); }
@@ -70,7 +75,8 @@ void BM_MusclePathPoints_Gait2392_AllMuscles(benchmark::State& state) {
     benchmark::DoNotOptimize(points.data());
     if (++f == c.motion.frames()) f = 0;
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["points_per_frame"] = static_cast<double>(total_points) / static_cast<double>(state.iterations());
 }
 
@@ -86,11 +92,13 @@ void BM_MuscleLengths_Gait2392_AllMuscles(benchmark::State& state) {
     benchmark::DoNotOptimize(sum);
     if (++f == c.motion.frames()) f = 0;
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_ReadModel_Gait2392(benchmark::State& state) {
-  const auto file = data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim");
+  const auto file =
+      data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim");
   for (auto _ : state) benchmark::DoNotOptimize(osim::read_model(file));
 }
 

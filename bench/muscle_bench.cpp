@@ -56,12 +56,14 @@ const Walk& walk() {
     k.influence = skin_influence(k.model, k.areas, k.body.vertex_count());
     const osim::Motion motion = osim::read_motion(k.model, test::data(dir + "subject01_walk1_Kinematics.sto"));
     const auto act = read_activations(
-        k.model, test::data(dir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
+        k.model,
+        test::data(dir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
     const auto r = resample_activations(act, motion.time);
     k.a.resize(motion.frames());
     for (std::size_t f = 0; f < motion.frames(); ++f) {
       k.a[f].resize(k.model.muscles.size());
-      for (std::size_t m = 0; m < k.model.muscles.size(); ++m) k.a[f][m] = r.a(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(m));
+      for (std::size_t m = 0; m < k.model.muscles.size(); ++m)
+        k.a[f][m] = r.a(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(m));
     }
     return k;
   }();
@@ -194,9 +196,11 @@ void BM_WrappedMusclePaths(benchmark::State& state) {
     benchmark::DoNotOptimize(sum);
     f = (f + 1) % w.motion.frames();
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["muscles"] = static_cast<double>(w.model.muscles.size());
-  if (mode == 1) state.counters["points_per_frame"] = static_cast<double>(drawn) / static_cast<double>(state.iterations());
+  if (mode == 1)
+    state.counters["points_per_frame"] = static_cast<double>(drawn) / static_cast<double>(state.iterations());
   state.SetLabel(mode == 0 ? "lengths" : mode == 1 ? "lengths + drawn points" : "multi-wrap muscles only");
 }
 BENCHMARK(BM_WrappedMusclePaths)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);

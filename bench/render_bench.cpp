@@ -8,16 +8,16 @@
 
 #include <benchmark/benchmark.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/frames/frame_source.hpp"
+#include "osimskin/frames/subject_bounds.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/motion.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/renderer.hpp"
-#include "osimskin/frames/frame_source.hpp"
-#include "osimskin/frames/subject_bounds.hpp"
 #include "osimskin/render/stage.hpp"
+#include "support/test_data.hpp"
 
 namespace {
 
@@ -40,7 +40,8 @@ const Walk& walk() {
     out.model = osim::read_model(out.model_file);
     out.motion = osim::read_motion(out.model, test::data(dir + "subject01_walk1_Kinematics.sto"));
     out.activations = muscle::read_activations(
-        out.model, test::data(dir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
+        out.model,
+        test::data(dir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
     fit::FitOptions options;
     options.data_dir = test::data_dir();
     out.body = fit::fit_body(out.model, options).body;
@@ -61,7 +62,8 @@ void render_layout(benchmark::State& state, render::Layout layout, int width, in
   render::StageOptions options;
   options.layout = layout;
   options.legend_spec = muscle::legend(animation_options.colours, animation_options.intensity);
-  const frames::SubjectBounds bounds = frames::subject_bounds(w.model, w.body, w.motion, times, animation_options.method);
+  const frames::SubjectBounds bounds =
+      frames::subject_bounds(w.model, w.body, w.motion, times, animation_options.method);
   render::Stage stage(renderer, w.model, w.body, w.bones, bounds, options);
   frames::Frame frame;
   render::Image image(width, height);

@@ -15,8 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const auto v = body.rest_vertices.rows();
     if (body.weight_bodies.rows() != v || body.weight_values.rows() != v) std::abort();
     if (body.triangles.size() && (body.triangles.minCoeff() < 0 || body.triangles.maxCoeff() >= v)) std::abort();
-    if (body.weight_bodies.size() &&
-        (body.weight_bodies.minCoeff() < -1 || body.weight_bodies.maxCoeff() >= static_cast<int>(body.body_names.size())))
+    if (body.weight_bodies.size() && (body.weight_bodies.minCoeff() < -1 ||
+                                      body.weight_bodies.maxCoeff() >= static_cast<int>(body.body_names.size())))
       std::abort();
     if (body.bind.size() != body.body_names.size()) std::abort();
     if (!body.rest_vertices.allFinite() || !body.weight_values.allFinite() || !body.q0.allFinite()) std::abort();

@@ -19,8 +19,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       __builtin_trap();
     }
     if (table.rows() > 0) {
-      const double times[] = {table.time.front() - 1.0, table.time.front(), 0.5 * (table.time.front() + table.time.back()),
-                              table.time.back(), table.time.back() + 1.0};
+      const double times[] = {table.time.front() - 1.0, table.time.front(),
+                              0.5 * (table.time.front() + table.time.back()), table.time.back(),
+                              table.time.back() + 1.0};
       const Eigen::MatrixXd resampled = osimskin::io::resample_linear(table, {std::begin(times), std::end(times)});
       if (resampled.rows() != 5 || resampled.cols() != table.values.cols()) __builtin_trap();
     }

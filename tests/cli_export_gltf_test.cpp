@@ -18,7 +18,8 @@ namespace {
 using test::data;
 using test::run_cli;
 
-const std::string kModel = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
+const std::string kModel =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
 const std::string kMotion = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
 const std::string kActivations =
     "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
@@ -36,7 +37,7 @@ nlohmann::json glb_json(const std::filesystem::path& file) {
   EXPECT_GE(b.size(), 28u);
   EXPECT_EQ(u32(b, 0), 0x46546C67u);  // "glTF"
   EXPECT_EQ(u32(b, 4), 2u);
-  EXPECT_EQ(u32(b, 8), b.size());     // written whole
+  EXPECT_EQ(u32(b, 8), b.size());  // written whole
   const std::uint32_t json_len = u32(b, 12);
   EXPECT_EQ(u32(b, 16), 0x4E4F534Au);  // "JSON"
   EXPECT_EQ(json_len % 4, 0u);
@@ -50,7 +51,8 @@ nlohmann::json glb_json(const std::filesystem::path& file) {
 
 double animation_duration(const nlohmann::json& j) {
   double d = 0;
-  for (const auto& s : j["animations"][0]["samplers"]) d = std::max(d, j["accessors"][s["input"].get<std::size_t>()]["max"][0].get<double>());
+  for (const auto& s : j["animations"][0]["samplers"])
+    d = std::max(d, j["accessors"][s["input"].get<std::size_t>()]["max"][0].get<double>());
   return d;
 }
 
@@ -59,12 +61,14 @@ class CliExportGltf : public ::testing::Test {
   // A folder and a fit per test: CTest runs each test in its own process, in parallel, so a
   // folder shared by the suite would be emptied under another test's feet.
   void SetUp() override {
-    dir_ = test::scratch_dir(std::string("cli-export-gltf-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = test::scratch_dir(std::string("cli-export-gltf-") +
+                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     const auto r = run_cli("-q fit '" + data(kModel).string() + "' -o '" + (dir_ / "body.fit").string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static std::string common() {
-    return "export '" + data(kModel).string() + "' '" + data(kMotion).string() + "' --fit '" + (dir_ / "body.fit").string() + "' ";
+    return "export '" + data(kModel).string() + "' '" + data(kMotion).string() + "' --fit '" +
+           (dir_ / "body.fit").string() + "' ";
   }
   static std::filesystem::path dir_;
 };
@@ -73,8 +77,8 @@ std::filesystem::path CliExportGltf::dir_;
 TEST_F(CliExportGltf, SkinnedGlbHasOneJointPerBodyAndTheMotionsDuration) {
   const osim::Model model = osim::read_model(data(kModel));
   const auto out = dir_ / "skinned.glb";
-  const auto r = run_cli("--json " + common() + "--activations '" + data(kActivations).string() + "' --bones --muscle-lines -o '" +
-                         out.string() + "'");
+  const auto r = run_cli("--json " + common() + "--activations '" + data(kActivations).string() +
+                         "' --bones --muscle-lines -o '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto summary = nlohmann::json::parse(r.out);
   EXPECT_EQ(summary["form"], "skinned");
@@ -89,21 +93,23 @@ TEST_F(CliExportGltf, SkinnedGlbHasOneJointPerBodyAndTheMotionsDuration) {
   EXPECT_EQ(summary["samples"], 46);
   const auto& ext = j["extensions"]["OSIMSKIN_muscle_activity"];
   EXPECT_EQ(ext["muscles"].size(), model.muscles.size());
-  EXPECT_EQ(j["accessors"][ext["activations"].get<std::size_t>()]["count"].get<std::size_t>(), 46 * model.muscles.size());
+  EXPECT_EQ(j["accessors"][ext["activations"].get<std::size_t>()]["count"].get<std::size_t>(),
+            46 * model.muscles.size());
   EXPECT_EQ(j["accessors"][ext["influence"]["offsets"].get<std::size_t>()]["count"], 13380 + 1);
   EXPECT_EQ(j["accessors"][ext["colour"]["ramp"].get<std::size_t>()]["count"], 256);
   EXPECT_GT(j["scenes"][0]["extras"]["osimskin"]["boneNodes"].size(), 10u);
   EXPECT_TRUE(j["scenes"][0]["extras"]["osimskin"]["muscleLinesNode"].is_number());
   // The portable fallback: one COLOR_0 target per sample on the skin.
-  const auto& prim = j["meshes"][j["nodes"][ext["node"].get<std::size_t>()]["mesh"].get<std::size_t>()]["primitives"][0];
+  const auto& prim =
+      j["meshes"][j["nodes"][ext["node"].get<std::size_t>()]["mesh"].get<std::size_t>()]["primitives"][0];
   EXPECT_EQ(prim["targets"].size(), 46u);
   EXPECT_TRUE(prim["attributes"].contains("JOINTS_0"));
 }
 
 TEST_F(CliExportGltf, BakedGlbIsQuantizedMeshoptAndSmall) {
   const auto out = dir_ / "baked.glb";
-  const auto r = run_cli("--json " + common() + "--gltf baked --deform scape --activations '" + data(kActivations).string() +
-                         "' --fps 60 -o '" + out.string() + "'");
+  const auto r = run_cli("--json " + common() + "--gltf baked --deform scape --activations '" +
+                         data(kActivations).string() + "' --fps 60 -o '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = glb_json(out);
   const auto req = j["extensionsRequired"];
@@ -120,7 +126,8 @@ TEST_F(CliExportGltf, BakedGlbIsQuantizedMeshoptAndSmall) {
 
 TEST_F(CliExportGltf, FramesRangeAndMaxFramesLimitTheSamples) {
   const auto out = dir_ / "part.gltf";
-  const auto r = run_cli("--json " + common() + "--gltf baked --frames 300:800 --max-frames 20 -o '" + out.string() + "'");
+  const auto r =
+      run_cli("--json " + common() + "--gltf baked --frames 300:800 --max-frames 20 -o '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto summary = nlohmann::json::parse(r.out);
   EXPECT_LE(summary["samples"].get<int>(), 20);
@@ -138,7 +145,8 @@ TEST_F(CliExportGltf, HtmlEmbedsTheGlbInTheTemplate) {
     t << "<title>@@OSIMSKIN_TITLE@@</title><script id=\"osimskin-glb\" type=\"application/octet-stream\">@@OSIMSKIN_GLB_BASE64@@</script>";
   }
   const auto out = dir_ / "page.html";
-  const auto r = run_cli(common() + "--gltf skinned --title 'walk <1>' --page-template '" + tmpl.string() + "' -o '" + out.string() + "'");
+  const auto r = run_cli(common() + "--gltf skinned --title 'walk <1>' --page-template '" + tmpl.string() + "' -o '" +
+                         out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string page = test::slurp(out);
   EXPECT_NE(page.find("<title>walk &lt;1&gt;</title>"), std::string::npos);

@@ -10,17 +10,19 @@
 namespace osimskin {
 namespace {
 
+using test::count_lines_starting;
 using test::data;
 using test::run_cli;
-using test::count_lines_starting;
 
-const std::string kModel = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
+const std::string kModel =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
 const std::string kMotion = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
 
 TEST(CliFit, FitWritesTheBodyAndAReportWithTheRequiredFields) {
   const auto dir = test::scratch_dir("cli-fit");
-  const auto r = run_cli("--json fit '" + data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "' --report '" +
-                         (dir / "report.json").string() + "' --obj '" + (dir / "rest.obj").string() + "'");
+  const auto r =
+      run_cli("--json fit '" + data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "' --report '" +
+              (dir / "report.json").string() + "' --obj '" + (dir / "rest.obj").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ifstream in(dir / "report.json");
   const auto j = nlohmann::json::parse(in);
@@ -56,21 +58,23 @@ TEST(CliFit, ExportWritesOneFrameOfSkinAndBones) {
 
 TEST(CliFit, BadInputIsRefusedWithExitTwo) {
   const auto dir = test::scratch_dir("cli-fit-bad");
-  auto r = run_cli("fit '" + data("opensim-models/Models/Arm26/arm26.osim").string() + "' -o '" + (dir / "a.fit").string() + "'");
+  auto r = run_cli("fit '" + data("opensim-models/Models/Arm26/arm26.osim").string() + "' -o '" +
+                   (dir / "a.fit").string() + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("pelvis or a trunk"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "a.fit"));
   ASSERT_EQ(run_cli("-q fit '" + data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code, 0);
-  r = run_cli("export '" + data(kModel).string() + "' '" + data(kMotion).string() + "' --fit '" + (dir / "body.fit").string() +
-              "' --frame 99999 -o '" + (dir / "s.obj").string() + "'");
+  r = run_cli("export '" + data(kModel).string() + "' '" + data(kMotion).string() + "' --fit '" +
+              (dir / "body.fit").string() + "' --frame 99999 -o '" + (dir / "s.obj").string() + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("outside the motion"), std::string::npos) << r.err;
-  r = run_cli("export '" + data(kModel).string() + "' '" + data(kMotion).string() + "' --fit '" + (dir / "body.fit").string() +
-              "' -o '" + (dir / "missing/s.obj").string() + "'");
+  r = run_cli("export '" + data(kModel).string() + "' '" + data(kMotion).string() + "' --fit '" +
+              (dir / "body.fit").string() + "' -o '" + (dir / "missing/s.obj").string() + "'");
   EXPECT_EQ(r.exit_code, 2);
   // A fit made for another model is refused.
-  r = run_cli("export '" + data("opensim-models/Models/Rajagopal/Rajagopal2016.osim").string() + "' '" + data(kMotion).string() +
-              "' --fit '" + (dir / "body.fit").string() + "' -o '" + (dir / "s.obj").string() + "'");
+  r = run_cli("export '" + data("opensim-models/Models/Rajagopal/Rajagopal2016.osim").string() + "' '" +
+              data(kMotion).string() + "' --fit '" + (dir / "body.fit").string() + "' -o '" + (dir / "s.obj").string() +
+              "'");
   EXPECT_EQ(r.exit_code, 2);
 }
 
@@ -82,12 +86,16 @@ namespace {
 
 TEST(CliQuality, ReportsEveryMeasureForEveryMethod) {
   const auto dir = test::scratch_dir("cli-quality");
-  ASSERT_EQ(test::run_cli("-q fit '" + test::data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code, 0);
-  const auto r = test::run_cli("--json quality '" + test::data(kModel).string() + "' '" + test::data(kMotion).string() + "' --fit '" +
-                               (dir / "body.fit").string() + "' --every 300 -o '" + (dir / "q.json").string() + "'");
+  ASSERT_EQ(
+      test::run_cli("-q fit '" + test::data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code,
+      0);
+  const auto r =
+      test::run_cli("--json quality '" + test::data(kModel).string() + "' '" + test::data(kMotion).string() +
+                    "' --fit '" + (dir / "body.fit").string() + "' --every 300 -o '" + (dir / "q.json").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* key : {"volume_change_max", "bone_containment_min", "self_intersections_max", "foot_sole_error_max_m"}) {
+  for (const char* key :
+       {"volume_change_max", "bone_containment_min", "self_intersections_max", "foot_sole_error_max_m"}) {
     EXPECT_TRUE(j[key].is_number()) << key;
   }
   EXPECT_EQ(j["per_frame"].size(), 5u);  // frames 0, 300, ..., 1200
@@ -107,8 +115,9 @@ namespace osimskin {
 namespace {
 
 TEST(CliMuscles, ActivationsAreMatchedAndLinedUpWithTheMotion) {
-  const std::string so = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
-                         "subject01_StaticOptimization_activation.sto";
+  const std::string so =
+      "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+      "subject01_StaticOptimization_activation.sto";
   auto r = test::run_cli("--json muscles '" + test::data(kModel).string() + "' '" + test::data(kMotion).string() +
                          "' --activations '" + test::data(so).string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -130,9 +139,11 @@ namespace {
 
 TEST(CliMuscles, AreasAreWrittenForEveryMuscle) {
   const auto dir = test::scratch_dir("cli-areas");
-  ASSERT_EQ(test::run_cli("-q fit '" + test::data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code, 0);
-  const auto r = test::run_cli("muscles '" + test::data(kModel).string() + "' --fit '" + (dir / "body.fit").string() + "' --areas '" +
-                               (dir / "areas.json").string() + "' --falloff");
+  ASSERT_EQ(
+      test::run_cli("-q fit '" + test::data(kModel).string() + "' -o '" + (dir / "body.fit").string() + "'").exit_code,
+      0);
+  const auto r = test::run_cli("muscles '" + test::data(kModel).string() + "' --fit '" + (dir / "body.fit").string() +
+                               "' --areas '" + (dir / "areas.json").string() + "' --falloff");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ifstream in(dir / "areas.json");
   const auto j = nlohmann::json::parse(in);

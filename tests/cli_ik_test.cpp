@@ -6,8 +6,8 @@
 #include <string>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/model.hpp"
@@ -65,16 +65,19 @@ TEST(CliIK, Gait2354WritesAMotionThatReadsBackAndAJsonSummary) {
   EXPECT_EQ(mot.rows(), 73u);
   EXPECT_EQ(mot.labels.size(), m.dof());
   // OpenSim's column order.
-  EXPECT_EQ(mot.labels, io::read_storage(test::data((kPipeline / "OutputReference/subject01_walk1_ik.mot").string())).labels);
+  EXPECT_EQ(mot.labels,
+            io::read_storage(test::data((kPipeline / "OutputReference/subject01_walk1_ik.mot").string())).labels);
   EXPECT_NEAR(mot.time.front(), 0.4, 1e-9);
   EXPECT_NEAR(mot.time.back(), 1.6, 1e-9);
   // Compare with OpenSim's own result: within half a degree everywhere.
   const osim::Motion ours = osim::read_motion(m, dir / "walk_ik.mot");
-  const osim::Motion theirs = osim::read_motion(m, test::data((kPipeline / "OutputReference/subject01_walk1_ik.mot").string()));
+  const osim::Motion theirs =
+      osim::read_motion(m, test::data((kPipeline / "OutputReference/subject01_walk1_ik.mot").string()));
   ASSERT_EQ(ours.frames(), theirs.frames());
   for (std::size_t c = 0; c < m.dof(); ++c) {
     if (m.coordinates[c].motion_type != osim::MotionType::rotational) continue;
-    const double worst = (ours.q.col(static_cast<Eigen::Index>(c)) - theirs.q.col(static_cast<Eigen::Index>(c))).cwiseAbs().maxCoeff();
+    const double worst =
+        (ours.q.col(static_cast<Eigen::Index>(c)) - theirs.q.col(static_cast<Eigen::Index>(c))).cwiseAbs().maxCoeff();
     EXPECT_LT(worst * 180.0 / 3.141592653589793, 0.5) << m.coordinates[c].name;
   }
   const io::Table errors = io::read_storage(dir / "errors.sto");
@@ -132,13 +135,19 @@ TEST(CliIK, BadInputExitsWithTwoAndSaysWhy) {
   std::string err;
   // A .trc that is not one.
   std::ofstream(dir / "bad.trc") << "PathFileType\t4\t(X/Y/Z)\tbad.trc\nthis is not a trc header\n";
-  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(dir / "bad.trc") + " -o " + quoted(dir / "x.mot"), dir, nullptr, &err), 2);
+  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(dir / "bad.trc") + " -o " + quoted(dir / "x.mot"), dir,
+                    nullptr, &err),
+            2);
   EXPECT_NE(err.find("bad.trc"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(dir / "x.mot"));
   // A time range outside the data.
-  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(trc) + " --time 50:60 -o " + quoted(dir / "x.mot"), dir, nullptr, &err), 2);
+  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(trc) + " --time 50:60 -o " + quoted(dir / "x.mot"), dir,
+                    nullptr, &err),
+            2);
   EXPECT_NE(err.find("outside the marker data"), std::string::npos) << err;
-  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(trc) + " --time soon -o " + quoted(dir / "x.mot"), dir, nullptr, &err), 2);
+  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(trc) + " --time soon -o " + quoted(dir / "x.mot"), dir,
+                    nullptr, &err),
+            2);
   // No marker shared with the model: every marker name on the .trc's fourth line prefixed.
   {
     std::ifstream in(trc);
@@ -159,7 +168,9 @@ TEST(CliIK, BadInputExitsWithTwoAndSaysWhy) {
     }
     std::ofstream(dir / "renamed.trc") << text;
   }
-  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(dir / "renamed.trc") + " -o " + quoted(dir / "x.mot"), dir, nullptr, &err), 2);
+  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(dir / "renamed.trc") + " -o " + quoted(dir / "x.mot"), dir,
+                    nullptr, &err),
+            2);
   EXPECT_NE(err.find("no marker"), std::string::npos) << err;
   // Every marker missing in one frame.
   {
@@ -179,7 +190,9 @@ TEST(CliIK, BadInputExitsWithTwoAndSaysWhy) {
     }
     std::ofstream(dir / "holes.trc") << text;
   }
-  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(dir / "holes.trc") + " -o " + quoted(dir / "x.mot"), dir, nullptr, &err), 2);
+  EXPECT_EQ(run_cli("ik " + quoted(model) + " " + quoted(dir / "holes.trc") + " -o " + quoted(dir / "x.mot"), dir,
+                    nullptr, &err),
+            2);
   EXPECT_NE(err.find("all NaN"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(dir / "x.mot"));
 }

@@ -43,9 +43,11 @@ TEST(CliMuscles, MomentArmsAndLengthsFilesMatchOpenSimsMuscleAnalysis) {
     const io::Table ours = io::read_storage(dir / (name + ".sto"));
     EXPECT_EQ(ours.name, name);
     // OpenSim prints 10 decimals; 1e-3 m is the tolerance, and we reach ~1e-10.
-    EXPECT_LE(worst_difference(ours, io::read_storage(live / ("arm26_MuscleAnalysis_" + name + ".sto"))), 1e-9) << coord;
+    EXPECT_LE(worst_difference(ours, io::read_storage(live / ("arm26_MuscleAnalysis_" + name + ".sto"))), 1e-9)
+        << coord;
   }
-  EXPECT_LE(worst_difference(io::read_storage(dir / "Length.sto"), io::read_storage(live / "arm26_MuscleAnalysis_Length.sto")),
+  EXPECT_LE(worst_difference(io::read_storage(dir / "Length.sto"),
+                             io::read_storage(live / "arm26_MuscleAnalysis_Length.sto")),
             1e-9);
 }
 
@@ -65,7 +67,8 @@ TEST(CliMuscles, BadMomentArmRequestsAndWrapsExitTwoNamingTheCulprit) {
   text.replace(text.find(from), from.size(), "<wrap_object>TRIlongXX</wrap_object>");
   const auto bad = dir / "arm26_bad_wrap.osim";
   std::ofstream(bad) << text;
-  r = run_cli("muscles '" + bad.string() + "' '" + data(kArm26Motion).string() + "' --lengths '" + (dir / "l.sto").string() + "'");
+  r = run_cli("muscles '" + bad.string() + "' '" + data(kArm26Motion).string() + "' --lengths '" +
+              (dir / "l.sto").string() + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("wrap object \"TRIlongXX\" is not a wrap object of the model"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("arm26_bad_wrap.osim"), std::string::npos) << r.err;

@@ -47,16 +47,19 @@ TEST(CliOutputs, AnInputNamedAsAnOutputIsRefusedAndLeftAsItWas) {
   };
   const std::vector<Case> cases = {
       {"kinematics " + q(c.model) + " " + q(c.motion) + " --bodies " + q(c.motion), "is also the input MOTION"},
-      {"kinematics " + q(c.model) + " " + q(c.motion) + " --bodies " + q(c.dir / "." / "model.osim"), "is also the input MODEL"},
+      {"kinematics " + q(c.model) + " " + q(c.motion) + " --bodies " + q(c.dir / "." / "model.osim"),
+       "is also the input MODEL"},
       {"fit " + q(c.model) + " -o " + q(c.model), "is also the input MODEL"},
       {"fit " + q(c.model) + " -o " + q(c.dir / "a.fit") + " --report " + q(c.model), "is also the input MODEL"},
       {"ik " + q(c.model) + " " + q(c.trc) + " -o " + q(c.trc), "is also the input MARKERS"},
       {"muscles " + q(c.model) + " " + q(c.motion) + " --lengths " + q(c.motion), "is also the input MOTION"},
       {"quality " + q(c.model) + " " + q(c.motion) + " -o " + q(c.model), "is also the input MODEL"},
       {"render " + q(c.model) + " " + q(c.motion) + " -o " + q(c.motion), "is also the input MOTION"},
-      {"export " + q(c.model) + " " + q(c.motion) + " --frame 0 -o " + q(c.dir / "s.obj") + " --bones " + q(c.dir / "s.obj"),
+      {"export " + q(c.model) + " " + q(c.motion) + " --frame 0 -o " + q(c.dir / "s.obj") + " --bones " +
+           q(c.dir / "s.obj"),
        "is also the output -o"},
-      {"kinematics " + q(c.model) + " " + q(c.motion) + " --bodies " + q(c.dir / "k.sto") + " --markers " + q(c.dir / "k.sto"),
+      {"kinematics " + q(c.model) + " " + q(c.motion) + " --bodies " + q(c.dir / "k.sto") + " --markers " +
+           q(c.dir / "k.sto"),
        "is also the output --bodies"},
   };
   for (const auto& k : cases) {

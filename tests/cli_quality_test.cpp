@@ -14,9 +14,9 @@
 namespace osimskin {
 namespace {
 
+using test::count_lines_starting;
 using test::data;
 using test::run_cli;
-using test::count_lines_starting;
 
 const std::string kGait = "opensim-models/Models/Gait2392_Simbody/subject01.osim";
 const std::string kWalk = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto";
@@ -36,7 +36,8 @@ std::filesystem::path fit_into(const std::filesystem::path& dir, const std::stri
 // `osimskin --json quality MODEL MOTION --fit FIT OPTIONS`, expected to succeed; its JSON.
 nlohmann::json quality_json(const std::string& model, const std::string& motion, const std::filesystem::path& fit,
                             const std::string& options) {
-  const auto r = run_cli("--json quality " + quoted(data(model)) + " " + quoted(data(motion)) + " --fit " + quoted(fit) + " " + options);
+  const auto r = run_cli("--json quality " + quoted(data(model)) + " " + quoted(data(motion)) + " --fit " +
+                         quoted(fit) + " " + options);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return nlohmann::json::parse(r.out);
 }
@@ -50,11 +51,13 @@ nlohmann::json read_json(const std::filesystem::path& file) {
 TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
   const auto dir = test::scratch_dir("cli-quality-joints-gait");
   const auto fit = fit_into(dir, kGait);
-  const auto r = run_cli("--json quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) + " --every 100");
+  const auto r = run_cli("--json quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) +
+                         " --every 100");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   // The flat fields of the first method, old and new.
-  for (const char* key : {"volume_change_max", "bone_containment_min", "self_intersections_max", "foot_sole_error_max_m"}) {
+  for (const char* key :
+       {"volume_change_max", "bone_containment_min", "self_intersections_max", "foot_sole_error_max_m"}) {
     EXPECT_TRUE(j[key].is_number()) << key;
   }
   for (const char* key : {"region_volume_change_max", "joint_cross_section_min_ratio", "candy_wrapper_min_ratio"}) {
@@ -105,7 +108,8 @@ TEST(CliQuality, JointAndRegionMeasuresOnTheGait2392Walk) {
   // Knees: LBS loses more section than DQS (measured 0.88 against 0.98).
   for (const char* knee : {"knee_r", "knee_l"}) {
     EXPECT_LT(j["summary"]["lbs"]["joint_cross_section_min_ratio"][knee].get<double>(),
-              j["summary"]["dqs"]["joint_cross_section_min_ratio"][knee].get<double>()) << knee;
+              j["summary"]["dqs"]["joint_cross_section_min_ratio"][knee].get<double>())
+        << knee;
   }
   const auto& frame = j["per_frame"][0];
   EXPECT_EQ(frame["joint_cross_section_ratio"].size(), 4u);
@@ -120,8 +124,8 @@ TEST(CliQuality, VolumeKeptAtTheJointsByDefault) {
   const auto dir = test::scratch_dir("cli-quality-volume");
   const auto fit = fit_into(dir, kHamner);
   auto summary = [&](const std::string& volume) {
-    const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
-                           " --deform dqs --every 60" + volume);
+    const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " +
+                           quoted(fit) + " --deform dqs --every 60" + volume);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return nlohmann::json::parse(r.out)["summary"]["dqs"];
   };
@@ -132,7 +136,8 @@ TEST(CliQuality, VolumeKeptAtTheJointsByDefault) {
   EXPECT_GT(free["volume_change_max"].get<double>(), 0.02);
   EXPECT_GE(kept["bone_containment_min"].get<double>(), 0.99);
   EXPECT_GE(free["bone_containment_min"].get<double>(), 0.99);
-  const auto bad = run_cli("quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) + " --volume some");
+  const auto bad = run_cli("quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
+                           " --volume some");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--volume"), std::string::npos) << bad.err;
 }
@@ -168,7 +173,8 @@ TEST(CliQuality, ContactLeavesNoCrossingOnTheWalk) {
   const auto full = nlohmann::json::parse(in);
   ASSERT_EQ(full["per_frame"]["dqs"].size(), 30u);
   for (const auto& frame : full["per_frame"]["dqs"]) EXPECT_EQ(frame["self_intersections"], 0) << frame["frame"];
-  const auto bad = run_cli("quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) + " --contact some");
+  const auto bad = run_cli("quality " + quoted(data(kGait)) + " " + quoted(data(kWalk)) + " --fit " + quoted(fit) +
+                           " --contact some");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--contact"), std::string::npos) << bad.err;
 }
@@ -179,8 +185,11 @@ TEST(CliQuality, ContactLeavesNoCrossingOnTheWalk) {
 TEST(CliQuality, ContactMovesTheBuriedHandsOutOnTheRun) {
   const auto dir = test::scratch_dir("cli-quality-contact-run");
   const auto fit = fit_into(dir, kHamner);
-  auto quality = [&](const std::string& options) { return quality_json(kHamner, kRun, fit, "--deform dqs --every 20" + options); };
-  const auto on = quality(" -o " + quoted(dir / "q.json")), off = quality(" --contact off -o " + quoted(dir / "off.json"));
+  auto quality = [&](const std::string& options) {
+    return quality_json(kHamner, kRun, fit, "--deform dqs --every 20" + options);
+  };
+  const auto on = quality(" -o " + quoted(dir / "q.json")),
+             off = quality(" --contact off -o " + quoted(dir / "off.json"));
   const auto& s = on["summary"]["dqs"];
   EXPECT_EQ(s["self_intersections_max"], 0);
   EXPECT_GT(s["contact"]["self_intersections_before_max"].get<int>(), 100);
@@ -191,7 +200,8 @@ TEST(CliQuality, ContactMovesTheBuriedHandsOutOnTheRun) {
   // Without contact, frames where a hand's bones lie in the hip's skin (forced pairs).
   const auto full_off = read_json(dir / "off.json");
   int forced_frames = 0;
-  for (const auto& frame : full_off["per_frame"]["dqs"]) forced_frames += frame["self_intersections_forced"].get<int>() > 0;
+  for (const auto& frame : full_off["per_frame"]["dqs"])
+    forced_frames += frame["self_intersections_forced"].get<int>() > 0;
   EXPECT_GT(forced_frames, 5);
   EXPECT_GT(off["summary"]["dqs"]["self_intersections_max"].get<int>(), 100);
   const auto full_on = read_json(dir / "q.json");
@@ -209,8 +219,8 @@ TEST(CliQuality, ContactMovesTheBuriedHandsOutOnTheRun) {
 TEST(CliQuality, LbsCollapsesMoreThanDqsOnTheHamnerRun) {
   const auto dir = test::scratch_dir("cli-quality-joints-hamner");
   const auto fit = fit_into(dir, kHamner);
-  const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " + quoted(fit) +
-                         " --deform all --every 20 --contact off -o " + quoted(dir / "q.json"));
+  const auto r = run_cli("--json quality " + quoted(data(kHamner)) + " " + quoted(data(kRun)) + " --fit " +
+                         quoted(fit) + " --deform all --every 20 --contact off -o " + quoted(dir / "q.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["joints"].size(), 6u);  // hips, knees and elbows
@@ -219,19 +229,22 @@ TEST(CliQuality, LbsCollapsesMoreThanDqsOnTheHamnerRun) {
   // Knees in the running swing (about 120 degrees of flexion): measured lbs 0.72-0.76, dqs
   // 0.92-0.94. Asserted: LBS below DQS by at least 0.05.
   for (const char* knee : {"knee_r", "knee_l"}) {
-    EXPECT_LT(lbs["joint_cross_section_min_ratio"][knee].get<double>() + 0.05, dqs["joint_cross_section_min_ratio"][knee].get<double>())
+    EXPECT_LT(lbs["joint_cross_section_min_ratio"][knee].get<double>() + 0.05,
+              dqs["joint_cross_section_min_ratio"][knee].get<double>())
         << knee;
   }
   // Forearms: measured lbs 0.990, dqs 0.998 (little forearm twist when running). LBS loses at
   // least as much as DQS, within 0.002; both keep most of the section.
   for (const char* forearm : {"forearm_r", "forearm_l"}) {
     ASSERT_TRUE(lbs["candy_wrapper_min_ratio"][forearm].is_number()) << forearm;
-    const double l = lbs["candy_wrapper_min_ratio"][forearm].get<double>(), d = dqs["candy_wrapper_min_ratio"][forearm].get<double>();
+    const double l = lbs["candy_wrapper_min_ratio"][forearm].get<double>(),
+                 d = dqs["candy_wrapper_min_ratio"][forearm].get<double>();
     EXPECT_LE(l, d + 0.002) << forearm;
     EXPECT_GT(l, 0.5) << forearm;
     EXPECT_LE(d, 1.05) << forearm;
   }
-  for (const char* elbow : {"elbow_r", "elbow_l"}) EXPECT_TRUE(lbs["joint_cross_section_min_ratio"][elbow].is_number()) << elbow;
+  for (const char* elbow : {"elbow_r", "elbow_l"})
+    EXPECT_TRUE(lbs["joint_cross_section_min_ratio"][elbow].is_number()) << elbow;
   std::ifstream in(dir / "q.json");
   const auto full = nlohmann::json::parse(in);
   EXPECT_EQ(full["per_frame"]["dqs"].size(), 30u);
@@ -247,23 +260,26 @@ TEST(CliSubdivide, ExportAndRenderTheSubdividedSkin) {
   r = run_cli("-q export " + inputs + " --subdivide --frame 700 -o " + quoted(dir / "fine.obj"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // One Loop level of a closed mesh: V' = V + E = V + 3F/2, F' = 4F (about 4x the vertices).
-  const std::size_t v = count_lines_starting(dir / "plain.obj", "v "), f = count_lines_starting(dir / "plain.obj", "f ");
+  const std::size_t v = count_lines_starting(dir / "plain.obj", "v "),
+                    f = count_lines_starting(dir / "plain.obj", "f ");
   EXPECT_EQ(count_lines_starting(dir / "fine.obj", "v "), v + 3 * f / 2);
   EXPECT_EQ(count_lines_starting(dir / "fine.obj", "f "), 4 * f);
   // glTF, skinned and baked, carries the finer skin.
   for (const char* form : {"skinned", "baked"}) {
-    r = run_cli("--json export " + inputs + " --subdivide --gltf " + form + " --frames 600:640 -o " + quoted(dir / (std::string(form) + ".glb")));
+    r = run_cli("--json export " + inputs + " --subdivide --gltf " + form + " --frames 600:640 -o " +
+                quoted(dir / (std::string(form) + ".glb")));
     ASSERT_EQ(r.exit_code, 0) << form << ": " << r.err;
     const auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["vertices"].get<std::size_t>(), v + 3 * f / 2) << form;
     EXPECT_EQ(j["triangles"].get<std::size_t>(), 4 * f) << form;
   }
   // A picture of the subdivided skin with muscle colours.
-  const std::string so = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
-                         "subject01_StaticOptimization_activation.sto";
+  const std::string so =
+      "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+      "subject01_StaticOptimization_activation.sto";
   const auto png = dir / "fine.png";
-  r = run_cli("render " + inputs + " --activations " + quoted(data(so)) + " --subdivide --frame 700 --size 480x270 --layout skin -o " +
-              quoted(png));
+  r = run_cli("render " + inputs + " --activations " + quoted(data(so)) +
+              " --subdivide --frame 700 --size 480x270 --layout skin -o " + quoted(png));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const render::Image image = render::read_png(png);
   EXPECT_EQ(image.width, 480);

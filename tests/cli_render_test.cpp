@@ -12,8 +12,8 @@
 namespace osimskin {
 namespace {
 
-using test::data;
 using test::capture;
+using test::data;
 using test::run_cli;
 
 const std::string kDir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/";
@@ -21,36 +21,40 @@ const std::string kDir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loa
 std::string walk() {
   return "'" + data(kDir + "subject01_simbody_adjusted_StaticOp.osim").string() + "' '" +
          data(kDir + "subject01_walk1_Kinematics.sto").string() + "' --activations '" +
-         data(kDir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto").string() + "'";
+         data(kDir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto").string() +
+         "'";
 }
 
 TEST(CliRender, Mp4HasTheFramesRateAndSizeAsked) {
   const auto dir = test::scratch_dir("cli-render-mp4");
   const auto out = dir / "walk.mp4";
   // 0.5 s of the walk at 24 fps: 13 frames (both ends), 320x180.
-  const auto r = run_cli("--json render " + walk() + " --time 0.6:1.1 --fps 24 --size 320x180 --layout side-by-side -o '" +
-                         out.string() + "'");
+  const auto r = run_cli("--json render " + walk() +
+                         " --time 0.6:1.1 --fps 24 --size 320x180 --layout side-by-side -o '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["frames"], 13);
   EXPECT_EQ(j["layout"], "side-by-side");
   const auto probe = nlohmann::json::parse(capture(
       "ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=codec_name,width,height,r_frame_rate,nb_read_frames "
-      "-of json '" + out.string() + "'"));
+      "-of json '" +
+      out.string() + "'"));
   const auto& s = probe["streams"][0];
   EXPECT_EQ(s["codec_name"], "h264");
   EXPECT_EQ(s["width"], 320);
   EXPECT_EQ(s["height"], 180);
   EXPECT_EQ(s["r_frame_rate"], "24/1");
   EXPECT_EQ(s["nb_read_frames"], "13");
-  for (const auto& e : std::filesystem::directory_iterator(dir)) EXPECT_EQ(e.path(), out) << "left behind: " << e.path();
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path(), out) << "left behind: " << e.path();
 }
 
 TEST(CliRender, EveryLayoutWritesAPictureOfTheBody) {
   const auto dir = test::scratch_dir("cli-render-layouts");
   for (const char* layout : {"skin", "side-by-side", "overlay", "trail", "stages", "front+side"}) {
     const auto out = dir / (std::string(layout) + ".png");
-    const auto r = run_cli("render " + walk() + " --time 1.3:1.3 --size 480x270 --layout " + layout + " -o '" + out.string() + "'");
+    const auto r = run_cli("render " + walk() + " --time 1.3:1.3 --size 480x270 --layout " + layout + " -o '" +
+                           out.string() + "'");
     ASSERT_EQ(r.exit_code, 0) << layout << ": " << r.err;
     const render::Image image = render::read_png(out);
     EXPECT_EQ(image.width, 480);
@@ -69,7 +73,8 @@ TEST(CliRender, EveryLayoutWritesAPictureOfTheBody) {
 
 TEST(CliRender, AFolderGetsNumberedPngsAndAGifItsFrames) {
   const auto dir = test::scratch_dir("cli-render-seq");
-  auto r = run_cli("render " + walk() + " --frames 600:700 --fps 20 --size 160x120 --layout skin -o '" + (dir / "seq").string() + "'");
+  auto r = run_cli("render " + walk() + " --frames 600:700 --fps 20 --size 160x120 --layout skin -o '" +
+                   (dir / "seq").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // Rows 600..700 of a 1 kHz motion: 0.1 s at 20 fps is 3 frames.
   EXPECT_TRUE(std::filesystem::exists(dir / "seq" / "frame_00000.png"));
@@ -77,8 +82,9 @@ TEST(CliRender, AFolderGetsNumberedPngsAndAGifItsFrames) {
   EXPECT_FALSE(std::filesystem::exists(dir / "seq" / "frame_00003.png"));
   r = run_cli("render " + walk() + " --time 1.0:1.2 --fps 10 --size 160x120 -o '" + (dir / "walk.gif").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string probe = capture("ffprobe -v error -count_frames -show_entries stream=codec_name,nb_read_frames -of csv=p=0 '" +
-                                    (dir / "walk.gif").string() + "'");
+  const std::string probe =
+      capture("ffprobe -v error -count_frames -show_entries stream=codec_name,nb_read_frames -of csv=p=0 '" +
+              (dir / "walk.gif").string() + "'");
   EXPECT_EQ(probe.substr(0, 5), "gif,3") << probe;
 }
 
@@ -116,8 +122,9 @@ TEST(CliRender, NoOpenGLIsAClearErrorWithExitTwo) {
   // libglvnd finds no EGL vendor library: as on a machine without Mesa or a GPU driver.
   const auto r = run_cli("render " + walk() + " --frame 0 -o '" + (dir / "a.png").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;  // it works normally...
-  const std::string no_gl = std::string("env __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json '") + OSIMSKIN_CLI + "' render " + walk() +
-                            " --frame 0 -o '" + (dir / "b.png").string() + "' 2>&1; echo \"exit=$?\"";
+  const std::string no_gl = std::string("env __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json '") + OSIMSKIN_CLI +
+                            "' render " + walk() + " --frame 0 -o '" + (dir / "b.png").string() +
+                            "' 2>&1; echo \"exit=$?\"";
   const std::string out = capture(no_gl);
   EXPECT_NE(out.find("exit=2"), std::string::npos) << out;
   EXPECT_NE(out.find("EGL"), std::string::npos) << out;

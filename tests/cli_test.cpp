@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_run.hpp"
-#include "osimskin/render/image_writer.hpp"
 #include "osimskin/io/storage.hpp"
+#include "osimskin/render/image_writer.hpp"
 #include "support/test_data.hpp"
 
 namespace osimskin {
@@ -17,7 +17,8 @@ using test::data;
 using test::run_cli;
 
 TEST(Cli, InfoModelJsonHasEveryArrayWithNames) {
-  const auto r = run_cli("--json info '" + data("opensim-models/Models/Gait2392_Simbody/subject01.osim").string() + "'");
+  const auto r =
+      run_cli("--json info '" + data("opensim-models/Models/Gait2392_Simbody/subject01.osim").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["version"], 40000);
@@ -33,8 +34,11 @@ TEST(Cli, InfoModelJsonHasEveryArrayWithNames) {
 }
 
 TEST(Cli, InfoMotionReportsRowsColumnsTimesAndUnits) {
-  const auto r = run_cli("--json info '" +
-                         data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/ResultsForward/subject01_walk1_Kinematics_q.sto").string() + "'");
+  const auto r = run_cli(
+      "--json info '" +
+      data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/ResultsForward/subject01_walk1_Kinematics_q.sto")
+          .string() +
+      "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["rows"], 175);
@@ -67,8 +71,9 @@ TEST(Cli, InfoCallsMocoSolutionsAndCmcStatesWhatKinematicsReadsThemAs) {
 
 // Geometry the model hides (OpenCap's phantom scapula blocks) is listed as hidden, not missing.
 TEST(Cli, InfoModelListsHiddenGeometry) {
-  const auto r = run_cli("--json info '" +
-                         data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim").string() + "'");
+  const auto r = run_cli(
+      "--json info '" +
+      data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["hidden_geometry"].size(), 2u) << j["hidden_geometry"].dump();
@@ -76,13 +81,15 @@ TEST(Cli, InfoModelListsHiddenGeometry) {
   for (const auto& m : j["missing_geometry"]) EXPECT_NE(m["mesh_file"], "block.vtp");
   for (const auto& b : j["bodies"]) {
     for (const auto& geo : b["geometry"]) {
-      EXPECT_EQ(geo["visible"].get<bool>(), b["name"].get<std::string>().find("scapulaPhantom") == std::string::npos) << b["name"];
+      EXPECT_EQ(geo["visible"].get<bool>(), b["name"].get<std::string>().find("scapulaPhantom") == std::string::npos)
+          << b["name"];
     }
   }
 }
 
 TEST(Cli, InfoTrcReportsFramesMarkersUnitsRate) {
-  const auto r = run_cli("--json info '" + data("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc").string() + "'");
+  const auto r =
+      run_cli("--json info '" + data("opensim-models/Pipelines/Gait2354_Simbody/subject01_walk1.trc").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_GT(j["frames"].get<int>(), 100);
@@ -94,8 +101,9 @@ TEST(Cli, InfoTrcReportsFramesMarkersUnitsRate) {
 TEST(Cli, KinematicsBodiesFileMatchesOpenSimBodyKinematics) {
   const auto dir = data("opensim-models/Pipelines/Gait2354_Simbody/OutputReference");
   const auto out = test::scratch_dir("cli-kinematics") / "bodies.sto";
-  const auto r = run_cli("--json kinematics '" + (dir / "subject01_simbody_adjusted.osim").string() + "' '" +
-                         (dir / "ResultsForward/subject01_walk1_Kinematics_q.sto").string() + "' --bodies '" + out.string() + "'");
+  const auto r =
+      run_cli("--json kinematics '" + (dir / "subject01_simbody_adjusted.osim").string() + "' '" +
+              (dir / "ResultsForward/subject01_walk1_Kinematics_q.sto").string() + "' --bodies '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["frames"], 29);
@@ -116,9 +124,9 @@ TEST(Cli, KinematicsBodiesFileMatchesOpenSimBodyKinematics) {
 
 TEST(Cli, MusclesLengthsFileMatchesOpenSim) {
   const auto out = test::scratch_dir("cli-muscles") / "lengths.sto";
-  const auto r = run_cli("muscles '" + data("opensim-core/OpenSim/Moco/Test/walk_gait1018_subject01.osim").string() + "' '" +
-                         data("opensim-core/OpenSim/Moco/Test/walk_gait1018_state_reference.mot").string() + "' --lengths '" +
-                         out.string() + "' -q");
+  const auto r = run_cli("muscles '" + data("opensim-core/OpenSim/Moco/Test/walk_gait1018_subject01.osim").string() +
+                         "' '" + data("opensim-core/OpenSim/Moco/Test/walk_gait1018_state_reference.mot").string() +
+                         "' --lengths '" + out.string() + "' -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty()) << "--quiet printed: " << r.out;
   const io::Table ours = io::read_storage(out);
@@ -130,7 +138,8 @@ TEST(Cli, MusclesLengthsFileMatchesOpenSim) {
     const std::string name = oracle.labels[c].substr(10, oracle.labels[c].find('|') - 10);
     const int k = ours.column(name);
     ASSERT_GE(k, 0) << name;
-    worst = std::max(worst, (ours.values.col(k) - oracle.values.col(static_cast<Eigen::Index>(c))).cwiseAbs().maxCoeff());
+    worst =
+        std::max(worst, (ours.values.col(k) - oracle.values.col(static_cast<Eigen::Index>(c))).cwiseAbs().maxCoeff());
   }
   EXPECT_LE(worst, 1e-6);
 }
@@ -159,7 +168,8 @@ TEST(Cli, DemoWritesItsOutputs) {
   }
   int lit[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
-    const render::Image image = render::read_png(dir / (k == 0 ? "demo_front_side_stance.png" : "demo_front_side_swing.png"));
+    const render::Image image =
+        render::read_png(dir / (k == 0 ? "demo_front_side_stance.png" : "demo_front_side_swing.png"));
     ASSERT_EQ(image.width, 1280);
     for (int y = 0; y < image.height; ++y) {
       for (int x = image.width / 2; x < 1100; ++x) lit[k] += image.at(x, y)[0] - image.at(x, y)[2] > 110;
@@ -171,9 +181,7 @@ TEST(Cli, DemoWritesItsOutputs) {
 
 TEST(Cli, BadInputExitsTwoWithTheFileAndLine) {
   const auto dir = test::scratch_dir("cli-bad");
-  {
-    std::ofstream(dir / "broken.osim") << "<OpenSimDocument Version=\"40000\">\n<Model name=\"x\">\n<BodySet>\n";
-  }
+  { std::ofstream(dir / "broken.osim") << "<OpenSimDocument Version=\"40000\">\n<Model name=\"x\">\n<BodySet>\n"; }
   auto r = run_cli("info '" + (dir / "broken.osim").string() + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("broken.osim:"), std::string::npos) << r.err;
@@ -208,7 +216,8 @@ TEST(Cli, BadInputExitsTwoWithTheFileAndLine) {
 TEST(Cli, ABadValueIsReportedWithItsOption) {
   const auto dir = test::scratch_dir("cli-option-values");
   const std::string model = "'" + data("opensim-models/Models/Gait2392_Simbody/subject01.osim").string() + "'";
-  const std::string motion = "'" + data("opensim-models/Tutorials/Intro_to_Musculoskeletal_Modeling/normal.mot").string() + "'";
+  const std::string motion =
+      "'" + data("opensim-models/Tutorials/Intro_to_Musculoskeletal_Modeling/normal.mot").string() + "'";
   auto r = run_cli("export " + model + " " + motion + " --muscles nosuchmuscle -o '" + (dir / "a.gltf").string() + "'");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--muscles: no muscle of model"), std::string::npos) << r.err;
@@ -228,7 +237,8 @@ TEST(Cli, InfoOnEveryFileInTheSharedDataLoadsOrRefuses) {
     if (ext != ".osim" && ext != ".mot" && ext != ".sto" && ext != ".trc") continue;
     ++files;
     const auto r = run_cli("-q info '" + e.path().string() + "'");
-    EXPECT_TRUE(r.exit_code == 0 || (r.exit_code == 2 && !r.err.empty())) << e.path() << " exit " << r.exit_code << ": " << r.err;
+    EXPECT_TRUE(r.exit_code == 0 || (r.exit_code == 2 && !r.err.empty()))
+        << e.path() << " exit " << r.exit_code << ": " << r.err;
   }
   EXPECT_GT(files, 80u);
 }

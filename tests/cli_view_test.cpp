@@ -22,7 +22,8 @@ const std::string kDir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loa
 std::string walk() {
   return "'" + data(kDir + "subject01_simbody_adjusted_StaticOp.osim").string() + "' '" +
          data(kDir + "subject01_walk1_Kinematics.sto").string() + "' --activations '" +
-         data(kDir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto").string() + "'";
+         data(kDir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto").string() +
+         "'";
 }
 
 bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
@@ -34,8 +35,8 @@ test::CliResult run_with(const std::string& prefix, const std::string& arguments
   std::filesystem::create_directories(dir);
   const std::string tag = "view-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const auto out = dir / (tag + ".out"), err = dir / (tag + ".err");
-  const std::string command = prefix + " '" + OSIMSKIN_CLI + "' " + arguments + " >'" + out.string() + "' 2>'" + err.string() +
-                              "' </dev/null";
+  const std::string command =
+      prefix + " '" + OSIMSKIN_CLI + "' " + arguments + " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
   const int status = std::system(command.c_str());
   test::CliResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
@@ -65,9 +66,9 @@ TEST(CliView, ScriptPlaysTogglesLayersMovesTheCameraAndTakesScreenshots) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian package xvfb)";
   const auto dir = test::scratch_dir("cli-view-script");
   const auto side = dir / "side.png", front = dir / "front.png", window = dir / "window.png";
-  const std::string script = "play 10; toggle bones; key 2; screenshot " + side.string() + "; key 1; toggle muscles; key b; " +
-                             "stage lbs; reload; select soleus_r; screenshot " + front.string() + "; window-shot " +
-                             window.string() + "; quit";
+  const std::string script = "play 10; toggle bones; key 2; screenshot " + side.string() +
+                             "; key 1; toggle muscles; key b; " + "stage lbs; reload; select soleus_r; screenshot " +
+                             front.string() + "; window-shot " + window.string() + "; quit";
   const auto r = run_with(kXvfb, "--json view " + walk() + " --size 800x500 --no-watch --script '" + script + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -97,8 +98,9 @@ TEST(CliView, WireframeAndNormalsLayersChangeThePicture) {
   const auto dir = test::scratch_dir("cli-view-wireframe");
   const auto plain = dir / "plain.png", wire = dir / "wire.png", both = dir / "both.png";
   // Front view, zoomed in on the body, so the edges and the normals cover many pixels.
-  const std::string script = "frame 200; key 1; zoom 0.6; screenshot " + plain.string() + "; show wireframe; screenshot " +
-                             wire.string() + "; key n; screenshot " + both.string() + "; hide wireframe; hide normals; quit";
+  const std::string script = "frame 200; key 1; zoom 0.6; screenshot " + plain.string() +
+                             "; show wireframe; screenshot " + wire.string() + "; key n; screenshot " + both.string() +
+                             "; hide wireframe; hide normals; quit";
   const auto r = run_with(kXvfb, "--json view " + walk() + " --size 640x400 --no-watch --script '" + script + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -123,7 +125,8 @@ TEST(CliView, WireframeAndNormalsLayersChangeThePicture) {
   // Cyan pixels (blue and green well over red) appear only with the normals.
   const auto cyan = [](const render::Image& x) {
     int n = 0;
-    for (std::size_t k = 0; k + 3 < x.rgba.size(); k += 4) n += x.rgba[k + 2] > x.rgba[k] + 60 && x.rgba[k + 1] > x.rgba[k] + 40;
+    for (std::size_t k = 0; k + 3 < x.rgba.size(); k += 4)
+      n += x.rgba[k + 2] > x.rgba[k] + 60 && x.rgba[k + 1] > x.rgba[k] + 40;
     return n;
   };
   EXPECT_GT(cyan(c), cyan(b) + area / 200);
@@ -133,7 +136,8 @@ TEST(CliView, ScreenshotOptionSavesThatFrameAndExits) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian package xvfb)";
   const auto dir = test::scratch_dir("cli-view-screenshot");
   const auto out = dir / "frame.png";
-  const auto r = run_with(kXvfb, "--json view " + walk() + " --size 640x360 --frame 400 --screenshot '" + out.string() + "'");
+  const auto r =
+      run_with(kXvfb, "--json view " + walk() + " --size 640x360 --frame 400 --screenshot '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["last_frame"], 400);
@@ -147,11 +151,13 @@ TEST(CliView, RecordsTheViewToAnMp4) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian package xvfb)";
   const auto dir = test::scratch_dir("cli-view-record");
   const auto out = dir / "rec.mp4";
-  const auto r = run_with(kXvfb, "-q view " + walk() + " --size 480x300 --no-watch --script 'hide gui; record " + out.string() +
-                                     "; play 6; stop; quit'");
+  const auto r = run_with(kXvfb, "-q view " + walk() + " --size 480x300 --no-watch --script 'hide gui; record " +
+                                     out.string() + "; play 6; stop; quit'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto probe = nlohmann::json::parse(capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                                                   "stream=codec_name,width,height,nb_read_frames -of json '" + out.string() + "'"));
+  const auto probe =
+      nlohmann::json::parse(capture("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+                                    "stream=codec_name,width,height,nb_read_frames -of json '" +
+                                    out.string() + "'"));
   const auto& s = probe["streams"][0];
   EXPECT_EQ(s["codec_name"], "h264");
   EXPECT_EQ(s["width"], 480);

@@ -43,7 +43,8 @@ const Walk& walk() {
     k.body = fit::fit_body(k.model, o).body;
     k.motion = osim::read_motion(k.model, test::data(std::string(kDir) + "subject01_walk1_Kinematics.sto"));
     k.activations = read_activations(
-        k.model, test::data(std::string(kDir) + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
+        k.model, test::data(std::string(kDir) +
+                            "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
     k.a = resample_activations(k.activations, k.motion.time);
     return k;
   }();
@@ -153,8 +154,9 @@ void check_exclusive_parts(const AreaOptions& area_options, std::size_t min_chec
   }
   std::string list;
   for (const auto& n : without) list += (list.empty() ? "" : ", ") + n;
-  std::cout << (area_options.falloff ? "falloff" : "hard") << " areas, C_maxDist " << area_options.max_distance << " m: " << checked << " of " << nm << " muscles with an exclusive part, "
-            << correlated << " with varying activation, worst relative error " << worst_rel << ", worst correlation " << worst_corr
+  std::cout << (area_options.falloff ? "falloff" : "hard") << " areas, C_maxDist " << area_options.max_distance
+            << " m: " << checked << " of " << nm << " muscles with an exclusive part, " << correlated
+            << " with varying activation, worst relative error " << worst_rel << ", worst correlation " << worst_corr
             << "; without an exclusive part (" << without.size() << "): " << list << "\n";
   // Not a small minority: with the paper's 8 cm areas the thigh, hip and calf are covered by
   // several muscles everywhere (the three calf muscles have no skin of their own), so only about a
@@ -181,7 +183,8 @@ TEST(MuscleIntensityWalk, ExclusivePartsShowExactlyTheirMuscleWithSmallAreas) {
 }
 
 std::size_t frame_at(const osim::Motion& motion, double t) {
-  const auto it = std::min_element(motion.time.begin(), motion.time.end(), [t](double x, double y) { return std::abs(x - t) < std::abs(y - t); });
+  const auto it = std::min_element(motion.time.begin(), motion.time.end(),
+                                   [t](double x, double y) { return std::abs(x - t) < std::abs(y - t); });
   return static_cast<std::size_t>(it - motion.time.begin());
 }
 
@@ -201,12 +204,14 @@ TEST(MuscleIntensityWalk, CalfShowsMoreActivityInStanceThanInSwing) {
     const Eigen::VectorXd q = w.motion.q.row(static_cast<Eigen::Index>(f)).transpose();
     return osim::body_transforms(w.model, q)[static_cast<std::size_t>(toes)].translation;
   };
-  const auto toe_vx = [&](std::size_t f) { return (toe(f + 10) - toe(f - 10)).x() / (w.motion.time[f + 10] - w.motion.time[f - 10]); };
-  std::cout << "right toes at 1.3 s: forward speed " << toe_vx(stance) << " m/s, height " << toe(stance).y() << " m; at 1.55 s: "
-            << toe_vx(swing) << " m/s, " << toe(swing).y() << " m\n";
+  const auto toe_vx = [&](std::size_t f) {
+    return (toe(f + 10) - toe(f - 10)).x() / (w.motion.time[f + 10] - w.motion.time[f - 10]);
+  };
+  std::cout << "right toes at 1.3 s: forward speed " << toe_vx(stance) << " m/s, height " << toe(stance).y()
+            << " m; at 1.55 s: " << toe_vx(swing) << " m/s, " << toe(swing).y() << " m\n";
   EXPECT_LT(toe_vx(stance), -0.5);  // carried back by the belt
   EXPECT_LT(toe(stance).y(), 0.07);
-  EXPECT_GT(toe_vx(swing), 1.5);    // swinging forward
+  EXPECT_GT(toe_vx(swing), 1.5);  // swinging forward
   EXPECT_GT(toe(swing).y(), 0.1);
 
   const char* calf[] = {"soleus_r", "med_gas_r", "lat_gas_r"};
@@ -237,7 +242,8 @@ TEST(MuscleIntensityWalk, CalfShowsMoreActivityInStanceThanInSwing) {
   std::vector<float> intensity(w.body.vertex_count());
   const auto mean_at = [&](std::size_t f, const std::vector<int>& vertices) {
     std::vector<double> row(w.model.muscles.size());
-    for (std::size_t m = 0; m < row.size(); ++m) row[m] = w.a.a(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(m));
+    for (std::size_t m = 0; m < row.size(); ++m)
+      row[m] = w.a.a(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(m));
     skin_intensity(influence, row, {}, intensity);
     double s = 0;
     for (int v : vertices) s += intensity[static_cast<std::size_t>(v)];
@@ -245,11 +251,13 @@ TEST(MuscleIntensityWalk, CalfShowsMoreActivityInStanceThanInSwing) {
   };
   ASSERT_GT(calf_area.size(), 50u);
   const double i_stance = mean_at(stance, calf_area), i_swing = mean_at(swing, calf_area);
-  std::cout << "calf area (" << calf_area.size() << " vertices): mean intensity " << i_stance << " in stance, " << i_swing << " in swing\n";
+  std::cout << "calf area (" << calf_area.size() << " vertices): mean intensity " << i_stance << " in stance, "
+            << i_swing << " in swing\n";
   EXPECT_GT(i_stance, 2.0 * i_swing);
   if (!calf_exclusive.empty()) {
     const double e_stance = mean_at(stance, calf_exclusive), e_swing = mean_at(swing, calf_exclusive);
-    std::cout << "calf exclusive part (" << calf_exclusive.size() << " vertices): " << e_stance << " in stance, " << e_swing << " in swing\n";
+    std::cout << "calf exclusive part (" << calf_exclusive.size() << " vertices): " << e_stance << " in stance, "
+              << e_swing << " in swing\n";
     EXPECT_GT(e_stance, 2.0 * e_swing);
   }
 

@@ -16,8 +16,8 @@ fit::FittedBody tube_chain(const TubeChainSpec& spec) {
       !(spec.radius > 0.0) || spec.blend < 0.0 || spec.blend > 1.0)
     throw std::invalid_argument("tube_chain: invalid spec");
   if (!spec.body_names.empty() && spec.body_names.size() != static_cast<std::size_t>(spec.segments) + 1)
-    throw std::invalid_argument(fmt::format("tube_chain: {} body names for {} bodies", spec.body_names.size(),
-                                            spec.segments + 1));
+    throw std::invalid_argument(
+        fmt::format("tube_chain: {} body names for {} bodies", spec.body_names.size(), spec.segments + 1));
   const int m = spec.ring_vertices;
   const int rings = spec.segments * spec.rings_per_segment + 1;
   const double length = spec.segments * spec.segment_length;
@@ -34,7 +34,8 @@ fit::FittedBody tube_chain(const TubeChainSpec& spec) {
   }
   body.q0 = Eigen::VectorXd::Zero(spec.segments);
   body.bind.resize(static_cast<std::size_t>(spec.segments) + 1);
-  for (int s = 0; s < spec.segments; ++s) body.bind[static_cast<std::size_t>(s) + 1].translation = {s * spec.segment_length, 0, 0};
+  for (int s = 0; s < spec.segments; ++s)
+    body.bind[static_cast<std::size_t>(s) + 1].translation = {s * spec.segment_length, 0, 0};
 
   body.rest_vertices.resize(nv, 3);
   body.weight_bodies.setConstant(nv, 4, -1);
@@ -126,20 +127,20 @@ SimpleMesh box_mesh(const Eigen::Vector3d& centre, const Eigen::Vector3d& half_e
         centre.z() + ((i & 4) ? half_extents.z() : -half_extents.z());
   // Vertex i has x bit 1, y bit 2, z bit 4. Each face as two counter-clockwise triangles seen from outside.
   m.triangles.resize(12, 3);
-  m.triangles << 0, 4, 6, 0, 6, 2,   // -x
-      1, 3, 7, 1, 7, 5,              // +x
-      0, 1, 5, 0, 5, 4,              // -y
-      2, 6, 7, 2, 7, 3,              // +y
-      0, 2, 3, 0, 3, 1,              // -z
-      4, 5, 7, 4, 7, 6;              // +z
+  m.triangles << 0, 4, 6, 0, 6, 2,  // -x
+      1, 3, 7, 1, 7, 5,             // +x
+      0, 1, 5, 0, 5, 4,             // -y
+      2, 6, 7, 2, 7, 3,             // +y
+      0, 2, 3, 0, 3, 1,             // -z
+      4, 5, 7, 4, 7, 6;             // +z
   return m;
 }
 
 SimpleMesh icosphere(int levels, double radius, const Eigen::Vector3d& centre) {
   if (levels < 0) throw std::invalid_argument("icosphere: negative levels");
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
   std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                                        {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
@@ -169,7 +170,8 @@ SimpleMesh icosphere(int levels, double radius, const Eigen::Vector3d& centre) {
   }
   SimpleMesh m;
   m.vertices.resize(static_cast<Eigen::Index>(v.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.vertices.row(static_cast<Eigen::Index>(i)) = (centre + radius * v[i]).transpose();
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m.vertices.row(static_cast<Eigen::Index>(i)) = (centre + radius * v[i]).transpose();
   m.triangles.resize(static_cast<Eigen::Index>(f.size()), 3);
   for (std::size_t i = 0; i < f.size(); ++i) m.triangles.row(static_cast<Eigen::Index>(i)) << f[i][0], f[i][1], f[i][2];
   return m;

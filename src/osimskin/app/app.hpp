@@ -12,7 +12,7 @@
 namespace osimskin::app {
 
 struct GlobalOptions {
-  std::optional<std::filesystem::path> data_dir;  // --data
+  std::optional<std::filesystem::path> data_dir;     // --data
   std::vector<std::filesystem::path> geometry_dirs;  // --geometry
   bool quiet = false;
   bool json = false;

@@ -20,9 +20,9 @@
 #include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
-#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/export/gltf_export.hpp"
 #include "osimskin/export/web_page.hpp"
+#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/io/geometry_lookup.hpp"
 #include "osimskin/io/mesh.hpp"
 #include "osimskin/muscle/activations.hpp"
@@ -37,7 +37,6 @@
 namespace osimskin::app {
 
 namespace {
-
 
 std::filesystem::path data_dir_or_empty(const GlobalOptions& g) {
   try {
@@ -57,13 +56,16 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
   const osim::Model model = load_model(a.model, a.scale_set);
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
   if (a.frame < 0 || static_cast<std::size_t>(a.frame) >= motion.frames()) {
-    throw InputError(a.motion.string(), "", fmt::format("--frame {} is outside the motion (frames 0 .. {})", a.frame, motion.frames() - 1));
+    throw InputError(a.motion.string(), "",
+                     fmt::format("--frame {} is outside the motion (frames 0 .. {})", a.frame, motion.frames() - 1));
   }
-  if (a.bones_given && a.bones.empty()) throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
+  if (a.bones_given && a.bones.empty())
+    throw InputError("", "--bones", "with an .obj skin, --bones needs the bone file to write (bones.obj)");
   const fit::FittedBody body = load_or_fit(model, a.model, a.scale_set, a.fit, a.template_name, g, a.subdivide);
   frames::FrameOptions fo = frame_options(a);
   fo.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
-  frames::FrameSource source = frames::FrameSource::at_rows(model, body, motion, nullptr, {static_cast<std::size_t>(a.frame)}, fo);
+  frames::FrameSource source =
+      frames::FrameSource::at_rows(model, body, motion, nullptr, {static_cast<std::size_t>(a.frame)}, fo);
   frames::Frame frame;
   source.evaluate(0, frame);
   const MatrixX3dR& skin = frame.skin;
@@ -90,12 +92,14 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
           const io::TriangleMesh mesh = io::read_mesh(*file);
           out << "o " << model.bodies[b].name << ":" << geo.mesh_file << '\n';
           for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
-            const Eigen::Vector3d p = x[b].apply(geo.offset.apply(mesh.vertices.row(v).transpose().cwiseProduct(geo.scale_factors)));
+            const Eigen::Vector3d p =
+                x[b].apply(geo.offset.apply(mesh.vertices.row(v).transpose().cwiseProduct(geo.scale_factors)));
             out << fmt::format("v {:.6f} {:.6f} {:.6f}\n", p.x(), p.y(), p.z());
           }
           for (Eigen::Index f = 0; f < mesh.triangles.rows(); ++f) {
-            out << "f " << base + static_cast<std::size_t>(mesh.triangles(f, 0)) << ' ' << base + static_cast<std::size_t>(mesh.triangles(f, 1))
-                << ' ' << base + static_cast<std::size_t>(mesh.triangles(f, 2)) << '\n';
+            out << "f " << base + static_cast<std::size_t>(mesh.triangles(f, 0)) << ' '
+                << base + static_cast<std::size_t>(mesh.triangles(f, 1)) << ' '
+                << base + static_cast<std::size_t>(mesh.triangles(f, 2)) << '\n';
           }
           base += static_cast<std::size_t>(mesh.vertices.rows());
           ++meshes;
@@ -105,15 +109,21 @@ void run_obj_export(const ExportArgs& a, const GlobalOptions& g) {
     say(g, fmt::format("wrote {} ({} bone meshes)", a.bones.string(), meshes));
   }
   if (g.json) {
-    print_json({{"skin", a.out.string()}, {"vertices", skin.rows()}, {"triangles", body.triangles.rows()}, {"deform", method},
-                {"frame", a.frame}, {"time", motion.time[static_cast<std::size_t>(a.frame)]},
-                {"bones", a.bones.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.bones.string())}, {"bone_meshes", meshes}});
+    print_json({{"skin", a.out.string()},
+                {"vertices", skin.rows()},
+                {"triangles", body.triangles.rows()},
+                {"deform", method},
+                {"frame", a.frame},
+                {"time", motion.time[static_cast<std::size_t>(a.frame)]},
+                {"bones", a.bones.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.bones.string())},
+                {"bone_meshes", meshes}});
   }
 }
 
 // "FROM:TO" motion rows, inclusive; InputError naming the option for anything else or for rows
 // outside the motion.
-std::pair<std::size_t, std::size_t> frame_range(const std::string& text, const osim::Motion& motion, const std::filesystem::path& file) {
+std::pair<std::size_t, std::size_t> frame_range(const std::string& text, const osim::Motion& motion,
+                                                const std::filesystem::path& file) {
   if (text.empty()) return {0, motion.frames() - 1};
   const auto colon = text.find(':');
   long from = 0, to = 0;
@@ -139,12 +149,15 @@ std::pair<std::size_t, std::size_t> frame_range(const std::string& text, const o
 void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   const auto started = std::chrono::steady_clock::now();
   const std::string form = a.form.empty() ? (html ? "baked" : "skinned") : a.form;
-  if (form != "skinned" && form != "baked") throw InputError("", "--gltf", fmt::format("'{}' is not skinned or baked", form));
+  if (form != "skinned" && form != "baked")
+    throw InputError("", "--gltf", fmt::format("'{}' is not skinned or baked", form));
   const bool baked = form == "baked";
   const std::string compress = a.compress.empty() ? (baked ? "meshopt" : "none") : a.compress;
-  if (!(a.fps > 0 && a.fps <= 1000)) throw InputError("", "--fps", fmt::format("{} is not a rate in (0, 1000] frames per second", a.fps));
+  if (!(a.fps > 0 && a.fps <= 1000))
+    throw InputError("", "--fps", fmt::format("{} is not a rate in (0, 1000] frames per second", a.fps));
   if (a.max_frames < 2) throw InputError("", "--max-frames", "at least 2 frames are needed");
-  if (!a.bones.empty()) throw InputError("", "--bones", "with a glTF or web page, --bones is a flag (the bones go into the same file)");
+  if (!a.bones.empty())
+    throw InputError("", "--bones", "with a glTF or web page, --bones is a flag (the bones go into the same file)");
   std::string page_template;
   if (html) {
     const auto path = exporter::page_template_path(a.page_template, OSIMSKIN_WEB_PAGE);
@@ -178,8 +191,8 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   if (baked && times.size() > static_cast<std::size_t>(a.max_frames)) {
     fps = static_cast<double>(a.max_frames - 1) / (t1 - t0) * (1 - 1e-9);
     times = frames::sample_times(t0, t1, fps, 1.0, true);
-    warn(g, fmt::format("baked: {:.4g} s at {} fps would be more than --max-frames {} frames; sampling at {:.2f} fps", t1 - t0, a.fps,
-                        a.max_frames, fps));
+    warn(g, fmt::format("baked: {:.4g} s at {} fps would be more than --max-frames {} frames; sampling at {:.2f} fps",
+                        t1 - t0, a.fps, a.max_frames, fps));
   }
   const std::size_t k_count = times.size(), nb = model.bodies.size(), nv = body.vertex_count();
 
@@ -206,7 +219,9 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
     for (std::size_t k = 0; k < k_count; ++k) {
       source.evaluate(k, frame);
       std::copy(frame.x_gb.begin(), frame.x_gb.end(), scene.x_gb.begin() + static_cast<std::ptrdiff_t>(k * nb));
-      if (baked) std::copy(frame.positions.begin(), frame.positions.end(), scene.baked.begin() + static_cast<std::ptrdiff_t>(k * nv * 3));
+      if (baked)
+        std::copy(frame.positions.begin(), frame.positions.end(),
+                  scene.baked.begin() + static_cast<std::ptrdiff_t>(k * nv * 3));
       progress.update(k + 1);
     }
     progress.finish();
@@ -217,7 +232,8 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
     for (const auto& w : source.activations().warnings) warn(g, a.activations.string() + ": " + w);
     activity.influence = source.influence();
     activity.activations = source.activations().a;
-    activity.intensity.scale = a.intensity_scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
+    activity.intensity.scale =
+        a.intensity_scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
     activity.colours = colours;
     activity.source = a.activations.filename().string();
     scene.activity = &activity;
@@ -240,34 +256,53 @@ void run_gltf_export(const ExportArgs& a, const GlobalOptions& g, bool html) {
   const std::string ext = a.out.extension().string();
   std::string bytes;
   if (html) {
-    const std::string title = a.title.empty() ? fmt::format("{} — {}", model.name, a.motion.filename().string()) : a.title;
+    const std::string title =
+        a.title.empty() ? fmt::format("{} — {}", model.name, a.motion.filename().string()) : a.title;
     bytes = exporter::fill_page(page_template, doc.glb(), title);
   } else {
     bytes = ext == ".gltf" ? doc.gltf_embedded() : doc.glb();
   }
-  write_file_atomically(a.out, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
+  write_file_atomically(
+      a.out, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  say(g, fmt::format("wrote {} ({}, {} skin, {} samples at {:.3g} fps over {:.4g} s, {}{}; {:.2f} MB in {:.2f} s)", a.out.string(), form,
-                     scene.deform, k_count, fps, times.back() - t0, compress == "meshopt" ? "meshopt-compressed" : "uncompressed",
+  say(g, fmt::format("wrote {} ({}, {} skin, {} samples at {:.3g} fps over {:.4g} s, {}{}; {:.2f} MB in {:.2f} s)",
+                     a.out.string(), form, scene.deform, k_count, fps, times.back() - t0,
+                     compress == "meshopt" ? "meshopt-compressed" : "uncompressed",
                      activations ? ", muscle activity" : "", static_cast<double>(bytes.size()) / 1e6, seconds));
   if (g.json) {
-    print_json({{"output", a.out.string()}, {"format", html ? "html" : ext.substr(1)}, {"form", form}, {"deform", scene.deform},
-                {"compress", compress}, {"bytes", bytes.size()}, {"seconds", seconds}, {"samples", k_count}, {"fps", fps},
-                {"time_start", t0}, {"duration", times.back() - t0}, {"bodies", nb}, {"vertices", nv},
-                {"triangles", body.triangle_count()}, {"muscle_activity", activations.has_value()},
-                {"bone_meshes", scene.bones.size()}, {"muscle_lines", a.muscle_lines}});
+    print_json({{"output", a.out.string()},
+                {"format", html ? "html" : ext.substr(1)},
+                {"form", form},
+                {"deform", scene.deform},
+                {"compress", compress},
+                {"bytes", bytes.size()},
+                {"seconds", seconds},
+                {"samples", k_count},
+                {"fps", fps},
+                {"time_start", t0},
+                {"duration", times.back() - t0},
+                {"bodies", nb},
+                {"vertices", nv},
+                {"triangles", body.triangle_count()},
+                {"muscle_activity", activations.has_value()},
+                {"bone_meshes", scene.bones.size()},
+                {"muscle_lines", a.muscle_lines}});
   }
 }
 
 namespace {
 
 void run_export(const ExportArgs& a, const GlobalOptions& g) {
-  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}, {"--fit", a.fit},
+  check_output_paths({{"MODEL", a.model},
+                      {"MOTION", a.motion},
+                      {"--scale-set", a.scale_set},
+                      {"--fit", a.fit},
                       {"--activations", a.activations}},
                      {{"-o", a.out}, {"--bones", a.bones}});
   const std::string ext = ascii_lower(a.out.extension().string());
   if (ext != ".obj" && ext != ".glb" && ext != ".gltf" && ext != ".html") {
-    throw InputError(a.out.string(), "", "export writes .obj (one frame), .glb or .gltf (glTF 2.0) or .html (a web page)");
+    throw InputError(a.out.string(), "",
+                     "export writes .obj (one frame), .glb or .gltf (glTF 2.0) or .html (a web page)");
   }
   check_output_folder(a.out);
   if (ext == ".obj") {
@@ -280,25 +315,32 @@ void run_export(const ExportArgs& a, const GlobalOptions& g) {
 }  // namespace
 
 void add_export(CLI::App& app, GlobalOptions& g) {
-  auto* cmd = app.add_subcommand("export", "Write the skin as OBJ (one frame), glTF 2.0 (.glb/.gltf) or a web page (.html)");
+  auto* cmd =
+      app.add_subcommand("export", "Write the skin as OBJ (one frame), glTF 2.0 (.glb/.gltf) or a web page (.html)");
   auto a = std::make_shared<ExportArgs>();
   add_input_options(*cmd, *a, {.deform_help = "Skinning: lbs, dqs or scape (OBJ and baked glTF)"});
   cmd->add_option("-o,--output", a->out, "The file to write: .obj, .glb, .gltf or .html")->required();
   cmd->add_option("--frame", a->frame, "OBJ: the motion row to export (0-based)")->capture_default_str();
-  auto* bones = cmd->add_option("--bones", a->bones, "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
+  auto* bones = cmd->add_option("--bones", a->bones,
+                                "OBJ: also write the bone meshes posed in ground to FILE; glTF/HTML: include them")
                     ->expected(0, 1);
   cmd->add_option("--gltf", a->form, "glTF form: skinned (default for .glb/.gltf) or baked (default for .html)");
-  cmd->add_option("--compress", a->compress, "none (default for skinned) or meshopt (default for baked)")->check(CLI::IsMember({"none", "meshopt"}));
+  cmd->add_option("--compress", a->compress, "none (default for skinned) or meshopt (default for baked)")
+      ->check(CLI::IsMember({"none", "meshopt"}));
   cmd->add_option("--fps", a->fps, "Samples per second of motion time (glTF/HTML)")->capture_default_str();
   cmd->add_option("--frames", a->frames, "FROM:TO motion rows to export, 0-based, inclusive (glTF/HTML; default all)");
-  cmd->add_option("--max-frames", a->max_frames, "Most samples a baked file carries (fewer fps beyond)")->capture_default_str();
+  cmd->add_option("--max-frames", a->max_frames, "Most samples a baked file carries (fewer fps beyond)")
+      ->capture_default_str();
   cmd->add_flag("--muscle-lines", a->muscle_lines, "Include the muscle paths as lines coloured by activation");
   cmd->add_option("--muscles", a->muscles, "Only these muscles colour the skin (a,b,c; * matches any run)");
   cmd->add_flag("--falloff", a->falloff, "Muscle areas fade out towards their edge instead of a hard 8 cm edge");
-  cmd->add_option("--colours", a->colour_mode, "Skin colouring: map (default) or paper (added to red)")->check(CLI::IsMember({"map", "paper"}));
+  cmd->add_option("--colours", a->colour_mode, "Skin colouring: map (default) or paper (added to red)")
+      ->check(CLI::IsMember({"map", "paper"}));
   cmd->add_option("--colour-map", a->colour_map, "Colour map of the map mode")->capture_default_str();
-  cmd->add_option("--intensity", a->intensity_scale, "force (eq. 5, default) or activation")->check(CLI::IsMember({"force", "activation"}));
-  cmd->add_flag("--no-colour-fallback", a->no_colour_fallback, "Leave out the COLOR_0 morph targets that generic viewers play");
+  cmd->add_option("--intensity", a->intensity_scale, "force (eq. 5, default) or activation")
+      ->check(CLI::IsMember({"force", "activation"}));
+  cmd->add_flag("--no-colour-fallback", a->no_colour_fallback,
+                "Leave out the COLOR_0 morph targets that generic viewers play");
   cmd->add_option("--page-template", a->page_template, "HTML: the built page template (default: the build's)");
   cmd->add_option("--title", a->title, "HTML: the page title");
   cmd->callback([a, bones, &g] {

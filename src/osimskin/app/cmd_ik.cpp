@@ -62,7 +62,8 @@ void run_ik(const IKArgs& a, const GlobalOptions& g) {
                          a.markers.string()));
     }
   }
-  if (!a.time.empty()) std::tie(setup.time_start, setup.time_end) = parse_time_range(a.time, setup.time_start, setup.time_end);
+  if (!a.time.empty())
+    std::tie(setup.time_start, setup.time_end) = parse_time_range(a.time, setup.time_start, setup.time_end);
 
   const osim::Model model = load_model(a.model, {});
   const io::MarkerTable trc = io::read_trc(a.markers);
@@ -83,7 +84,8 @@ void run_ik(const IKArgs& a, const GlobalOptions& g) {
   progress.finish();
 
   io::write_storage(a.motion_out, osim::ik_motion_table(model, run));
-  say(g, fmt::format("wrote {} ({} frames, {} coordinates, degrees)", a.motion_out.string(), run.frames.size(), model.dof()));
+  say(g, fmt::format("wrote {} ({} frames, {} coordinates, degrees)", a.motion_out.string(), run.frames.size(),
+                     model.dof()));
   if (!a.errors_out.empty()) {
     io::write_storage(a.errors_out, osim::ik_errors_table(run));
     say(g, fmt::format("wrote {} (total_squared_error, marker_error_RMS, marker_error_max; m)", a.errors_out.string()));
@@ -153,7 +155,8 @@ void add_ik(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("MARKERS", a->markers, "Marker trajectories (.trc, mm or m)")->required();
   cmd->add_option("--setup", a->setup,
                   "OpenSim IK setup (Setup_IK.xml): marker weights, coordinate tasks, coordinate_file, time_range");
-  cmd->add_option("-o,--output", a->motion_out, "Write the coordinates here (.mot, OpenSim's IK format, degrees)")->required();
+  cmd->add_option("-o,--output", a->motion_out, "Write the coordinates here (.mot, OpenSim's IK format, degrees)")
+      ->required();
   cmd->add_option("--errors", a->errors_out,
                   "Write OpenSim's marker errors here (.sto: total_squared_error, marker_error_RMS, marker_error_max)");
   cmd->add_option("--time", a->time, "Time range FROM:TO in seconds (either may be empty); overrides the setup's");

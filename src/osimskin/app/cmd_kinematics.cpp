@@ -29,7 +29,8 @@ void run_kinematics(const KinematicsArgs& a, const GlobalOptions& g) {
   const std::size_t frames = motion.frames();
   const std::size_t nb = model.bodies.size();
 
-  const bool want_bodies = !a.bodies_out.empty(), want_markers = !a.markers_out.empty(), want_joints = !a.joints_out.empty();
+  const bool want_bodies = !a.bodies_out.empty(), want_markers = !a.markers_out.empty(),
+             want_joints = !a.joints_out.empty();
   io::Table bodies = body_kinematics_table(model, want_bodies ? frames : 0), markers, joints;
   const std::string model_label = model.name.empty() ? "model" : model.name;
   markers.name = "MarkerPositions";
@@ -42,8 +43,10 @@ void run_kinematics(const KinematicsArgs& a, const GlobalOptions& g) {
   for (const auto& j : model.joints) {
     for (const char* s : {"_X", "_Y", "_Z"}) joints.labels.push_back(j.name + s);
   }
-  if (want_markers) markers.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(markers.labels.size()));
-  if (want_joints) joints.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(joints.labels.size()));
+  if (want_markers)
+    markers.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(markers.labels.size()));
+  if (want_joints)
+    joints.values.resize(static_cast<Eigen::Index>(frames), static_cast<Eigen::Index>(joints.labels.size()));
 
   std::vector<RigidTransform> x(nb);
   std::vector<Eigen::Vector3d> marker_pos(model.markers.size()), joint_pos(model.joints.size());
@@ -79,13 +82,21 @@ void run_kinematics(const KinematicsArgs& a, const GlobalOptions& g) {
   if (want_joints) write(joints, a.joints_out, "joint_centers");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (g.json) {
-    print_json({{"model", model_label}, {"frames", frames}, {"bodies", nb}, {"coordinates", model.dof()},
-                {"in_degrees", motion.in_degrees}, {"units_decision", motion.units_decision},
-                {"missing_coordinates", motion.missing_coordinates}, {"coupled_filled", motion.coupled_filled},
-                {"unmatched_columns", motion.unmatched_columns}, {"positions", a.origins ? "origin" : "mass_center"},
-                {"outputs", outputs}, {"seconds", seconds}});
+    print_json({{"model", model_label},
+                {"frames", frames},
+                {"bodies", nb},
+                {"coordinates", model.dof()},
+                {"in_degrees", motion.in_degrees},
+                {"units_decision", motion.units_decision},
+                {"missing_coordinates", motion.missing_coordinates},
+                {"coupled_filled", motion.coupled_filled},
+                {"unmatched_columns", motion.unmatched_columns},
+                {"positions", a.origins ? "origin" : "mass_center"},
+                {"outputs", outputs},
+                {"seconds", seconds}});
   } else if (!want_bodies && !want_markers && !want_joints) {
-    say(g, fmt::format("{} frames of {} computed (no output asked: use --bodies, --markers or --joint-centers)", frames, model_label));
+    say(g, fmt::format("{} frames of {} computed (no output asked: use --bodies, --markers or --joint-centers)", frames,
+                       model_label));
   }
 }
 
@@ -97,7 +108,8 @@ void add_kinematics(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("MODEL", a->model, "OpenSim model (.osim)")->required();
   cmd->add_option("MOTION", a->motion, "Coordinates over time (.mot/.sto)")->required();
   cmd->add_option("--scale-set", a->scale_set, "Apply an OpenSim ScaleSet (*_scaleSet_applied.xml) to the model first");
-  cmd->add_option("--bodies", a->bodies_out, "Write BodyKinematics positions: <body>_X/_Y/_Z (m), _Ox/_Oy/_Oz (body-fixed XYZ, deg)");
+  cmd->add_option("--bodies", a->bodies_out,
+                  "Write BodyKinematics positions: <body>_X/_Y/_Z (m), _Ox/_Oy/_Oz (body-fixed XYZ, deg)");
   cmd->add_flag("--origins", a->origins, "With --bodies: body origins instead of mass centres");
   cmd->add_option("--markers", a->markers_out, "Write marker positions in ground: <marker>_tx/_ty/_tz (m)");
   cmd->add_option("--joint-centers", a->joints_out, "Write joint centres in ground: <joint>_X/_Y/_Z (m)");

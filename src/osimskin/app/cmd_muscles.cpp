@@ -10,10 +10,10 @@
 
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/common.hpp"
+#include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/progress.hpp"
 #include "osimskin/io/storage.hpp"
-#include "osimskin/core/atomic_file.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/muscle/areas.hpp"
 #include "osimskin/osim/kinematics.hpp"
@@ -35,10 +35,15 @@ struct MusclesArgs {
 // motion) how it lines up with the motion's frames.
 void report_activations(const MusclesArgs& a, const osim::Model& model, const GlobalOptions& g) {
   const muscle::Activations act = muscle::read_activations(model, a.activations);
-  nlohmann::json j{{"file", a.activations.string()}, {"source", act.source}, {"excitations", act.excitations},
-                   {"matched_muscles", act.matched_muscles}, {"missing_muscles", act.missing_muscles},
-                   {"unmatched_columns", act.unmatched_columns}, {"warnings", act.warnings},
-                   {"time_start", act.time.empty() ? 0.0 : act.time.front()}, {"time_end", act.time.empty() ? 0.0 : act.time.back()}};
+  nlohmann::json j{{"file", a.activations.string()},
+                   {"source", act.source},
+                   {"excitations", act.excitations},
+                   {"matched_muscles", act.matched_muscles},
+                   {"missing_muscles", act.missing_muscles},
+                   {"unmatched_columns", act.unmatched_columns},
+                   {"warnings", act.warnings},
+                   {"time_start", act.time.empty() ? 0.0 : act.time.front()},
+                   {"time_end", act.time.empty() ? 0.0 : act.time.back()}};
   if (!a.motion.empty()) {
     const osim::Motion motion = load_motion(model, a.motion, false, false, g);
     const muscle::ResampledActivations r = muscle::resample_activations(act, motion.time);
@@ -52,8 +57,8 @@ void report_activations(const MusclesArgs& a, const osim::Model& model, const Gl
     print_json(j);
     return;
   }
-  say(g, fmt::format("{}: {} of {} muscles ({}){}", a.activations.string(), act.matched_muscles.size(), model.muscles.size(),
-                     act.source, act.excitations ? ", excitations" : ""));
+  say(g, fmt::format("{}: {} of {} muscles ({}){}", a.activations.string(), act.matched_muscles.size(),
+                     model.muscles.size(), act.source, act.excitations ? ", excitations" : ""));
   if (!act.missing_muscles.empty()) {
     std::string list;
     for (const auto& m : act.missing_muscles) list += (list.empty() ? "" : ", ") + m;
@@ -85,12 +90,16 @@ void write_areas(const MusclesArgs& a, const osim::Model& model, const GlobalOpt
     list.push_back(entry);
     empty += areas[m].vertices.empty() ? 1 : 0;
   }
-  const nlohmann::json out{{"max_dist_m", a.max_dist}, {"falloff", a.falloff}, {"vertex_count", body.vertex_count()}, {"muscles", list}};
-  write_file_atomically(a.areas_out, [&](std::ostream& o) { o << out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n'; });
+  const nlohmann::json out{
+      {"max_dist_m", a.max_dist}, {"falloff", a.falloff}, {"vertex_count", body.vertex_count()}, {"muscles", list}};
+  write_file_atomically(a.areas_out, [&](std::ostream& o) {
+    o << out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+  });
   if (g.json) {
     print_json({{"areas", a.areas_out.string()}, {"muscles", areas.size()}, {"empty", empty}});
   } else {
-    say(g, fmt::format("wrote {} ({} muscles, {} with no vertex within {:.3f} m)", a.areas_out.string(), areas.size(), empty, a.max_dist));
+    say(g, fmt::format("wrote {} ({} muscles, {} with no vertex within {:.3f} m)", a.areas_out.string(), areas.size(),
+                       empty, a.max_dist));
   }
 }
 
@@ -103,12 +112,15 @@ std::vector<int> moment_arm_coordinates(const MusclesArgs& a, const osim::Model&
     const int c = model.coordinate_index(name);
     if (c < 0) throw InputError(a.model.string(), "", "--moment-arms: the model has no coordinate \"" + name + "\"");
     if (model.coordinates[static_cast<std::size_t>(c)].coupler >= 0) {
-      throw InputError(a.model.string(), "", "--moment-arms: \"" + name + "\" is set by a coupler constraint; name its independent coordinate");
+      throw InputError(
+          a.model.string(), "",
+          "--moment-arms: \"" + name + "\" is set by a coupler constraint; name its independent coordinate");
     }
     out.push_back(c);
   }
   if (out.empty()) throw InputError("", "", "--moment-arms needs at least one coordinate name");
-  if (a.out_dir.empty()) throw InputError("", "", "--moment-arms needs -o DIR, the folder for the MomentArm_<coord>.sto files");
+  if (a.out_dir.empty())
+    throw InputError("", "", "--moment-arms needs -o DIR, the folder for the MomentArm_<coord>.sto files");
   return out;
 }
 
@@ -123,12 +135,16 @@ io::Table muscle_table(const osim::Model& model, const osim::Motion& motion, std
 }
 
 void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
-  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--scale-set", a.scale_set}, {"--activations", a.activations},
+  check_output_paths({{"MODEL", a.model},
+                      {"MOTION", a.motion},
+                      {"--scale-set", a.scale_set},
+                      {"--activations", a.activations},
                       {"--fit", a.fit}},
                      {{"--lengths", a.lengths_out}, {"--areas", a.areas_out}});
   const auto t0 = std::chrono::steady_clock::now();
   const osim::Model model = load_model(a.model, a.scale_set);
-  if (model.muscles.empty()) throw InputError(a.model.string(), "", "the model has no muscles (no force with a GeometryPath)");
+  if (model.muscles.empty())
+    throw InputError(a.model.string(), "", "the model has no muscles (no force with a GeometryPath)");
   if (!a.activations.empty()) {
     report_activations(a, model, g);
     return;
@@ -142,11 +158,13 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
   const osim::Motion motion = load_motion(model, a.motion, a.degrees, a.radians, g);
   io::Table lengths = muscle_table(model, motion, "Length");
   std::vector<io::Table> arms;
-  for (int c : arm_coords) arms.push_back(muscle_table(model, motion, "MomentArm_" + model.coordinates[static_cast<std::size_t>(c)].name));
+  for (int c : arm_coords)
+    arms.push_back(muscle_table(model, motion, "MomentArm_" + model.coordinates[static_cast<std::size_t>(c)].name));
   std::vector<RigidTransform> x(model.bodies.size());
   osim::WrappedPath path;
   osim::MomentArmScratch scratch;
-  Progress progress(arm_coords.empty() ? "muscle lengths" : "muscle lengths and moment arms", motion.frames(), !g.quiet && !g.json);
+  Progress progress(arm_coords.empty() ? "muscle lengths" : "muscle lengths and moment arms", motion.frames(),
+                    !g.quiet && !g.json);
   for (std::size_t f = 0; f < motion.frames(); ++f) {
     const double* q = motion.frame(f);
     osim::body_transforms(model, q, x);
@@ -163,7 +181,8 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
   progress.finish();
   if (!a.lengths_out.empty()) {
     io::write_storage(a.lengths_out, lengths);
-    say(g, fmt::format("wrote {} ({} muscles, {} frames)", a.lengths_out.string(), model.muscles.size(), motion.frames()));
+    say(g,
+        fmt::format("wrote {} ({} muscles, {} frames)", a.lengths_out.string(), model.muscles.size(), motion.frames()));
   }
   std::vector<std::string> arm_files;
   if (!arms.empty()) std::filesystem::create_directories(a.out_dir);
@@ -179,8 +198,13 @@ void run_muscles(const MusclesArgs& a, const GlobalOptions& g) {
       const auto col = lengths.values.col(static_cast<Eigen::Index>(m));
       ranges.push_back({{"name", model.muscles[m].name}, {"min_m", col.minCoeff()}, {"max_m", col.maxCoeff()}});
     }
-    print_json({{"frames", motion.frames()}, {"muscles", ranges}, {"lengths", a.lengths_out.string()}, {"moment_arms", arm_files},
-                {"in_degrees", motion.in_degrees}, {"units_decision", motion.units_decision}, {"seconds", seconds}});
+    print_json({{"frames", motion.frames()},
+                {"muscles", ranges},
+                {"lengths", a.lengths_out.string()},
+                {"moment_arms", arm_files},
+                {"in_degrees", motion.in_degrees},
+                {"units_decision", motion.units_decision},
+                {"seconds", seconds}});
   } else if (a.lengths_out.empty() && arms.empty()) {
     for (std::size_t m = 0; m < model.muscles.size(); ++m) {
       const auto col = lengths.values.col(static_cast<Eigen::Index>(m));
@@ -201,14 +225,19 @@ void add_muscles(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--moment-arms", a->moment_arms,
                   "COORD[,COORD]: write DIR/MomentArm_<coord>.sto per coordinate, one column per muscle (m), as "
                   "OpenSim's MuscleAnalysis (needs -o DIR)");
-  cmd->add_option("-o,--output", a->out_dir, "With --moment-arms: the folder to write the MomentArm_<coord>.sto files in");
-  cmd->add_option("--areas", a->areas_out, "Write each muscle's area of influence on the fitted skin (JSON); no motion needed");
+  cmd->add_option("-o,--output", a->out_dir,
+                  "With --moment-arms: the folder to write the MomentArm_<coord>.sto files in");
+  cmd->add_option("--areas", a->areas_out,
+                  "Write each muscle's area of influence on the fitted skin (JSON); no motion needed");
   cmd->add_option("--fit", a->fit, "With --areas: a fitted body from `osimskin fit` (else the fit runs and is cached)");
-  cmd->add_option("--max-dist", a->max_dist, "With --areas: C_maxDist, the area's reach from the muscle path (m)")->capture_default_str();
-  cmd->add_flag("--falloff", a->falloff, "With --areas: a smooth falloff with distance instead of a hard edge (weights in the JSON)");
-  cmd->add_option("--activations", a->activations,
-                  "Report which muscles an activation file (.sto: Static Optimization, CMC/forward states, Moco, controls) "
-                  "matches and, with MOTION, how its times line up");
+  cmd->add_option("--max-dist", a->max_dist, "With --areas: C_maxDist, the area's reach from the muscle path (m)")
+      ->capture_default_str();
+  cmd->add_flag("--falloff", a->falloff,
+                "With --areas: a smooth falloff with distance instead of a hard edge (weights in the JSON)");
+  cmd->add_option(
+      "--activations", a->activations,
+      "Report which muscles an activation file (.sto: Static Optimization, CMC/forward states, Moco, controls) "
+      "matches and, with MOTION, how its times line up");
   cmd->add_flag("--degrees", a->degrees, "The motion's angles are degrees, whatever its header says");
   cmd->add_flag("--radians", a->radians, "The motion's angles are radians, whatever its header says");
   cmd->callback([a, &g] { run_muscles(*a, g); });

@@ -49,16 +49,21 @@ RenderSettings settings_from(const RenderArgs& a, const osim::Model& model) {
   s.animation.areas.max_distance = a.max_dist;
   s.animation.areas.falloff = a.falloff;
   s.animation.intensity.max_measure = a.max_measure;
-  s.animation.intensity.scale = a.scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
+  s.animation.intensity.scale =
+      a.scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
   s.animation.colours.mode = a.colour_mode == "paper" ? muscle::ColourMode::paper : muscle::ColourMode::map;
   s.animation.colours.map = a.colour_map;
   muscle::colour_map(a.colour_map);  // an unknown name fails here, before any work
-  if (!a.muscles.empty()) s.animation.shown_muscles = for_option("--muscles", [&] { return muscle::select_muscles(model, a.muscles); });
+  if (!a.muscles.empty())
+    s.animation.shown_muscles = for_option("--muscles", [&] { return muscle::select_muscles(model, a.muscles); });
   return s;
 }
 
 void run_render(const RenderArgs& a, const GlobalOptions& g) {
-  check_output_paths({{"MODEL", a.model}, {"MOTION", a.motion}, {"--activations", a.activations}, {"--fit", a.fit},
+  check_output_paths({{"MODEL", a.model},
+                      {"MOTION", a.motion},
+                      {"--activations", a.activations},
+                      {"--fit", a.fit},
                       {"--scale-set", a.scale_set}},
                      {{"-o", a.out}});
   if (a.max_measure <= 0.0) throw InputError("", "--max-measure", "C_maxMeasure must be a positive force in N");
@@ -77,12 +82,16 @@ void run_render(const RenderArgs& a, const GlobalOptions& g) {
 }  // namespace
 
 void add_render(CLI::App& app, GlobalOptions& g) {
-  auto* cmd = app.add_subcommand("render", "Render the skin (and skeleton) headless to .mp4, .gif, .png or a folder of PNGs");
+  auto* cmd =
+      app.add_subcommand("render", "Render the skin (and skeleton) headless to .mp4, .gif, .png or a folder of PNGs");
   auto a = std::make_shared<RenderArgs>();
   add_input_options(*cmd, *a);
-  cmd->add_option("-o,--output", a->out, "Output: .mp4 (H.264), .gif, .png (one frame), or a folder for numbered PNGs")->required();
-  cmd->add_option("--layout", a->layout, "skin, side-by-side, overlay, trail, stages or front+side")->capture_default_str();
-  cmd->add_option("--camera", a->camera, "front, side, back, top, follow, or AZ,EL[,DIST] (deg, deg, m)")->capture_default_str();
+  cmd->add_option("-o,--output", a->out, "Output: .mp4 (H.264), .gif, .png (one frame), or a folder for numbered PNGs")
+      ->required();
+  cmd->add_option("--layout", a->layout, "skin, side-by-side, overlay, trail, stages or front+side")
+      ->capture_default_str();
+  cmd->add_option("--camera", a->camera, "front, side, back, top, follow, or AZ,EL[,DIST] (deg, deg, m)")
+      ->capture_default_str();
   cmd->add_option("--size", a->size, "Picture size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_option("--fps", a->fps, "Output frames per second (the motion is resampled by time)")->capture_default_str();
   cmd->add_option("--speed", a->speed, "Playback speed (2 = twice as fast)")->capture_default_str();
@@ -90,8 +99,11 @@ void add_render(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--frames", a->frames, "Motion rows FROM:TO (inclusive)");
   cmd->add_option("--time", a->time, "Motion time FROM:TO in seconds");
   cmd->add_option("--crf", a->crf, "MP4 quality: x264 constant rate factor (0 lossless .. 51; 18-23 look good)")
-      ->check(CLI::Range(0, 51))->capture_default_str();
-  cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
+      ->check(CLI::Range(0, 51))
+      ->capture_default_str();
+  cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   add_muscle_colour_options(*cmd, *a);
   cmd->add_flag("--markers", a->markers, "Draw the model's markers");
   cmd->add_flag("--joints", a->joints, "Draw the joint centres");

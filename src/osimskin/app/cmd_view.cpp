@@ -48,8 +48,8 @@ void Viewer::load_inputs() {
 void Viewer::rebuild_animation() {
   const bool all = std::all_of(shown_.begin(), shown_.end(), [](bool b) { return b; });
   options_.shown_muscles = all ? std::vector<bool>{} : shown_;
-  animation_ = std::make_unique<frames::FrameSource>(in_->model, in_->body, in_->motion,
-                                                       in_->activations ? &*in_->activations : nullptr, in_->motion.time, options_);
+  animation_ = std::make_unique<frames::FrameSource>(
+      in_->model, in_->body, in_->motion, in_->activations ? &*in_->activations : nullptr, in_->motion.time, options_);
   legend_.reset();
   if (animation_->has_activations()) legend_ = muscle::legend(options_.colours, options_.intensity);
   frame_index_ = nearest_frame(time_);
@@ -100,20 +100,23 @@ void Viewer::present(int fb_w, int fb_h) {
   glDisable(GL_SCISSOR_TEST);
   glClearColor(0.10f, 0.11f, 0.13f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
-  glBlitFramebuffer(0, 0, r.width(), r.height(), 0, fb_h - r.height(), r.width(), fb_h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  glBlitFramebuffer(0, 0, r.width(), r.height(), 0, fb_h - r.height(), r.width(), fb_h, GL_COLOR_BUFFER_BIT,
+                    GL_NEAREST);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   glViewport(0, 0, fb_w, fb_h);
 }
 
 void Viewer::open_window() {
   if (!has_display()) {
-    throw InputError("", "", "there is no display (neither DISPLAY nor WAYLAND_DISPLAY is set), so the viewer cannot open "
-                             "a window; use `osimskin render` to render pictures and videos headless (or run the viewer "
-                             "under xvfb-run)");
+    throw InputError("", "",
+                     "there is no display (neither DISPLAY nor WAYLAND_DISPLAY is set), so the viewer cannot open "
+                     "a window; use `osimskin render` to render pictures and videos headless (or run the viewer "
+                     "under xvfb-run)");
   }
   glfwSetErrorCallback(on_glfw_error);
   if (glfwInit() != GLFW_TRUE) {
-    throw InputError("", "", fmt::format("cannot open the display ({}); use `osimskin render` to render headless", glfw_error_text));
+    throw InputError(
+        "", "", fmt::format("cannot open the display ({}); use `osimskin render` to render headless", glfw_error_text));
   }
   const auto [w, h] = parse_size(a_.size);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -121,10 +124,12 @@ void Viewer::open_window() {
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
   glfwWindowHint(GLFW_SAMPLES, 0);  // the renderer multisamples its own framebuffer
-  window_ = glfwCreateWindow(w, h, fmt::format("osimskin view - {}", a_.motion.filename().string()).c_str(), nullptr, nullptr);
+  window_ = glfwCreateWindow(w, h, fmt::format("osimskin view - {}", a_.motion.filename().string()).c_str(), nullptr,
+                             nullptr);
   if (window_ == nullptr) {
-    throw InputError("", "", fmt::format("cannot open an OpenGL 3.3 core window ({}); use `osimskin render` to render headless",
-                                         glfw_error_text));
+    throw InputError("", "",
+                     fmt::format("cannot open an OpenGL 3.3 core window ({}); use `osimskin render` to render headless",
+                                 glfw_error_text));
   }
   glfwMakeContextCurrent(window_);
   // Scripts and screenshots run as fast as they can (and measure that); a user gets vsync.
@@ -173,7 +178,8 @@ void Viewer::set_layout(ViewLayout layout) {
 }
 
 void Viewer::set_stage(SkinStage stage, std::optional<deform::Method> method) {
-  if ((stage == SkinStage::posed) != (state_.stage == SkinStage::posed)) state_.camera.offset.setZero();  // the rest poses stand elsewhere
+  if ((stage == SkinStage::posed) != (state_.stage == SkinStage::posed))
+    state_.camera.offset.setZero();  // the rest poses stand elsewhere
   state_.stage = stage;
   if (method && *method != options_.method) {
     options_.method = *method;
@@ -259,7 +265,6 @@ void Viewer::advance_time(double dt) {
   frame_index_ = nearest_frame(time_);
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // The loop
 
@@ -272,7 +277,8 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
   options_.areas.max_distance = a_.max_dist;
   options_.areas.falloff = a_.falloff;
   options_.intensity.max_measure = a_.max_measure;
-  options_.intensity.scale = a_.scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
+  options_.intensity.scale =
+      a_.scale == "activation" ? muscle::IntensityScale::activation : muscle::IntensityScale::force;
   options_.colours.mode = a_.colour_mode == "paper" ? muscle::ColourMode::paper : muscle::ColourMode::map;
   options_.colours.map = a_.colour_map;
   muscle::colour_map(a_.colour_map);
@@ -283,11 +289,13 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
 
   const auto started = Clock::now();
   load_inputs();
-  if (!a_.muscles.empty()) shown_ = for_option("--muscles", [&] { return muscle::select_muscles(in_->model, a_.muscles); });
+  if (!a_.muscles.empty())
+    shown_ = for_option("--muscles", [&] { return muscle::select_muscles(in_->model, a_.muscles); });
   if (a_.frame >= 0) {
     if (static_cast<std::size_t>(a_.frame) >= in_->motion.frames()) {
-      throw InputError(a_.motion.string(), "--frame", fmt::format("frame {} is outside the motion (frames 0 .. {})", a_.frame,
-                                                                   in_->motion.frames() - 1));
+      throw InputError(
+          a_.motion.string(), "--frame",
+          fmt::format("frame {} is outside the motion (frames 0 .. {})", a_.frame, in_->motion.frames() - 1));
     }
     go_to_frame(static_cast<std::size_t>(a_.frame));
   } else {
@@ -401,35 +409,37 @@ void Viewer::run(std::vector<viewer::ScriptCommand> script) {
   }
   stop_recording();
   const double loop_seconds = seconds_between(loop_started, Clock::now());
-  const double fps = play_seconds_ > 0 ? static_cast<double>(play_frames_) / play_seconds_
-                     : all_seconds_ > 0 ? static_cast<double>(frames_drawn_) / all_seconds_ : 0.0;
+  const double fps = play_seconds_ > 0  ? static_cast<double>(play_frames_) / play_seconds_
+                     : all_seconds_ > 0 ? static_cast<double>(frames_drawn_) / all_seconds_
+                                        : 0.0;
   say(g_, fmt::format("view: {} frames drawn in {:.1f} s, {:.1f} frames/s{}", frames_drawn_, loop_seconds, fps,
                       play_frames_ > 0 ? " while playing" : ""));
   if (g_.json) {
-    print_json({{"model", a_.model.string()},
-                {"motion", a_.motion.string()},
-                {"activations", a_.activations.empty() ? nlohmann::json(nullptr) : nlohmann::json(a_.activations.string())},
-                {"renderer", gl_renderer_},
-                {"width", scene_->width()},
-                {"height", scene_->height()},
-                {"samples", scene_->renderer().samples()},
-                {"frames_drawn", frames_drawn_},
-                {"frames_played", play_frames_},
-                {"frames_per_second", fps},
-                {"frames_per_second_all", all_seconds_ > 0 ? static_cast<double>(frames_drawn_) / all_seconds_ : 0.0},
-                {"milliseconds_per_frame", {{"evaluate", evaluations_ > 0 ? 1e3 * evaluate_seconds_ / static_cast<double>(evaluations_) : 0.0},
-                                            {"draw_and_show", frames_drawn_ > 0 ? 1e3 * draw_seconds_ / static_cast<double>(frames_drawn_) : 0.0}}},
-                {"last_frame", frame_index_},
-                {"time", time_},
-                {"layout", viewer::view_layout_name(state_.layout)},
-                {"deform", animation_->deform_description()},
-                {"screenshots", screenshots_written_},
-                {"recordings", recordings_written_},
-                {"script", script_log_},
-                {"seconds", {{"setup", setup_seconds}, {"loop", loop_seconds}}}});
+    print_json(
+        {{"model", a_.model.string()},
+         {"motion", a_.motion.string()},
+         {"activations", a_.activations.empty() ? nlohmann::json(nullptr) : nlohmann::json(a_.activations.string())},
+         {"renderer", gl_renderer_},
+         {"width", scene_->width()},
+         {"height", scene_->height()},
+         {"samples", scene_->renderer().samples()},
+         {"frames_drawn", frames_drawn_},
+         {"frames_played", play_frames_},
+         {"frames_per_second", fps},
+         {"frames_per_second_all", all_seconds_ > 0 ? static_cast<double>(frames_drawn_) / all_seconds_ : 0.0},
+         {"milliseconds_per_frame",
+          {{"evaluate", evaluations_ > 0 ? 1e3 * evaluate_seconds_ / static_cast<double>(evaluations_) : 0.0},
+           {"draw_and_show", frames_drawn_ > 0 ? 1e3 * draw_seconds_ / static_cast<double>(frames_drawn_) : 0.0}}},
+         {"last_frame", frame_index_},
+         {"time", time_},
+         {"layout", viewer::view_layout_name(state_.layout)},
+         {"deform", animation_->deform_description()},
+         {"screenshots", screenshots_written_},
+         {"recordings", recordings_written_},
+         {"script", script_log_},
+         {"seconds", {{"setup", setup_seconds}, {"loop", loop_seconds}}}});
   }
 }
-
 
 }  // namespace viewer
 
@@ -459,20 +469,28 @@ void add_view(CLI::App& app, GlobalOptions& g) {
   auto* cmd = app.add_subcommand("view", "Interactive viewer: play the motion as skin in a window (GLFW + Dear ImGui)");
   auto a = std::make_shared<ViewArgs>();
   add_input_options(*cmd, *a);
-  cmd->add_option("--layout", a->layout, "skin, overlay or side-by-side (switchable in the window)")->capture_default_str();
-  cmd->add_option("--camera", a->camera, "Starting camera: front, side, back, top, or AZ,EL[,DIST]")->capture_default_str();
+  cmd->add_option("--layout", a->layout, "skin, overlay or side-by-side (switchable in the window)")
+      ->capture_default_str();
+  cmd->add_option("--camera", a->camera, "Starting camera: front, side, back, top, or AZ,EL[,DIST]")
+      ->capture_default_str();
   cmd->add_flag("--no-follow", a->no_follow, "Do not follow the pelvis (F in the window)");
   cmd->add_option("--size", a->size, "Window size WIDTHxHEIGHT")->capture_default_str();
-  cmd->add_option("--speed", a->speed, "Playback speed (2 = twice as fast)")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--speed", a->speed, "Playback speed (2 = twice as fast)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--frame", a->frame, "Start at this motion row (0-based); with --screenshot, the frame saved");
-  cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")->check(CLI::Range(1, 16))->capture_default_str();
+  cmd->add_option("--samples", a->samples, "Multisample antialiasing samples (1 = off)")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   add_muscle_colour_options(*cmd, *a);
   cmd->add_flag("--markers", a->markers, "Show the model's markers (K)");
   cmd->add_flag("--joints", a->joints, "Show the joint centres (J)");
   cmd->add_flag("--bones", a->bones, "Show the bones (B)");
   cmd->add_flag("--lines", a->lines, "Show the muscle lines (M)");
-  cmd->add_option("--output-dir", a->output_dir, "Folder for screenshots (P) and recordings (R)")->capture_default_str();
-  cmd->add_option("--screenshot", a->screenshot, "Open the window, render --frame N (default: the first), save it as a PNG, exit");
+  cmd->add_option("--output-dir", a->output_dir, "Folder for screenshots (P) and recordings (R)")
+      ->capture_default_str();
+  cmd->add_option("--screenshot", a->screenshot,
+                  "Open the window, render --frame N (default: the first), save it as a PNG, exit");
   cmd->add_option("--script", a->script,
                   "Scripted input: commands separated by ';' (play N, toggle LAYER, key K, camera P, screenshot FILE, "
                   "quit, ...; @FILE reads them from a file)");

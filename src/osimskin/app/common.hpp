@@ -65,8 +65,10 @@ void add_muscle_colour_options(CLI::App& cmd, Args& a) {
   cmd.add_option("--scale", a.scale, "force (eq. 5, newtons) or activation")
       ->check(CLI::IsMember({"force", "activation"}))
       ->capture_default_str();
-  cmd.add_option("--max-measure", a.max_measure, "C_maxMeasure: the force shown at full colour, N")->capture_default_str();
-  cmd.add_option("--max-dist", a.max_dist, "C_maxDist: a muscle's area reaches this far from its path, m")->capture_default_str();
+  cmd.add_option("--max-measure", a.max_measure, "C_maxMeasure: the force shown at full colour, N")
+      ->capture_default_str();
+  cmd.add_option("--max-dist", a.max_dist, "C_maxDist: a muscle's area reaches this far from its path, m")
+      ->capture_default_str();
   cmd.add_flag("--falloff", a.falloff, "Fade a muscle's area smoothly with distance instead of a hard edge");
 }
 
@@ -100,7 +102,7 @@ namespace osimskin::app {
 io::Table body_kinematics_table(const osim::Model& model, std::size_t frames);
 
 // Fills one row from the bodies' transforms in ground: mass centres (or origins) and angles.
-void set_body_kinematics_row(const osim::Model& model, std::span<const RigidTransform> x_gb, bool origins, io::Table& table,
-                             Eigen::Index row);
+void set_body_kinematics_row(const osim::Model& model, std::span<const RigidTransform> x_gb, bool origins,
+                             io::Table& table, Eigen::Index row);
 
 }  // namespace osimskin::app

@@ -12,7 +12,7 @@ namespace osimskin::app {
 struct ExportArgs : InputArgs {
   std::filesystem::path out, bones, page_template;
   bool bones_given = false;
-  std::string form;  // skinned | baked; default by output type
+  std::string form;      // skinned | baked; default by output type
   std::string compress;  // none | meshopt; default by form
   std::string frames;    // FROM:TO motion rows
   std::string muscles;   // --muscles a,b,c

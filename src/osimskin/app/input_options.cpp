@@ -19,7 +19,9 @@ void add_input_options(CLI::App& cmd, InputArgs& a, const InputOptionSet& set) {
       ->check(CLI::IsMember({"makehuman", "bash"}));
   add_subdivide_flag(cmd, a.subdivide);
   if (set.deform) {
-    cmd.add_option("--deform", a.deform, set.deform_help)->check(CLI::IsMember({"lbs", "dqs", "scape"}))->capture_default_str();
+    cmd.add_option("--deform", a.deform, set.deform_help)
+        ->check(CLI::IsMember({"lbs", "dqs", "scape"}))
+        ->capture_default_str();
   }
   add_volume_option(cmd, a.volume);
   add_contact_option(cmd, a.contact);
@@ -34,8 +36,8 @@ frames::FrameOptions frame_options(const InputArgs& a) {
   return o;
 }
 
-std::optional<muscle::Activations> load_activations(const osim::Model& model, const InputArgs& a, const GlobalOptions& g,
-                                                    bool summary) {
+std::optional<muscle::Activations> load_activations(const osim::Model& model, const InputArgs& a,
+                                                    const GlobalOptions& g, bool summary) {
   if (a.activations.empty()) return std::nullopt;
   muscle::Activations act = muscle::read_activations(model, a.activations);
   for (const auto& w : act.warnings) warn(g, summary ? w : a.activations.string() + ": " + w);

@@ -42,8 +42,8 @@ frames::FrameOptions frame_options(const InputArgs& a);
 
 // The activations named by --activations (none when not given), with their warnings said; with
 // `summary`, also how many of the model's muscles have no column.
-std::optional<muscle::Activations> load_activations(const osim::Model& model, const InputArgs& a, const GlobalOptions& g,
-                                                    bool summary);
+std::optional<muscle::Activations> load_activations(const osim::Model& model, const InputArgs& a,
+                                                    const GlobalOptions& g, bool summary);
 
 // Model, motion, activations and the fitted body (read, or fitted and cached, then subdivided
 // with --subdivide), in that order, so that a wrong activation file fails before the fit.

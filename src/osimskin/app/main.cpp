@@ -35,7 +35,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", OSIMSKIN_VERSION);
   app.require_subcommand(1);
   app::GlobalOptions g;
-  app.add_option("--data", g.data_dir, "Shared data folder (default: $OSIMSKIN_DATA, else ../shared/data beside the repository)");
+  app.add_option("--data", g.data_dir,
+                 "Shared data folder (default: $OSIMSKIN_DATA, else ../shared/data beside the repository)");
   app.add_option("--geometry", g.geometry_dirs, "Extra folder(s) to search for bone meshes");
   app.add_flag("-q,--quiet", g.quiet, "Print nothing but errors");
   app.add_flag("--json", g.json, "Print a machine-readable JSON summary on stdout");

@@ -10,9 +10,9 @@
 #include "osimskin/core/error.hpp"
 #include "osimskin/core/parse.hpp"
 #include "osimskin/core/progress.hpp"
-#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/frames/subject_bounds.hpp"
+#include "osimskin/geometry/subdivide.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
 #include "osimskin/render/renderer.hpp"
@@ -42,7 +42,8 @@ OutputKind output_kind(const std::filesystem::path& out) {
 
 // The motion times to show, from the options: one frame, a range of rows or of seconds, or the
 // whole motion, resampled at fps (times speed).
-std::vector<double> output_times(const osim::Motion& motion, const RenderSettings& s, const std::filesystem::path& motion_file) {
+std::vector<double> output_times(const osim::Motion& motion, const RenderSettings& s,
+                                 const std::filesystem::path& motion_file) {
   const double first = motion.time.front(), last = motion.time.back();
   const auto row = [&](long r, const char* option) {
     if (r < 0 || static_cast<std::size_t>(r) >= motion.frames()) {
@@ -60,8 +61,9 @@ std::vector<double> output_times(const osim::Motion& motion, const RenderSetting
     start = s.time_range->first;
     end = s.time_range->second;
     if (end < first || start > last) {
-      throw InputError(motion_file.string(), "--time",
-                       fmt::format("{:g}:{:g} s does not overlap the motion ({:g} .. {:g} s)", start, end, first, last));
+      throw InputError(
+          motion_file.string(), "--time",
+          fmt::format("{:g}:{:g} s does not overlap the motion ({:g} .. {:g} s)", start, end, first, last));
     }
     start = std::max(start, first);
     end = std::min(end, last);
@@ -72,7 +74,8 @@ std::vector<double> output_times(const osim::Motion& motion, const RenderSetting
     throw InputError("", "--fps", fmt::format("{} is not a rate in (0, {:g}] frames per second", s.fps, kMaxFps));
   }
   if (!(s.speed >= kMinSpeed && s.speed <= kMaxSpeed)) {
-    throw InputError("", "--speed", fmt::format("{} is not a playback speed in [{:g}, {:g}]", s.speed, kMinSpeed, kMaxSpeed));
+    throw InputError("", "--speed",
+                     fmt::format("{} is not a playback speed in [{:g}, {:g}]", s.speed, kMinSpeed, kMaxSpeed));
   }
   const double frames = std::floor((end - start) * s.fps / s.speed) + 1.0;
   if (frames > kMaxOutputFrames) {
@@ -91,8 +94,10 @@ std::pair<int, int> parse_size(const std::string& text) {
   const auto w = x == std::string::npos ? std::nullopt : parse_double(text.substr(0, x));
   const auto h = x == std::string::npos ? std::nullopt : parse_double(text.substr(x + 1));
   if (!w || !h || *w < 16 || *h < 16 || *w > 7680 || *h > 4320 || *w != std::floor(*w) || *h != std::floor(*h)) {
-    throw InputError("", "--size", fmt::format("'{}' is not a picture size: expected WIDTHxHEIGHT in pixels, "
-                                               "16x16 to 7680x4320, such as 1280x720", text));
+    throw InputError("", "--size",
+                     fmt::format("'{}' is not a picture size: expected WIDTHxHEIGHT in pixels, "
+                                 "16x16 to 7680x4320, such as 1280x720",
+                                 text));
   }
   return {static_cast<int>(*w), static_cast<int>(*h)};
 }
@@ -128,7 +133,8 @@ RenderInputs load_render_inputs(const InputArgs& a, bool need_template, const Gl
   }
   in.bones = osim::load_bone_meshes(in.model, model_file.parent_path(), g.geometry_dirs, data_dir);
   if (!in.bones.missing.empty()) {
-    warn(g, fmt::format("{} bone mesh(es) not found (first: {}); use --geometry DIR", in.bones.missing.size(), in.bones.missing.front()));
+    warn(g, fmt::format("{} bone mesh(es) not found (first: {}); use --geometry DIR", in.bones.missing.size(),
+                        in.bones.missing.front()));
   }
   if (need_template && !data_dir.empty()) {
     fit::FitOptions options;
@@ -156,16 +162,19 @@ nlohmann::json render_output(const RenderInputs& in, const RenderSettings& setti
   std::vector<double> times = output_times(in.motion, s, in.motion_file);
   const bool trail_picture = kind == OutputKind::png && s.stage.layout == render::Layout::trail && !s.frame;
   if (kind == OutputKind::png && times.size() > 1 && !trail_picture) {
-    throw InputError(out.string(), "", "a .png holds one frame: give --frame N (or --time T:T), or a folder for numbered PNGs");
+    throw InputError(out.string(), "",
+                     "a .png holds one frame: give --frame N (or --time T:T), or a folder for numbered PNGs");
   }
   if (trail_picture) {
     // One picture of the whole range: the frames at the trail's interval, superimposed.
-    s.stage.trail_ghosts = std::clamp(static_cast<int>((times.back() - times.front()) / s.stage.trail_interval) + 1, 2, 24);
+    s.stage.trail_ghosts =
+        std::clamp(static_cast<int>((times.back() - times.front()) / s.stage.trail_interval) + 1, 2, 24);
   }
 
   s.animation.parts = {};
   s.animation.parts.stage_skins = s.stage.layout == render::Layout::stages;
-  frames::FrameSource animation(in.model, in.body, in.motion, in.activations ? &*in.activations : nullptr, times, s.animation);
+  frames::FrameSource animation(in.model, in.body, in.motion, in.activations ? &*in.activations : nullptr, times,
+                                s.animation);
   for (const auto& w : animation.activations().warnings) warn(g, w);
   if (animation.has_activations()) s.stage.legend_spec = muscle::legend(s.animation.colours, s.animation.intensity);
   const auto gl = render::GlContext::create_headless();
@@ -213,24 +222,29 @@ nlohmann::json render_output(const RenderInputs& in, const RenderSettings& setti
   progress.finish();
   const double frame_seconds = seconds_since(frames_started);
 
-  nlohmann::json j{{"output", out.string()},
-                   {"frames", count},
-                   {"width", s.width},
-                   {"height", s.height},
-                   {"fps", s.fps},
-                   {"speed", s.speed},
-                   {"time", {times.front(), times.back()}},
-                   {"layout", render::layout_name(s.stage.layout)},
-                   {"camera", render::to_string(s.stage.camera)},
-                   {"deform", animation.deform_description()},
-                   {"activations", in.activations ? nlohmann::json(in.activations_file.string()) : nlohmann::json(nullptr)},
-                   {"renderer", gl->renderer()},
-                   {"samples", renderer.samples()},
-                   {"seconds", {{"setup", setup_seconds}, {"frames", frame_seconds}, {"evaluate", evaluate_seconds},
-                                {"draw", draw_seconds}, {"total", seconds_since(started)}}},
-                   {"frames_per_second", frame_seconds > 0 ? static_cast<double>(count) / frame_seconds : 0.0}};
-  say(g, fmt::format("wrote {} ({} frame{}, {}x{}, {}, {:.1f} frames/s)", out.string(), count, count == 1 ? "" : "s", s.width,
-                     s.height, render::layout_name(s.stage.layout), j["frames_per_second"].get<double>()));
+  nlohmann::json j{
+      {"output", out.string()},
+      {"frames", count},
+      {"width", s.width},
+      {"height", s.height},
+      {"fps", s.fps},
+      {"speed", s.speed},
+      {"time", {times.front(), times.back()}},
+      {"layout", render::layout_name(s.stage.layout)},
+      {"camera", render::to_string(s.stage.camera)},
+      {"deform", animation.deform_description()},
+      {"activations", in.activations ? nlohmann::json(in.activations_file.string()) : nlohmann::json(nullptr)},
+      {"renderer", gl->renderer()},
+      {"samples", renderer.samples()},
+      {"seconds",
+       {{"setup", setup_seconds},
+        {"frames", frame_seconds},
+        {"evaluate", evaluate_seconds},
+        {"draw", draw_seconds},
+        {"total", seconds_since(started)}}},
+      {"frames_per_second", frame_seconds > 0 ? static_cast<double>(count) / frame_seconds : 0.0}};
+  say(g, fmt::format("wrote {} ({} frame{}, {}x{}, {}, {:.1f} frames/s)", out.string(), count, count == 1 ? "" : "s",
+                     s.width, s.height, render::layout_name(s.stage.layout), j["frames_per_second"].get<double>()));
   return j;
 }
 

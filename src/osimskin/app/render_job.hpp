@@ -14,11 +14,11 @@
 #include "osimskin/app/app.hpp"
 #include "osimskin/app/input_options.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
-#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/render/stage.hpp"
 
 namespace osimskin::app {
@@ -35,10 +35,10 @@ struct RenderInputs {
 
 struct RenderSettings {
   int width = 1280, height = 720;
-  int samples = 4;            // multisample antialiasing
-  double fps = 30.0;          // output frames per second, resampled by time
-  double speed = 1.0;         // motion seconds per real second
-  std::optional<long> frame;  // one motion row (a PNG)
+  int samples = 4;                                      // multisample antialiasing
+  double fps = 30.0;                                    // output frames per second, resampled by time
+  double speed = 1.0;                                   // motion seconds per real second
+  std::optional<long> frame;                            // one motion row (a PNG)
   std::optional<std::pair<double, double>> time_range;  // s
   std::optional<std::pair<long, long>> frame_range;     // motion rows, inclusive
   int crf = 20;
@@ -51,8 +51,8 @@ struct RenderSettings {
 RenderInputs load_render_inputs(const InputArgs& a, bool need_template, const GlobalOptions& g);
 
 // Renders to `out`; returns a JSON summary (file, frames, size, fps, layout, timings).
-nlohmann::json render_output(const RenderInputs& inputs, const RenderSettings& settings, const std::filesystem::path& out,
-                             const GlobalOptions& g);
+nlohmann::json render_output(const RenderInputs& inputs, const RenderSettings& settings,
+                             const std::filesystem::path& out, const GlobalOptions& g);
 
 // "WxH" -> (W, H); InputError (where "--size") otherwise.
 std::pair<int, int> parse_size(const std::string& text);

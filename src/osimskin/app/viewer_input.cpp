@@ -37,8 +37,10 @@ void Viewer::toggle_layer(const std::string& name, std::optional<bool> on) {
     flip(f);
     scene_->set_follow(state_.camera, f, frame_, state_.stage);
   } else {
-    throw InputError("", "--script", fmt::format("'{}' is not a layer: expected skin, bones, muscles, markers, joints, floor, "
-                                                 "wireframe, normals, follow, gui, help or hover", name));
+    throw InputError("", "--script",
+                     fmt::format("'{}' is not a layer: expected skin, bones, muscles, markers, joints, floor, "
+                                 "wireframe, normals, follow, gui, help or hover",
+                                 name));
   }
 }
 
@@ -50,19 +52,30 @@ void Viewer::handle_key(int key, int mods) {
       if (!playing_ && frame_index_ + 1 >= n && !loop_) go_to_frame(0);  // play again from the start
       playing_ = !playing_;
       break;
-    case GLFW_KEY_RIGHT: playing_ = false; go_to_frame(frame_index_ + (shift ? 10 : 1)); break;
-    case GLFW_KEY_LEFT: playing_ = false; go_to_frame(frame_index_ >= (shift ? 10u : 1u) ? frame_index_ - (shift ? 10 : 1) : 0); break;
+    case GLFW_KEY_RIGHT:
+      playing_ = false;
+      go_to_frame(frame_index_ + (shift ? 10 : 1));
+      break;
+    case GLFW_KEY_LEFT:
+      playing_ = false;
+      go_to_frame(frame_index_ >= (shift ? 10u : 1u) ? frame_index_ - (shift ? 10 : 1) : 0);
+      break;
     case GLFW_KEY_HOME: go_to_frame(0); break;
     case GLFW_KEY_END: go_to_frame(n - 1); break;
-    case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_MINUS: case GLFW_KEY_KP_SUBTRACT: speed_ = std::max(0.05, speed_ / 1.25); break;
-    case GLFW_KEY_RIGHT_BRACKET: case GLFW_KEY_EQUAL: case GLFW_KEY_KP_ADD: speed_ = std::min(8.0, speed_ * 1.25); break;
+    case GLFW_KEY_LEFT_BRACKET:
+    case GLFW_KEY_MINUS:
+    case GLFW_KEY_KP_SUBTRACT: speed_ = std::max(0.05, speed_ / 1.25); break;
+    case GLFW_KEY_RIGHT_BRACKET:
+    case GLFW_KEY_EQUAL:
+    case GLFW_KEY_KP_ADD: speed_ = std::min(8.0, speed_ * 1.25); break;
     case GLFW_KEY_L: loop_ = !loop_; break;
     case GLFW_KEY_1: scene_->apply_preset(state_, Preset::front); break;
     case GLFW_KEY_2: scene_->apply_preset(state_, Preset::side); break;
     case GLFW_KEY_3: scene_->apply_preset(state_, Preset::back); break;
     case GLFW_KEY_4: scene_->apply_preset(state_, Preset::top); break;
     case GLFW_KEY_F: toggle_layer("follow", std::nullopt); break;
-    case GLFW_KEY_0: case GLFW_KEY_C: scene_->reset_camera(state_); break;
+    case GLFW_KEY_0:
+    case GLFW_KEY_C: scene_->reset_camera(state_); break;
     case GLFW_KEY_S: toggle_layer("skin", std::nullopt); break;
     case GLFW_KEY_B: toggle_layer("bones", std::nullopt); break;
     case GLFW_KEY_M: toggle_layer("muscles", std::nullopt); break;
@@ -82,8 +95,9 @@ void Viewer::handle_key(int key, int mods) {
       break;
     }
     case GLFW_KEY_V:
-      set_layout(state_.layout == ViewLayout::skin ? ViewLayout::overlay
-                 : state_.layout == ViewLayout::overlay ? ViewLayout::side_by_side : ViewLayout::skin);
+      set_layout(state_.layout == ViewLayout::skin      ? ViewLayout::overlay
+                 : state_.layout == ViewLayout::overlay ? ViewLayout::side_by_side
+                                                        : ViewLayout::skin);
       break;
     case GLFW_KEY_P: screenshot_ = output_path(".png"); break;
     case GLFW_KEY_R:
@@ -91,7 +105,8 @@ void Viewer::handle_key(int key, int mods) {
       else start_recording(output_path(".mp4"));
       break;
     case GLFW_KEY_TAB: show_gui_ = !show_gui_; break;
-    case GLFW_KEY_H: case GLFW_KEY_F1: show_help_ = !show_help_; break;
+    case GLFW_KEY_H:
+    case GLFW_KEY_F1: show_help_ = !show_help_; break;
     case GLFW_KEY_ESCAPE:
       if (show_help_) show_help_ = false;
       else quit_ = true;
@@ -137,7 +152,6 @@ void Viewer::handle_mouse() {
   }
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Output
 
@@ -174,7 +188,8 @@ void Viewer::stop_recording() {
 // The picture as `render` makes it (legend, time caption), without the controls.
 void Viewer::capture() {
   if (!screenshot_ && !video_) return;
-  if (image_.width != scene_->width() || image_.height != scene_->height()) image_ = render::Image(scene_->width(), scene_->height());
+  if (image_.width != scene_->width() || image_.height != scene_->height())
+    image_ = render::Image(scene_->width(), scene_->height());
   scene_->renderer().read_pixels(image_.rgba);
   if (legend_) {
     render::LegendSpec spec{legend_->title, {}, legend_->ticks};
@@ -187,8 +202,8 @@ void Viewer::capture() {
       render::write_png(*screenshot_, image_);
       screenshots_written_.push_back(screenshot_->string());
       set_status("wrote " + screenshot_->string());
-      say(g_, fmt::format("wrote {} ({}x{}, frame {}, t = {:.3f} s)", screenshot_->string(), image_.width, image_.height,
-                          frame_index_, frame_.time));
+      say(g_, fmt::format("wrote {} ({}x{}, frame {}, t = {:.3f} s)", screenshot_->string(), image_.width,
+                          image_.height, frame_index_, frame_.time));
     } catch (const InputError& e) {
       if (scripted_) throw;
       set_status(std::string("cannot write the screenshot: ") + e.what(), true);
@@ -218,7 +233,9 @@ void Viewer::save_window(int width, int height) {
 
 void Viewer::run_command(const viewer::ScriptCommand& c) {
   const auto number = [&](std::size_t k) { return std::stod(c.args[k]); };
-  const auto bad = [&](const std::string& why) { throw InputError("", "--script", fmt::format("'{}': {}", c.text, why)); };
+  const auto bad = [&](const std::string& why) {
+    throw InputError("", "--script", fmt::format("'{}': {}", c.text, why));
+  };
   const std::string& v = c.verb;
   const std::string arg = c.args.empty() ? "" : ascii_lower(c.args[0]);
   if (v == "play") {

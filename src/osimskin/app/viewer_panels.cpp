@@ -45,7 +45,8 @@ void Viewer::update_curve() {
   if (!animation_ || selected_ < 0) return;
   const auto& act = animation_->activations().a;
   curve_.resize(static_cast<std::size_t>(act.rows()));
-  for (Eigen::Index i = 0; i < act.rows(); ++i) curve_[static_cast<std::size_t>(i)] = static_cast<float>(act(i, selected_));
+  for (Eigen::Index i = 0; i < act.rows(); ++i)
+    curve_[static_cast<std::size_t>(i)] = static_cast<float>(act(i, selected_));
 }
 
 void Viewer::draw_timeline() {
@@ -54,7 +55,8 @@ void Viewer::draw_timeline() {
   ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x, vp->WorkPos.y + vp->WorkSize.y - h));
   ImGui::SetNextWindowSize(ImVec2(vp->WorkSize.x, h));
   ImGui::SetNextWindowBgAlpha(1.0f);
-  ImGui::Begin("timeline", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings);
+  ImGui::Begin("timeline", nullptr,
+               ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings);
   if (ImGui::Button(playing_ ? "pause" : "play", ImVec2(60, 0))) handle_key(GLFW_KEY_SPACE, 0);
   ImGui::SameLine();
   if (ImGui::ArrowButton("##back", ImGuiDir_Left)) handle_key(GLFW_KEY_LEFT, 0);
@@ -70,7 +72,8 @@ void Viewer::draw_timeline() {
   const auto& times = in_->motion.time;
   float t = static_cast<float>(time_);
   ImGui::SetNextItemWidth(-220);
-  if (ImGui::SliderFloat("##time", &t, static_cast<float>(times.front()), static_cast<float>(times.back()), "t = %.3f s")) {
+  if (ImGui::SliderFloat("##time", &t, static_cast<float>(times.front()), static_cast<float>(times.back()),
+                         "t = %.3f s")) {
     time_ = t;
     frame_index_ = nearest_frame(time_);
   }
@@ -78,7 +81,9 @@ void Viewer::draw_timeline() {
   ImGui::Text("frame %zu / %zu   %s", frame_index_, times.size() - 1, video_ ? "REC" : "");
   if (selected_ >= 0 && !curve_.empty()) {
     const std::string name = in_->model.muscles[static_cast<std::size_t>(selected_)].name;
-    const std::string overlay = fmt::format("{}: activation {:.2f}", name, frame_.activation.empty() ? 0.0 : frame_.activation[static_cast<std::size_t>(selected_)]);
+    const std::string overlay =
+        fmt::format("{}: activation {:.2f}", name,
+                    frame_.activation.empty() ? 0.0 : frame_.activation[static_cast<std::size_t>(selected_)]);
     ImGui::PlotLines("##curve", curve_.data(), static_cast<int>(curve_.size()), 0, overlay.c_str(), 0.0f, 1.0f,
                      ImVec2(ImGui::GetContentRegionAvail().x, ImGui::GetContentRegionAvail().y));
     // The current frame, marked on the curve.
@@ -90,7 +95,8 @@ void Viewer::draw_timeline() {
     if (ImGui::IsItemHovered() && ImGui::IsMouseClicked(ImGuiMouseButton_Left)) {
       // Clicking the curve seeks there.
       const float u = (ImGui::GetIO().MousePos.x - lo.x - pad.x) / std::max(1.0f, hi.x - lo.x - 2 * pad.x);
-      go_to_frame(static_cast<std::size_t>(std::lround(std::clamp(u, 0.0f, 1.0f) * static_cast<float>(curve_.size() - 1))));
+      go_to_frame(
+          static_cast<std::size_t>(std::lround(std::clamp(u, 0.0f, 1.0f) * static_cast<float>(curve_.size() - 1))));
     }
   } else {
     ImGui::TextDisabled(animation_ && animation_->has_activations()
@@ -103,7 +109,8 @@ void Viewer::draw_timeline() {
 void Viewer::draw_controls() {
   const ImGuiViewport* vp = ImGui::GetMainViewport();
   ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x + 8, vp->WorkPos.y + 8), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSize(ImVec2(310, std::min(640.0f, vp->WorkSize.y - kTimelineHeight - 16)), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(310, std::min(640.0f, vp->WorkSize.y - kTimelineHeight - 16)),
+                           ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowBgAlpha(0.8f);
   ImGui::Begin("osimskin view");
   ImGui::Text("%.0f fps  %dx%d  (H: keys)", ImGui::GetIO().Framerate, scene_->width(), scene_->height());
@@ -146,9 +153,12 @@ void Viewer::draw_controls() {
     if (ImGui::Combo("layout", &layout, layouts, 3)) set_layout(static_cast<ViewLayout>(layout));
     // Stage: template, fitted, LBS, DQS, SCAPE.
     const char* stages[] = {"generic template", "fitted (rest)", "posed: LBS", "posed: DQS", "posed: SCAPE"};
-    int stage = state_.stage == SkinStage::template_rest ? 0 : state_.stage == SkinStage::fitted_rest ? 1 : 2 + static_cast<int>(options_.method);
+    int stage = state_.stage == SkinStage::template_rest ? 0
+                : state_.stage == SkinStage::fitted_rest ? 1
+                                                         : 2 + static_cast<int>(options_.method);
     if (ImGui::Combo("skin stage", &stage, stages, 5)) {
-      if (stage == 0 && !scene_->has_template()) set_status("the generic template is not available (no data folder)", true);
+      if (stage == 0 && !scene_->has_template())
+        set_status("the generic template is not available (no data folder)", true);
       else if (stage == 0) set_stage(SkinStage::template_rest, std::nullopt);
       else if (stage == 1) set_stage(SkinStage::fitted_rest, std::nullopt);
       else set_stage(SkinStage::posed, static_cast<deform::Method>(stage - 2));
@@ -193,7 +203,9 @@ void Viewer::draw_controls() {
   if (ImGui::CollapsingHeader("Muscles", ImGuiTreeNodeFlags_DefaultOpen)) {
     ImGui::InputTextWithHint("##search", "search muscles", search_, sizeof search_);
     const std::string needle = ascii_lower(search_);
-    const auto matches = [&](const std::string& name) { return needle.empty() || ascii_lower(name).find(needle) != std::string::npos; };
+    const auto matches = [&](const std::string& name) {
+      return needle.empty() || ascii_lower(name).find(needle) != std::string::npos;
+    };
     if (ImGui::Button("isolate matches")) {
       for (std::size_t m = 0; m < shown_.size(); ++m) shown_[m] = matches(in_->model.muscles[m].name);
       rebuild_animation_ = true;
@@ -237,8 +249,8 @@ void Viewer::draw_controls() {
 
 void Viewer::draw_help() {
   const ImGuiViewport* vp = ImGui::GetMainViewport();
-  ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x + vp->WorkSize.x * 0.5f, vp->WorkPos.y + vp->WorkSize.y * 0.45f), ImGuiCond_Always,
-                          ImVec2(0.5f, 0.5f));
+  ImGui::SetNextWindowPos(ImVec2(vp->WorkPos.x + vp->WorkSize.x * 0.5f, vp->WorkPos.y + vp->WorkSize.y * 0.45f),
+                          ImGuiCond_Always, ImVec2(0.5f, 0.5f));
   ImGui::SetNextWindowBgAlpha(0.92f);
   ImGui::Begin("keys", &show_help_, ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoCollapse);
   if (ImGui::BeginTable("keys", 2)) {
@@ -265,7 +277,8 @@ void Viewer::draw_legend() {
   d->AddText(ImVec2(x0 - 4, y0 - 24), IM_COL32(30, 34, 40, 255), l.title.c_str());
   const std::size_t n = l.gradient.size();
   const auto col = [](const muscle::Rgb& c) {
-    return IM_COL32(static_cast<int>(c[0] * 255.0f), static_cast<int>(c[1] * 255.0f), static_cast<int>(c[2] * 255.0f), 255);
+    return IM_COL32(static_cast<int>(c[0] * 255.0f), static_cast<int>(c[1] * 255.0f), static_cast<int>(c[2] * 255.0f),
+                    255);
   };
   for (std::size_t k = 0; k + 1 < n; ++k) {
     // Stop 0 at the bottom.
@@ -289,8 +302,8 @@ void Viewer::draw_hover() {
   if (virtual_mouse_) {
     mouse = *virtual_mouse_;
   } else {
-    if (io.WantCaptureMouse || ImGui::IsMouseDown(ImGuiMouseButton_Left) || ImGui::IsMouseDown(ImGuiMouseButton_Right) ||
-        !ImGui::IsMousePosValid()) {
+    if (io.WantCaptureMouse || ImGui::IsMouseDown(ImGuiMouseButton_Left) ||
+        ImGui::IsMouseDown(ImGuiMouseButton_Right) || !ImGui::IsMousePosValid()) {
       return;
     }
     mouse = ImVec2(io.MousePos.x * io.DisplayFramebufferScale.x, io.MousePos.y * io.DisplayFramebufferScale.y);
@@ -308,19 +321,23 @@ void Viewer::draw_hover() {
     const auto m = static_cast<std::size_t>(inf.muscles[static_cast<std::size_t>(k)]);
     const double a = frame_.activation[m];
     const double w = inf.weights[static_cast<std::size_t>(k)];
-    entries.push_back({m, a, options_.intensity.scale == muscle::IntensityScale::force ? w * a * inf.max_force[m] : w * a});
+    entries.push_back(
+        {m, a, options_.intensity.scale == muscle::IntensityScale::force ? w * a * inf.max_force[m] : w * a});
   }
   std::sort(entries.begin(), entries.end(), [](const Entry& x, const Entry& y) { return x.term > y.term; });
   if (virtual_mouse_) {
-    ImGui::SetNextWindowPos(ImVec2(mouse.x / io.DisplayFramebufferScale.x + 16, mouse.y / io.DisplayFramebufferScale.y + 8));
-    ImGui::Begin("##hover", nullptr, ImGuiWindowFlags_Tooltip | ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize);
+    ImGui::SetNextWindowPos(
+        ImVec2(mouse.x / io.DisplayFramebufferScale.x + 16, mouse.y / io.DisplayFramebufferScale.y + 8));
+    ImGui::Begin("##hover", nullptr,
+                 ImGuiWindowFlags_Tooltip | ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize);
   } else {
     ImGui::BeginTooltip();
   }
   if (entries.empty()) {
     ImGui::TextDisabled("no muscle colours the skin here");
   } else {
-    ImGui::Text("muscles colouring the skin here (intensity %.2f):", frame_.intensity.empty() ? 0.0f : frame_.intensity[v]);
+    ImGui::Text("muscles colouring the skin here (intensity %.2f):",
+                frame_.intensity.empty() ? 0.0f : frame_.intensity[v]);
     for (std::size_t k = 0; k < std::min<std::size_t>(entries.size(), 10); ++k) {
       const auto& e = entries[k];
       if (options_.intensity.scale == muscle::IntensityScale::force) {

@@ -20,7 +20,7 @@ using render::to_floats;
 
 constexpr float kDegrees = 3.14159265358979f / 180.0f;
 constexpr float kLineRadius = 0.004f;
-constexpr float kNormalLength = 0.015f;                  // m
+constexpr float kNormalLength = 0.015f;                    // m
 constexpr render::Rgb kNormalColour{0.05f, 0.75f, 0.95f};  // cyan: apart from the skin and the colour maps
 
 Eigen::Vector3f direction(float azimuth, float elevation) {
@@ -44,7 +44,8 @@ ViewLayout parse_view_layout(const std::string& name) {
   throw InputError("", "layout",
                    fmt::format("'{}' is not a viewer layout: expected skin, overlay or side-by-side (trail, stages and "
                                "front+side are pictures of `osimskin render --layout`; the viewer switches the skin's "
-                               "stage live instead)", name));
+                               "stage live instead)",
+                               name));
 }
 
 const char* view_layout_name(ViewLayout layout) {
@@ -119,7 +120,10 @@ void Scene::apply_preset(SceneState& state, Preset preset) const {
     case Preset::side: c.azimuth = 0.0f; break;
     case Preset::back: c.azimuth = -90.0f; break;
     // From above with the subject's front (+X) up in the image, as render's top camera.
-    case Preset::top: c.azimuth = -90.0f; c.elevation = 89.0f; break;
+    case Preset::top:
+      c.azimuth = -90.0f;
+      c.elevation = 89.0f;
+      break;
   }
   c.offset.setZero();
   reframe(state);
@@ -133,8 +137,9 @@ void Scene::reframe(SceneState& state) const {
   spec.elevation_degrees = c.elevation;
   const Eigen::AlignedBox3f box = state.stage == SkinStage::posed ? (c.follow ? bounds_.around_root : bounds_.world)
                                   : state.stage == SkinStage::fitted_rest || !has_template() ? fitted_box_
-                                                                                            : template_box_;
-  const float view_width = state.layout == ViewLayout::side_by_side ? 0.5f * static_cast<float>(width()) : static_cast<float>(width());
+                                                                                             : template_box_;
+  const float view_width =
+      state.layout == ViewLayout::side_by_side ? 0.5f * static_cast<float>(width()) : static_cast<float>(width());
   const float aspect = view_width / static_cast<float>(std::max(1, height()));
   const render::Camera framed = render::frame_subject(spec, box, aspect);
   c.distance = (framed.eye - framed.target).norm();
@@ -186,7 +191,9 @@ void Scene::draw(const frames::Frame& frame, const SceneState& state) {
     }
   }
   const bool posed = skin == skin_;
-  const std::vector<float>& normals = posed ? frame.normals : skin == fitted_skin_ ? fitted_normals_ : template_normals_;
+  const std::vector<float>& normals = posed                  ? frame.normals
+                                      : skin == fitted_skin_ ? fitted_normals_
+                                                             : template_normals_;
 
   const Eigen::Vector3f t = target(state.camera, frame, state.stage);
   render::Camera camera;
@@ -264,7 +271,8 @@ int Scene::pick(float x, float y) const {
   }
   // The ray through the pixel, from the camera's inverse view-projection.
   const float aspect = static_cast<float>(vp.width) / static_cast<float>(std::max(1, vp.height));
-  const Eigen::Matrix4f inv = (render::projection_matrix(last_camera_, aspect) * render::view_matrix(last_camera_)).inverse();
+  const Eigen::Matrix4f inv =
+      (render::projection_matrix(last_camera_, aspect) * render::view_matrix(last_camera_)).inverse();
   const float nx = 2.0f * (x - static_cast<float>(vp.x) + 0.5f) / static_cast<float>(vp.width) - 1.0f;
   const float ny = 1.0f - 2.0f * (y - static_cast<float>(vp.y) + 0.5f) / static_cast<float>(vp.height);
   const auto unproject = [&](float z) {

@@ -14,10 +14,10 @@
 #include <Eigen/Geometry>
 
 #include "osimskin/app/render_job.hpp"
-#include "osimskin/render/camera.hpp"
-#include "osimskin/render/renderer.hpp"
 #include "osimskin/frames/frame_source.hpp"
 #include "osimskin/frames/subject_bounds.hpp"
+#include "osimskin/render/camera.hpp"
+#include "osimskin/render/renderer.hpp"
 #include "osimskin/render/scene_parts.hpp"
 
 namespace osimskin::app::viewer {
@@ -38,8 +38,8 @@ struct Layers {
   bool markers = false;
   bool joints = false;
   bool floor = true;
-  bool wireframe = false;  // the skin's triangle edges over it
-  bool normals = false;    // a short line along each skin vertex's normal
+  bool wireframe = false;     // the skin's triangle edges over it
+  bool normals = false;       // a short line along each skin vertex's normal
   float skin_opacity = 1.0f;  // < 1: the skin translucent over the bones
 };
 
@@ -50,7 +50,7 @@ struct OrbitCamera {
   float elevation = 8.0f;  // deg
   float distance = 3.0f;   // m
   bool follow = true;
-  Eigen::Vector3f anchor{0.0f, 1.0f, 0.0f};  // the target when not following
+  Eigen::Vector3f anchor{0.0f, 1.0f, 0.0f};          // the target when not following
   Eigen::Vector3f offset = Eigen::Vector3f::Zero();  // pan, added to the target
 
   void orbit(float d_azimuth, float d_elevation);

@@ -23,20 +23,21 @@ struct Verb {
   int numbers;  // how many leading arguments must be numbers
 };
 constexpr Verb kVerbs[] = {
-    {"play", 0, 1, 1},   {"wait", 0, 1, 1},   {"pause", 0, 0, 0},  {"resume", 0, 0, 0}, {"frame", 1, 1, 1},
-    {"time", 1, 1, 1},   {"step", 0, 1, 1},   {"speed", 1, 1, 1},  {"loop", 1, 1, 0},   {"toggle", 1, 1, 0},
-    {"show", 1, 1, 0},   {"hide", 1, 1, 0},   {"key", 1, 1, 0},    {"camera", 1, 1, 0}, {"orbit", 2, 2, 2},
-    {"zoom", 1, 1, 1},   {"pan", 2, 2, 2},    {"stage", 1, 1, 0},  {"layout", 1, 1, 0}, {"set", 2, 2, 0},
-    {"muscles", 1, 1, 0}, {"select", 1, 1, 0}, {"hover", 2, 2, 2}, {"screenshot", 1, 1, 0}, {"window-shot", 1, 1, 0}, {"record", 1, 1, 0},
-    {"stop", 0, 0, 0},   {"reload", 0, 0, 0}, {"stats", 0, 0, 0},  {"quit", 0, 0, 0},
+    {"play", 0, 1, 1},    {"wait", 0, 1, 1},   {"pause", 0, 0, 0},  {"resume", 0, 0, 0},     {"frame", 1, 1, 1},
+    {"time", 1, 1, 1},    {"step", 0, 1, 1},   {"speed", 1, 1, 1},  {"loop", 1, 1, 0},       {"toggle", 1, 1, 0},
+    {"show", 1, 1, 0},    {"hide", 1, 1, 0},   {"key", 1, 1, 0},    {"camera", 1, 1, 0},     {"orbit", 2, 2, 2},
+    {"zoom", 1, 1, 1},    {"pan", 2, 2, 2},    {"stage", 1, 1, 0},  {"layout", 1, 1, 0},     {"set", 2, 2, 0},
+    {"muscles", 1, 1, 0}, {"select", 1, 1, 0}, {"hover", 2, 2, 2},  {"screenshot", 1, 1, 0}, {"window-shot", 1, 1, 0},
+    {"record", 1, 1, 0},  {"stop", 0, 0, 0},   {"reload", 0, 0, 0}, {"stats", 0, 0, 0},      {"quit", 0, 0, 0},
 };
 
 const std::map<std::string, int>& named_keys() {
   static const std::map<std::string, int> keys{
-      {"space", GLFW_KEY_SPACE}, {"left", GLFW_KEY_LEFT}, {"right", GLFW_KEY_RIGHT}, {"up", GLFW_KEY_UP},
-      {"down", GLFW_KEY_DOWN},   {"home", GLFW_KEY_HOME}, {"end", GLFW_KEY_END},     {"tab", GLFW_KEY_TAB},
-      {"esc", GLFW_KEY_ESCAPE},  {"escape", GLFW_KEY_ESCAPE}, {"f1", GLFW_KEY_F1},   {"enter", GLFW_KEY_ENTER},
-      {"plus", GLFW_KEY_EQUAL},  {"minus", GLFW_KEY_MINUS}, {"backspace", GLFW_KEY_BACKSPACE}};
+      {"space", GLFW_KEY_SPACE},   {"left", GLFW_KEY_LEFT},   {"right", GLFW_KEY_RIGHT},
+      {"up", GLFW_KEY_UP},         {"down", GLFW_KEY_DOWN},   {"home", GLFW_KEY_HOME},
+      {"end", GLFW_KEY_END},       {"tab", GLFW_KEY_TAB},     {"esc", GLFW_KEY_ESCAPE},
+      {"escape", GLFW_KEY_ESCAPE}, {"f1", GLFW_KEY_F1},       {"enter", GLFW_KEY_ENTER},
+      {"plus", GLFW_KEY_EQUAL},    {"minus", GLFW_KEY_MINUS}, {"backspace", GLFW_KEY_BACKSPACE}};
   return keys;
 }
 
@@ -69,7 +70,8 @@ bool key_from_name(const std::string& name_in, int& key, int& mods) {
     switch (c) {
       case '[': key = GLFW_KEY_LEFT_BRACKET; return true;
       case ']': key = GLFW_KEY_RIGHT_BRACKET; return true;
-      case '=': case '+': key = GLFW_KEY_EQUAL; return true;
+      case '=':
+      case '+': key = GLFW_KEY_EQUAL; return true;
       case '-': key = GLFW_KEY_MINUS; return true;
       default: break;
     }
@@ -102,9 +104,11 @@ std::vector<ScriptCommand> parse_script(const std::string& text_in) {
       c.text = piece.substr(piece.find_first_not_of(" \t"));
       c.text.erase(c.text.find_last_not_of(" \t\r") + 1);
       c.verb = ascii_lower(c.verb);
-      const auto v = std::find_if(std::begin(kVerbs), std::end(kVerbs), [&](const Verb& x) { return c.verb == x.name; });
+      const auto v =
+          std::find_if(std::begin(kVerbs), std::end(kVerbs), [&](const Verb& x) { return c.verb == x.name; });
       if (v == std::end(kVerbs)) {
-        throw InputError("", "--script", fmt::format("'{}': unknown command '{}'; expected one of {}", c.text, c.verb, verb_list()));
+        throw InputError("", "--script",
+                         fmt::format("'{}': unknown command '{}'; expected one of {}", c.text, c.verb, verb_list()));
       }
       const int n = static_cast<int>(c.args.size());
       if (n < v->min_args || n > v->max_args) {
@@ -116,7 +120,8 @@ std::vector<ScriptCommand> parse_script(const std::string& text_in) {
       }
       for (int k = 0; k < std::min(n, v->numbers); ++k) {
         if (!parse_double(c.args[static_cast<std::size_t>(k)])) {
-          throw InputError("", "--script", fmt::format("'{}': '{}' is not a number", c.text, c.args[static_cast<std::size_t>(k)]));
+          throw InputError("", "--script",
+                           fmt::format("'{}': '{}' is not a number", c.text, c.args[static_cast<std::size_t>(k)]));
         }
       }
       if (c.verb == "key") {

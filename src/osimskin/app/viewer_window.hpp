@@ -24,9 +24,9 @@
 #pragma GCC diagnostic ignored "-Wpedantic"
 #pragma GCC diagnostic ignored "-Wshadow"
 #pragma GCC diagnostic ignored "-Wextra"
-#include <imgui.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
 #pragma GCC diagnostic pop
 #include <fmt/format.h>
 
@@ -47,7 +47,9 @@ namespace osimskin::app::viewer {
 
 using Clock = std::chrono::steady_clock;
 
-inline double seconds_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+inline double seconds_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 
 inline constexpr double kRecordFps = 30.0;
 inline constexpr float kTimelineHeight = 150.0f;  // GUI pixels at the bottom of the window
@@ -141,9 +143,9 @@ class Viewer {
   // GUI state.
   bool show_gui_ = true, show_help_ = false, hover_ = true;
   char search_[128] = "";
-  int selected_ = -1;               // muscle whose curve is plotted
-  std::vector<bool> shown_;         // per muscle, the isolation
-  std::vector<float> curve_;        // selected muscle's activation per frame
+  int selected_ = -1;         // muscle whose curve is plotted
+  std::vector<bool> shown_;   // per muscle, the isolation
+  std::vector<float> curve_;  // selected muscle's activation per frame
   std::string status_;
   bool status_error_ = false;
   std::optional<ImVec2> virtual_mouse_;  // framebuffer pixels, from the script's hover

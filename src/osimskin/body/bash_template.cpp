@@ -46,7 +46,9 @@ std::vector<double> read_counted(const fs::path& file, const char* what, bool in
   std::vector<double> out;
   std::size_t pos = 0, line = 1, count = 0;
   bool have_count = false;
-  const auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; };
+  const auto is_space = [](char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+  };
   while (true) {
     while (pos < text.size() && is_space(text[pos])) {
       if (text[pos] == '\n') ++line;
@@ -60,8 +62,9 @@ std::vector<double> read_counted(const fs::path& file, const char* what, bool in
       unsigned long long n = 0;
       const auto r = std::from_chars(token.data(), token.data() + token.size(), n);
       if (r.ec != std::errc() || r.ptr != token.data() + token.size() || n > (1ULL << 31)) {
-        throw_at_line(file, line, fmt::format("expected the number of entries first (a non-negative integer), got \"{}\"",
-                                              token.substr(0, 40)));
+        throw_at_line(file, line,
+                      fmt::format("expected the number of entries first (a non-negative integer), got \"{}\"",
+                                  token.substr(0, 40)));
       }
       count = static_cast<std::size_t>(n);
       have_count = true;
@@ -70,9 +73,10 @@ std::vector<double> read_counted(const fs::path& file, const char* what, bool in
     }
     const auto v = parse_double(token);
     if (!v || !std::isfinite(*v) || (integers && (*v < 0 || *v != std::floor(*v)))) {
-      throw_at_line(file, line, fmt::format("expected {} (entry {}), got \"{}\"",
-                                            integers ? "a non-negative integer" : "a finite number", out.size() + 1,
-                                            token.substr(0, 40)));
+      throw_at_line(
+          file, line,
+          fmt::format("expected {} (entry {}), got \"{}\"", integers ? "a non-negative integer" : "a finite number",
+                      out.size() + 1, token.substr(0, 40)));
     }
     if (out.size() == count) {
       throw_at_line(file, line, fmt::format("more entries than the {} the file's first number announces", count));
@@ -172,7 +176,8 @@ Rig read_rig(const fs::path& file) {
   const pugi::xml_node root = d.doc->doc.child("COLLADA");
   if (!root) throw_in_file(file, "expected a COLLADA document (root element <COLLADA>)");
   if (const auto unit = root.child("asset").child("unit")) d.meter = unit.attribute("meter").as_double(1.0);
-  if (!(d.meter > 0) || !std::isfinite(d.meter)) xml::fail(*d.doc, root.child("asset").child("unit"), "expected meter > 0");
+  if (!(d.meter > 0) || !std::isfinite(d.meter))
+    xml::fail(*d.doc, root.child("asset").child("unit"), "expected meter > 0");
   for (const pugi::xpath_node& n : root.select_nodes("//*[@id]")) {
     d.by_id.emplace(n.node().attribute("id").as_string(), n.node());
   }
@@ -223,8 +228,8 @@ Rig read_rig(const fs::path& file) {
   if (!binds_el) xml::fail(*d.doc, bind_source, "expected a <float_array> of inverse bind matrices");
   const auto binds = numbers(d, binds_el);
   if (binds.size() != 16 * names.size()) {
-    xml::fail(*d.doc, binds_el, fmt::format("expected {} numbers (a 4x4 matrix per joint), got {}", 16 * names.size(),
-                                            binds.size()));
+    xml::fail(*d.doc, binds_el,
+              fmt::format("expected {} numbers (a 4x4 matrix per joint), got {}", 16 * names.size(), binds.size()));
   }
   Matrix4 bind_shape = Matrix4::Identity();
   if (const auto bsm = skin.child("bind_shape_matrix")) {
@@ -285,8 +290,9 @@ Rig read_rig(const fs::path& file) {
       }
     }
     if (rig.joints[i].parent >= static_cast<int>(i)) {
-      xml::fail(*d.doc, names_el, fmt::format("joint \"{}\" comes before its parent \"{}\" (expected parents first)",
-                                              rig.joints[i].name, rig.joints[static_cast<std::size_t>(rig.joints[i].parent)].name));
+      xml::fail(*d.doc, names_el,
+                fmt::format("joint \"{}\" comes before its parent \"{}\" (expected parents first)", rig.joints[i].name,
+                            rig.joints[static_cast<std::size_t>(rig.joints[i].parent)].name));
     }
   }
   if (const auto vw = skin.child("vertex_weights"); vw && vw.attribute("count")) {
@@ -335,7 +341,8 @@ BodyTemplate load_bash_template(const fs::path& dir) {
   t.triangles.resize(obj.face_count(), 3);
   for (int f = 0; f < obj.face_count(); ++f) {
     if (obj.face_size(f) != 3) {
-      throw_in_file(mesh_file, fmt::format("face {} has {} corners (expected triangles only)", f + 1, obj.face_size(f)));
+      throw_in_file(mesh_file,
+                    fmt::format("face {} has {} corners (expected triangles only)", f + 1, obj.face_size(f)));
     }
     for (int k = 0; k < 3; ++k) t.triangles(f, k) = obj.face_vertices[static_cast<std::size_t>(3 * f + k)];
   }
@@ -362,25 +369,28 @@ BodyTemplate load_bash_template(const fs::path& dir) {
     throw_in_file(counts_file, fmt::format("{} vertices listed, fix_mesh.obj has {} (expected one count per vertex)",
                                            counts.size(), V));
   }
-  if (ids.size() % 2 != 0) throw_in_file(ids_file, fmt::format("{} entries: expected (joint, weight index) pairs", ids.size()));
+  if (ids.size() % 2 != 0)
+    throw_in_file(ids_file, fmt::format("{} entries: expected (joint, weight index) pairs", ids.size()));
   double total = 0;
   for (double c : counts) total += c;
   if (static_cast<std::size_t>(total) != ids.size() / 2) {
-    throw_in_file(ids_file, fmt::format("{} (joint, weight index) pairs, but the counts in {} add up to {}", ids.size() / 2,
-                                        counts_file.filename().string(), static_cast<std::size_t>(total)));
+    throw_in_file(ids_file,
+                  fmt::format("{} (joint, weight index) pairs, but the counts in {} add up to {}", ids.size() / 2,
+                              counts_file.filename().string(), static_cast<std::size_t>(total)));
   }
   std::vector<Influence> influences;
   influences.reserve(ids.size() / 2);
   std::size_t pair = 0;
   for (int v = 0; v < V; ++v) {
     const auto n = static_cast<std::size_t>(counts[static_cast<std::size_t>(v)]);
-    if (n == 0) throw_in_file(counts_file, fmt::format("vertex {} has no influence (expected every vertex weighted)", v));
+    if (n == 0)
+      throw_in_file(counts_file, fmt::format("vertex {} has no influence (expected every vertex weighted)", v));
     for (std::size_t k = 0; k < n; ++k, ++pair) {
       const auto joint = static_cast<std::size_t>(ids[2 * pair]);
       const auto weight_index = static_cast<std::size_t>(ids[2 * pair + 1]);
       if (joint >= static_cast<std::size_t>(B)) {
-        throw_in_file(ids_file, fmt::format("pair {}: joint index {} is out of range ({} has {} joints)", pair + 1, joint,
-                                            dae_file.filename().string(), B));
+        throw_in_file(ids_file, fmt::format("pair {}: joint index {} is out of range ({} has {} joints)", pair + 1,
+                                            joint, dae_file.filename().string(), B));
       }
       if (weight_index >= values.size()) {
         throw_in_file(ids_file, fmt::format("pair {}: weight index {} is out of range ({} has {} weights)", pair + 1,
@@ -412,7 +422,8 @@ BodyTemplate load_bash_template(const fs::path& dir) {
     const BlenderExtra extra = blender_extra(j.node);
     std::optional<Eigen::Vector3d> tail;
     for (int c : children[static_cast<std::size_t>(b)]) {
-      if (blender_extra(rig.joints[static_cast<std::size_t>(c)].node).connect) tail = t.bones[static_cast<std::size_t>(c)].head;
+      if (blender_extra(rig.joints[static_cast<std::size_t>(c)].node).connect)
+        tail = t.bones[static_cast<std::size_t>(c)].head;
     }
     if (!tail && extra.tip) {
       // Blender's tip is in the armature's frame: that of the nearest enclosing node that is
@@ -453,7 +464,9 @@ BodyTemplate load_bash_template(const fs::path& dir) {
   std::vector<int> first(m.object_names.size(), -1), count(m.object_names.size(), 0);
   for (Eigen::Index v = 0; v < m.positions.rows(); ++v) {
     const int o = m.vertex_objects[static_cast<std::size_t>(v)];
-    if (o < 0) throw_in_file(markers_file, fmt::format("vertex {} is outside any object (expected `o name` then one `v`)", v + 1));
+    if (o < 0)
+      throw_in_file(markers_file,
+                    fmt::format("vertex {} is outside any object (expected `o name` then one `v`)", v + 1));
     if (count[static_cast<std::size_t>(o)]++ == 0) first[static_cast<std::size_t>(o)] = static_cast<int>(v);
   }
   for (std::size_t o = 0; o < m.object_names.size(); ++o) {

@@ -81,8 +81,12 @@ int target_factors(const TargetFactors& f, const ShapeParameters& s, const std::
   int n = 0;
   if (f.kind == Kind::measure) {
     const double v = measures[static_cast<std::size_t>(f.measure)];
-    const Factor x = f.direction > 0 ? Factor{std::max(0.0, v), v > 0 ? 1.0 : v < 0 ? 0.0 : 0.5}
-                                     : Factor{std::max(0.0, -v), v < 0 ? -1.0 : v > 0 ? 0.0 : -0.5};
+    const Factor x = f.direction > 0 ? Factor{std::max(0.0, v), v > 0   ? 1.0
+                                                                : v < 0 ? 0.0
+                                                                        : 0.5}
+                                     : Factor{std::max(0.0, -v), v < 0   ? -1.0
+                                                                 : v > 0 ? 0.0
+                                                                         : -0.5};
     out[static_cast<std::size_t>(n++)] = {kMacroParameters + f.measure, x};
     return n;
   }
@@ -95,9 +99,11 @@ int target_factors(const TargetFactors& f, const ShapeParameters& s, const std::
   }
   out[static_cast<std::size_t>(n++)] = {pMuscle, level(s.muscle, f.muscle)};
   out[static_cast<std::size_t>(n++)] = {pWeight, level(s.weight, f.weight)};
-  if (f.kind == Kind::height) out[static_cast<std::size_t>(n++)] = {pHeight, f.height == 1 ? upper(s.height) : lower(s.height)};
+  if (f.kind == Kind::height)
+    out[static_cast<std::size_t>(n++)] = {pHeight, f.height == 1 ? upper(s.height) : lower(s.height)};
   if (f.kind == Kind::proportions) {
-    out[static_cast<std::size_t>(n++)] = {pProportions, f.proportions == 1 ? upper(s.proportions) : lower(s.proportions)};
+    out[static_cast<std::size_t>(n++)] = {pProportions,
+                                          f.proportions == 1 ? upper(s.proportions) : lower(s.proportions)};
   }
   return n;
 }
@@ -166,7 +172,8 @@ BodyTemplate instantiate(const MakeHumanAssets& a, const ShapeParameters& s) {
   t.notes = "MakeHuman hm08 base mesh (CC0) with the default skeleton and skin weights";
   t.vertices.resize(static_cast<Eigen::Index>(a.body_vertices.size()), 3);
   for (std::size_t i = 0; i < a.body_vertices.size(); ++i) {
-    t.vertices.row(static_cast<Eigen::Index>(i)) = makehuman_to_opensim(v.row(a.body_vertices[i]).transpose()).transpose();
+    t.vertices.row(static_cast<Eigen::Index>(i)) =
+        makehuman_to_opensim(v.row(a.body_vertices[i]).transpose()).transpose();
   }
   t.triangles = a.body_triangles;
   std::vector<Eigen::Vector3d> joints(a.joint_names.size());
@@ -205,7 +212,8 @@ BodyTemplate instantiate(const MakeHumanAssets& a, const ShapeParameters& s) {
 }
 
 std::vector<std::string> shape_parameter_names(const MakeHumanAssets& a) {
-  std::vector<std::string> n{"gender", "age", "muscle", "weight", "height", "proportions", "african", "asian", "caucasian"};
+  std::vector<std::string> n{"gender",      "age",     "muscle", "weight",   "height",
+                             "proportions", "african", "asian",  "caucasian"};
   n.insert(n.end(), a.measure_names.begin(), a.measure_names.end());
   return n;
 }
@@ -213,7 +221,8 @@ std::vector<std::string> shape_parameter_names(const MakeHumanAssets& a) {
 Eigen::VectorXd shape_parameter_vector(const MakeHumanAssets& a, const ShapeParameters& s) {
   const std::vector<double> m = measure_values(a, s);
   Eigen::VectorXd p(kMacroParameters + static_cast<Eigen::Index>(m.size()));
-  p.head<kMacroParameters>() << s.gender, s.age, s.muscle, s.weight, s.height, s.proportions, s.african, s.asian, s.caucasian;
+  p.head<kMacroParameters>() << s.gender, s.age, s.muscle, s.weight, s.height, s.proportions, s.african, s.asian,
+      s.caucasian;
   for (std::size_t i = 0; i < m.size(); ++i) p(kMacroParameters + static_cast<Eigen::Index>(i)) = m[i];
   return p;
 }
@@ -226,7 +235,8 @@ ShapeParameters shape_parameters_from_vector(const MakeHumanAssets& a, const Eig
   ShapeParameters s;
   s.gender = p(pGender), s.age = p(pAge), s.muscle = p(pMuscle), s.weight = p(pWeight), s.height = p(pHeight);
   s.proportions = p(pProportions), s.african = p(pAfrican), s.asian = p(pAsian), s.caucasian = p(pCaucasian);
-  for (std::size_t i = 0; i < a.measure_names.size(); ++i) s.measures[a.measure_names[i]] = p(kMacroParameters + static_cast<Eigen::Index>(i));
+  for (std::size_t i = 0; i < a.measure_names.size(); ++i)
+    s.measures[a.measure_names[i]] = p(kMacroParameters + static_cast<Eigen::Index>(i));
   return s;
 }
 
@@ -297,7 +307,8 @@ ShapeLinearization linearize_shape(const MakeHumanAssets& a, const ShapeParamete
   for (Eigen::Index j = 0; j < J; ++j) {
     out.joints.row(j) = makehuman_to_opensim(joints_mh.row(j).transpose()).transpose();
     Eigen::RowVectorXd dx = Eigen::RowVectorXd::Zero(P), dy = dx, dz = dx;
-    const int begin = a.joint_offsets[static_cast<std::size_t>(j)], end = a.joint_offsets[static_cast<std::size_t>(j) + 1];
+    const int begin = a.joint_offsets[static_cast<std::size_t>(j)],
+              end = a.joint_offsets[static_cast<std::size_t>(j) + 1];
     for (int k = begin; k < end; ++k) {
       const Eigen::Index b = a.joint_vertices[static_cast<std::size_t>(k)];
       dx += D.row(3 * b);
@@ -312,7 +323,7 @@ ShapeLinearization linearize_shape(const MakeHumanAssets& a, const ShapeParamete
 
 namespace {
 MatrixX3dR predict(const MatrixX3dR& x0, const Eigen::MatrixXd& d, const Eigen::VectorXd& at,
-                       const Eigen::VectorXd& p) {
+                   const Eigen::VectorXd& p) {
   if (p.size() != at.size()) {
     throw std::invalid_argument(fmt::format("shape parameter vector has {} entries, expected {}", p.size(), at.size()));
   }

@@ -83,13 +83,15 @@ struct MakeHumanAssets {
   // Macro targets (universal, ethnic, height, proportions; young and old ages), then measure
   // targets (decr and incr per measure), and their entries (see ShapeTarget).
   std::vector<ShapeTarget> targets;
-  std::vector<int> target_vertices;   // indices into base_vertices
-  std::vector<float> target_deltas;   // 3 per entry
+  std::vector<int> target_vertices;  // indices into base_vertices
+  std::vector<float> target_deltas;  // 3 per entry
 
   std::span<const int> vertices_of(const ShapeTarget& t) const { return {target_vertices.data() + t.first, t.count}; }
-  std::span<const float> deltas_of(const ShapeTarget& t) const { return {target_deltas.data() + 3 * t.first, 3 * t.count}; }
+  std::span<const float> deltas_of(const ShapeTarget& t) const {
+    return {target_deltas.data() + 3 * t.first, 3 * t.count};
+  }
 
-  int joint_index(std::string_view name) const;  // -1 if none
+  int joint_index(std::string_view name) const;    // -1 if none
   int measure_index(std::string_view name) const;  // -1 if none
 };
 
@@ -131,8 +133,8 @@ MakeHumanAssets load_makehuman_cached(const std::filesystem::path& makehuman_dat
 
 // MakeHuman's macro sliders (all in [0, 1], 0.5 the default) and measure modifiers.
 struct ShapeParameters {
-  double gender = 0.5;   // 0 female, 1 male
-  double age = 0.5;      // 0.5 = 25 years, 1 = 90 years (below 0.5: see target_weights)
+  double gender = 0.5;  // 0 female, 1 male
+  double age = 0.5;     // 0.5 = 25 years, 1 = 90 years (below 0.5: see target_weights)
   double muscle = 0.5;
   double weight = 0.5;
   double height = 0.5;
@@ -159,7 +161,9 @@ std::vector<double> target_weights(const MakeHumanAssets& assets, const ShapePar
 MatrixX3dR shaped_vertices(const MakeHumanAssets& assets, const ShapeParameters& shape);
 
 // MakeHuman point [dm] -> OpenSim point [m]: 0.1 * (z, y, -x).
-inline Eigen::Vector3d makehuman_to_opensim(const Eigen::Vector3d& p) { return 0.1 * Eigen::Vector3d(p.z(), p.y(), -p.x()); }
+inline Eigen::Vector3d makehuman_to_opensim(const Eigen::Vector3d& p) {
+  return 0.1 * Eigen::Vector3d(p.z(), p.y(), -p.x());
+}
 
 // The body for `shape`: targets applied to all vertices, joints computed (in the order of
 // assets.joint_names), then the skin kept and converted to OpenSim units and axes; bones' head
@@ -188,8 +192,8 @@ Eigen::VectorXd shape_parameter_upper_bounds(const MakeHumanAssets& assets);
 struct ShapeLinearization {
   std::vector<std::string> parameters;  // shape_parameter_names
   Eigen::VectorXd at;                   // P
-  MatrixX3dR vertices;              // body vertices at `at` (V x 3)
-  MatrixX3dR joints;                // joints at `at` (J x 3, order of assets.joint_names)
+  MatrixX3dR vertices;                  // body vertices at `at` (V x 3)
+  MatrixX3dR joints;                    // joints at `at` (J x 3, order of assets.joint_names)
   Eigen::MatrixXd d_vertices;           // 3V x P: row 3 v + axis
   Eigen::MatrixXd d_joints;             // 3J x P: row 3 j + axis
 };

@@ -127,7 +127,8 @@ std::vector<Source> source_files(const std::vector<std::string>& measure_names) 
                           {kSkeleton, "skeleton (default.mhskel)"},
                           {kWeights, "skin weights (default_weights.mhw)"},
                           {kMeasureModifiers, "measure modifiers (measurement_modifiers.json)"}};
-  for (const auto& spec : target_specs(measure_names)) out.push_back({"targets/" + spec.name + ".target", "shape target"});
+  for (const auto& spec : target_specs(measure_names))
+    out.push_back({"targets/" + spec.name + ".target", "shape target"});
   return out;
 }
 
@@ -218,8 +219,9 @@ ParsedTarget parse_target(std::string_view text, const fs::path& file, int verte
       throw_at_line(file, line, "expected a vertex index (an integer) at the start of the line");
     }
     if (index < 0 || index >= vertex_count) {
-      throw_at_line(file, line, fmt::format("vertex index {} is out of range (the base mesh has {} vertices)", index,
-                                            vertex_count));
+      throw_at_line(
+          file, line,
+          fmt::format("vertex index {} is out of range (the base mesh has {} vertices)", index, vertex_count));
     }
     if (seen[static_cast<std::size_t>(index)]) {
       throw_at_line(file, line, fmt::format("vertex {} is listed twice (expected each vertex at most once)", index));
@@ -258,8 +260,8 @@ Json parse_json(const std::string& bytes, const fs::path& file, const char* what
 }
 
 void read_skeleton(MakeHumanAssets& a, const fs::path& file) {
-  const auto j = parse_json<nlohmann::ordered_json>(read_asset(file, "skeleton (default.mhskel)"), file,
-                                                    "a MakeHuman skeleton");
+  const auto j =
+      parse_json<nlohmann::ordered_json>(read_asset(file, "skeleton (default.mhskel)"), file, "a MakeHuman skeleton");
   const auto N = static_cast<int>(a.base_vertices.rows());
   if (!j.is_object() || !j.contains("joints") || !j["joints"].is_object() || !j.contains("bones") ||
       !j["bones"].is_object()) {
@@ -292,7 +294,8 @@ void read_skeleton(MakeHumanAssets& a, const fs::path& file) {
   };
   std::vector<Raw> raw;
   std::unordered_map<std::string, int> raw_of;
-  const nlohmann::ordered_json planes = j.contains("planes") && j["planes"].is_object() ? j["planes"] : nlohmann::ordered_json::object();
+  const nlohmann::ordered_json planes =
+      j.contains("planes") && j["planes"].is_object() ? j["planes"] : nlohmann::ordered_json::object();
   for (const auto& [name, b] : j["bones"].items()) {
     if (!b.is_object() || !b.contains("head") || !b.contains("tail")) {
       throw_in_file(file, fmt::format("bone \"{}\": expected an object with \"head\", \"tail\" and \"parent\"", name));
@@ -303,7 +306,8 @@ void read_skeleton(MakeHumanAssets& a, const fs::path& file) {
     r.bone.head_joint = joint(name, b["head"], "head");
     r.bone.tail_joint = joint(name, b["tail"], "tail");
     if (b.contains("parent") && !b["parent"].is_null()) {
-      if (!b["parent"].is_string()) throw_in_file(file, fmt::format("bone \"{}\": \"parent\" must be a bone name or null", name));
+      if (!b["parent"].is_string())
+        throw_in_file(file, fmt::format("bone \"{}\": \"parent\" must be a bone name or null", name));
       r.parent = b["parent"].get<std::string>();
     }
     if (b.contains("rotation_plane") && b["rotation_plane"].is_string()) {
@@ -315,7 +319,9 @@ void read_skeleton(MakeHumanAssets& a, const fs::path& file) {
       if (!pj.is_array() || pj.size() != 3) {
         throw_in_file(file, fmt::format("plane \"{}\": expected three joint names", plane));
       }
-      for (int k = 0; k < 3; ++k) r.bone.plane_joints[static_cast<std::size_t>(k)] = joint(name, pj[static_cast<std::size_t>(k)], "rotation_plane");
+      for (int k = 0; k < 3; ++k)
+        r.bone.plane_joints[static_cast<std::size_t>(k)] =
+            joint(name, pj[static_cast<std::size_t>(k)], "rotation_plane");
     }
     raw_of[name] = static_cast<int>(raw.size());
     raw.push_back(std::move(r));
@@ -357,12 +363,15 @@ void read_weights(MakeHumanAssets& a, const fs::path& file) {
   std::unordered_map<std::string, int> bone_of;
   for (std::size_t b = 0; b < a.bones.size(); ++b) bone_of[a.bones[b].name] = static_cast<int>(b);
   std::vector<int> body_of(static_cast<std::size_t>(a.base_vertices.rows()), -1);
-  for (std::size_t i = 0; i < a.body_vertices.size(); ++i) body_of[static_cast<std::size_t>(a.body_vertices[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < a.body_vertices.size(); ++i)
+    body_of[static_cast<std::size_t>(a.body_vertices[i])] = static_cast<int>(i);
   std::vector<Influence> influences;
   for (const auto& [bone, list] : j["weights"].items()) {
     const auto it = bone_of.find(bone);
-    if (it == bone_of.end()) throw_in_file(file, fmt::format("weights for \"{}\", which is not a bone of the skeleton", bone));
-    if (!list.is_array()) throw_in_file(file, fmt::format("bone \"{}\": expected a list of [vertex, weight] pairs", bone));
+    if (it == bone_of.end())
+      throw_in_file(file, fmt::format("weights for \"{}\", which is not a bone of the skeleton", bone));
+    if (!list.is_array())
+      throw_in_file(file, fmt::format("bone \"{}\": expected a list of [vertex, weight] pairs", bone));
     for (const auto& pair : list) {
       if (!pair.is_array() || pair.size() != 2 || !pair[0].is_number_integer() || !pair[1].is_number()) {
         throw_in_file(file, fmt::format("bone \"{}\": expected [vertex, weight] pairs", bone));
@@ -429,10 +438,13 @@ void read_base_mesh(MakeHumanAssets& a, const fs::path& file) {
   }
   a.body_triangles.resize(static_cast<Eigen::Index>(tris.size()), 3);
   for (std::size_t t = 0; t < tris.size(); ++t) {
-    for (int k = 0; k < 3; ++k) a.body_triangles(static_cast<Eigen::Index>(t), k) = body_of[static_cast<std::size_t>(tris[t][static_cast<std::size_t>(k)])];
+    for (int k = 0; k < 3; ++k)
+      a.body_triangles(static_cast<Eigen::Index>(t), k) =
+          body_of[static_cast<std::size_t>(tris[t][static_cast<std::size_t>(k)])];
   }
   MatrixX3dR body(static_cast<Eigen::Index>(a.body_vertices.size()), 3);
-  for (std::size_t i = 0; i < a.body_vertices.size(); ++i) body.row(static_cast<Eigen::Index>(i)) = a.base_vertices.row(a.body_vertices[i]);
+  for (std::size_t i = 0; i < a.body_vertices.size(); ++i)
+    body.row(static_cast<Eigen::Index>(i)) = a.base_vertices.row(a.body_vertices[i]);
   require_closed_outward(body, a.body_triangles, file);
 }
 
@@ -445,7 +457,8 @@ MakeHumanAssets load_makehuman_assets(const fs::path& dir) {
   }
   MakeHumanAssets a;
   const fs::path modifiers = dir / kMeasureModifiers;
-  a.measure_names = parse_measure_modifiers(read_asset(modifiers, "measure modifiers (measurement_modifiers.json)"), modifiers);
+  a.measure_names =
+      parse_measure_modifiers(read_asset(modifiers, "measure modifiers (measurement_modifiers.json)"), modifiers);
   // Every file must be there before the slow part starts.
   for (const auto& s : source_files(a.measure_names)) {
     if (!fs::is_regular_file(dir / s.relative, ec)) missing(dir / s.relative, s.what);

@@ -64,7 +64,9 @@ class Writer {
     out_.append(reinterpret_cast<const char*>(data), n * sizeof(T));
   }
   template <typename T>
-  void put_vector(const std::vector<T>& v) { put_array(v.data(), v.size()); }
+  void put_vector(const std::vector<T>& v) {
+    put_array(v.data(), v.size());
+  }
   void put_string(const std::string& s) { put_array(s.data(), s.size()); }
   std::string& bytes() { return out_; }
 
@@ -439,8 +441,7 @@ MakeHumanAssets load_makehuman_cached(const fs::path& dir, const fs::path& cache
   fs::path canonical = fs::weakly_canonical(fs::absolute(dir), ec);
   if (ec) canonical = fs::absolute(dir);
   const std::string id = canonical.generic_string();
-  const fs::path file =
-      cache_dir / fmt::format("makehuman-hm08-{:016x}.bin", content_hash(id, kFormatVersion));
+  const fs::path file = cache_dir / fmt::format("makehuman-hm08-{:016x}.bin", content_hash(id, kFormatVersion));
 
   CacheReport local;
   CacheReport& r = report ? *report : local;

@@ -15,10 +15,10 @@
 #include <set>
 #include <string>
 
-#include "support/input_error.hpp"
-#include "support/test_data.hpp"
 #include "osimskin/body/template.hpp"
 #include "osimskin/core/error.hpp"
+#include "support/input_error.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::body {
 namespace {
@@ -145,8 +145,8 @@ TEST(MakeHuman, AssetCounts) {
   // The average-muscle, average-weight universal targets are empty: the base mesh is that shape.
   for (const char* g : {"female", "male"}) {
     for (const char* age : {"young", "old"}) {
-      const auto& t = a.targets[static_cast<std::size_t>(target_index(
-          a, std::string("macrodetails/universal-") + g + "-" + age + "-averagemuscle-averageweight"))];
+      const auto& t = a.targets[static_cast<std::size_t>(
+          target_index(a, std::string("macrodetails/universal-") + g + "-" + age + "-averagemuscle-averageweight"))];
       EXPECT_EQ(t.count, 0u) << t.name;
     }
   }
@@ -392,7 +392,8 @@ TEST(MakeHuman, RollReferencesLieOffTheBone) {
   // normal) points sideways, so its roll reference lies in the sagittal plane (small z offset).
   const auto& shank = t.bones[static_cast<std::size_t>(bone_index(t, "lowerleg01.L"))];
   ASSERT_TRUE(shank.roll_reference.allFinite());
-  const Eigen::Vector3d x = (shank.tail - shank.head).normalized().cross(shank.roll_reference - shank.head).normalized();
+  const Eigen::Vector3d x =
+      (shank.tail - shank.head).normalized().cross(shank.roll_reference - shank.head).normalized();
   EXPECT_GT(std::abs(x.z()), 0.9);
 }
 
@@ -445,7 +446,8 @@ TEST(MakeHuman, TargetWeightsAreProductsOfFactors) {
   EXPECT_DOUBLE_EQ(at("macrodetails/universal-male-young-minmuscle-averageweight"), 0.0);
   EXPECT_DOUBLE_EQ(at("macrodetails/universal-male-young-averagemuscle-maxweight"), 0.0);
   EXPECT_DOUBLE_EQ(at("macrodetails/asian-male-old"), 0.5 * 0.3 * 0.5);
-  EXPECT_DOUBLE_EQ(at("macrodetails/height/female-young-maxmuscle-averageweight-maxheight"), 0.7 * 0.5 * 0.6 * 0.4 * 0.8);
+  EXPECT_DOUBLE_EQ(at("macrodetails/height/female-young-maxmuscle-averageweight-maxheight"),
+                   0.7 * 0.5 * 0.6 * 0.4 * 0.8);
   EXPECT_DOUBLE_EQ(at("macrodetails/height/female-young-maxmuscle-averageweight-minheight"), 0.0);
   EXPECT_DOUBLE_EQ(at("macrodetails/proportions/male-old-averagemuscle-minweight-uncommonproportions"),
                    0.3 * 0.5 * 0.4 * 0.6 * 0.8);
@@ -464,9 +466,11 @@ TEST(MakeHuman, TargetWeightsAreProductsOfFactors) {
   ShapeParameters child = s;
   child.age = 0.2;
   const std::vector<double> wc = target_weights(a, child);
-  EXPECT_DOUBLE_EQ(wc[static_cast<std::size_t>(target_index(a, "macrodetails/universal-female-young-maxmuscle-minweight"))],
-                   0.7 * 1.0 * 0.6 * 0.6);
-  EXPECT_DOUBLE_EQ(wc[static_cast<std::size_t>(target_index(a, "macrodetails/universal-female-old-maxmuscle-minweight"))], 0.0);
+  EXPECT_DOUBLE_EQ(
+      wc[static_cast<std::size_t>(target_index(a, "macrodetails/universal-female-young-maxmuscle-minweight"))],
+      0.7 * 1.0 * 0.6 * 0.6);
+  EXPECT_DOUBLE_EQ(
+      wc[static_cast<std::size_t>(target_index(a, "macrodetails/universal-female-old-maxmuscle-minweight"))], 0.0);
 }
 
 TEST(MakeHuman, BadShapeParametersAreInputErrors) {
@@ -491,7 +495,8 @@ double max_abs_diff(const MatrixX3dR& a, const MatrixX3dR& b) { return (a - b).c
 
 MatrixX3dR joint_matrix(const BodyTemplate& t) {
   MatrixX3dR m(static_cast<Eigen::Index>(t.joints.size()), 3);
-  for (std::size_t j = 0; j < t.joints.size(); ++j) m.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
+  for (std::size_t j = 0; j < t.joints.size(); ++j)
+    m.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
   return m;
 }
 
@@ -633,11 +638,13 @@ TEST(MakeHuman, CacheIsRebuiltWhenASourceChanges) {
   const auto& t = b.targets[static_cast<std::size_t>(target_index(b, "measure/measure-calf-circ-incr"))];
   ASSERT_EQ(t.count, 1u);
   EXPECT_EQ(b.vertices_of(t)[0], 100);
-  EXPECT_EQ(std::vector<float>(b.deltas_of(t).begin(), b.deltas_of(t).end()), (std::vector<float>{1.5f, -2.25f, 1e-4f}));
+  EXPECT_EQ(std::vector<float>(b.deltas_of(t).begin(), b.deltas_of(t).end()),
+            (std::vector<float>{1.5f, -2.25f, 1e-4f}));
   const MakeHumanAssets c = load_makehuman_cached(data, cache, &r);
   EXPECT_EQ(r.outcome, CacheReport::Outcome::hit);
   expect_identical(b, c);
-  EXPECT_EQ(c.deltas_of(c.targets[static_cast<std::size_t>(target_index(c, "measure/measure-calf-circ-incr"))])[2], 1e-4f);
+  EXPECT_EQ(c.deltas_of(c.targets[static_cast<std::size_t>(target_index(c, "measure/measure-calf-circ-incr"))])[2],
+            1e-4f);
 }
 
 TEST(MakeHuman, CorruptCacheIsRebuiltNotTrusted) {
@@ -648,10 +655,10 @@ TEST(MakeHuman, CorruptCacheIsRebuiltNotTrusted) {
   const fs::path file = r.file;
   const auto size = fs::file_size(file);
   const std::function<void()> damages[] = {
-      [&] { fs::resize_file(file, size / 2); },                // truncated
-      [&] { fs::resize_file(file, 20); },                      // inside the header
-      [&] { fs::resize_file(file, 0); },                       // empty
-      [&] {                                                    // one byte flipped in the payload
+      [&] { fs::resize_file(file, size / 2); },  // truncated
+      [&] { fs::resize_file(file, 20); },        // inside the header
+      [&] { fs::resize_file(file, 0); },         // empty
+      [&] {                                      // one byte flipped in the payload
         std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
         f.seekp(static_cast<std::streamoff>(size * 2 / 3));
         char c = 0;
@@ -709,9 +716,10 @@ TEST(MakeHuman, DefaultCacheDirFollowsXdg) {
 // ---- Bad asset folders --------------------------------------------------------------------------
 
 TEST(MakeHuman, MissingAssetIsAnInputErrorNamingIt) {
-  for (const std::string missing : {"targets/measure/measure-calf-circ-incr.target", "3dobjs/base.obj",
-                                    "rigs/default_weights.mhw", "targets/macrodetails/height/male-old-maxmuscle-maxweight-maxheight.target",
-                                    "modifiers/measurement_modifiers.json"}) {
+  for (const std::string missing :
+       {"targets/measure/measure-calf-circ-incr.target", "3dobjs/base.obj", "rigs/default_weights.mhw",
+        "targets/macrodetails/height/male-old-maxmuscle-maxweight-maxheight.target",
+        "modifiers/measurement_modifiers.json"}) {
     const fs::path data = linked_data_dir("makehuman-missing", {}, {missing});
     for (int cached = 0; cached < 2; ++cached) {
       try {

@@ -116,15 +116,14 @@ SurfaceEdges surface_edges(const MatrixX3iR& triangles) {
   return out;
 }
 
-void require_closed_outward(const MatrixX3dR& vertices, MatrixX3iR& triangles,
-                            const std::filesystem::path& file) {
+void require_closed_outward(const MatrixX3dR& vertices, MatrixX3iR& triangles, const std::filesystem::path& file) {
   const SurfaceEdges e = surface_edges(triangles);
   if (!e.closed_and_consistent()) {
-    throw_in_file(file, fmt::format("the skin is not a closed, consistently oriented surface ({} edges: {} boundary, "
-                                    "{} used by more than two triangles, {} misoriented; {} degenerate triangles); "
-                                    "expected every edge shared by exactly two triangles in opposite directions",
-                                    e.edges, e.boundary_edges, e.nonmanifold_edges, e.misoriented_edges,
-                                    e.degenerate_triangles));
+    throw_in_file(
+        file, fmt::format("the skin is not a closed, consistently oriented surface ({} edges: {} boundary, "
+                          "{} used by more than two triangles, {} misoriented; {} degenerate triangles); "
+                          "expected every edge shared by exactly two triangles in opposite directions",
+                          e.edges, e.boundary_edges, e.nonmanifold_edges, e.misoriented_edges, e.degenerate_triangles));
   }
   const double volume = mesh_volume(vertices, triangles);
   if (!(std::abs(volume) > 0.0)) throw_in_file(file, "the skin encloses no volume (expected a closed body surface)");
@@ -179,30 +178,38 @@ void check_invariants(const BodyTemplate& t) {
   if (!t.vertices.allFinite()) fail("a vertex position is not finite");
   for (Eigen::Index f = 0; f < t.triangles.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      if (t.triangles(f, k) < 0 || t.triangles(f, k) >= V) fail(fmt::format("triangle {} has an index out of range", f));
+      if (t.triangles(f, k) < 0 || t.triangles(f, k) >= V)
+        fail(fmt::format("triangle {} has an index out of range", f));
     }
   }
   for (std::size_t b = 0; b < t.bones.size(); ++b) {
     const TemplateBone& bone = t.bones[b];
     if (bone.parent < -1 || bone.parent >= static_cast<int>(b)) {
-      fail(fmt::format("bone '{}' (index {}) has parent {}: expected -1 or an earlier bone", bone.name, b, bone.parent));
+      fail(
+          fmt::format("bone '{}' (index {}) has parent {}: expected -1 or an earlier bone", bone.name, b, bone.parent));
     }
-    if (!bone.head.allFinite() || !bone.tail.allFinite()) fail("bone '" + bone.name + "' has a non-finite head or tail");
+    if (!bone.head.allFinite() || !bone.tail.allFinite())
+      fail("bone '" + bone.name + "' has a non-finite head or tail");
   }
   const SkinWeights& w = t.weights;
   if (w.vertex_count() != V) fail(fmt::format("weights cover {} vertices, the mesh has {}", w.vertex_count(), V));
   if (w.bones.size() != w.weights.size()) fail("weights: bones and weights differ in length");
-  if (w.offsets.front() != 0 || static_cast<std::size_t>(w.offsets.back()) != w.bones.size()) fail("weights: bad offsets");
+  if (w.offsets.front() != 0 || static_cast<std::size_t>(w.offsets.back()) != w.bones.size())
+    fail("weights: bad offsets");
   for (int v = 0; v < V; ++v) {
     if (w.offsets[v + 1] < w.offsets[v]) fail("weights: offsets decrease");
     double sum = 0.0;
     for (int k = w.offsets[v]; k < w.offsets[v + 1]; ++k) {
-      if (w.bones[k] < 0 || w.bones[k] >= static_cast<int>(t.bones.size())) fail(fmt::format("vertex {}: bone index out of range", v));
-      if (k > w.offsets[v] && w.bones[k] <= w.bones[k - 1]) fail(fmt::format("vertex {}: bones not sorted or repeated", v));
-      if (!(w.weights[k] >= kMinSkinWeight * 0.999)) fail(fmt::format("vertex {}: weight {} below the minimum", v, w.weights[k]));
+      if (w.bones[k] < 0 || w.bones[k] >= static_cast<int>(t.bones.size()))
+        fail(fmt::format("vertex {}: bone index out of range", v));
+      if (k > w.offsets[v] && w.bones[k] <= w.bones[k - 1])
+        fail(fmt::format("vertex {}: bones not sorted or repeated", v));
+      if (!(w.weights[k] >= kMinSkinWeight * 0.999))
+        fail(fmt::format("vertex {}: weight {} below the minimum", v, w.weights[k]));
       sum += w.weights[k];
     }
-    if (w.influence_count(v) > 0 && std::abs(sum - 1.0) > 1e-5) fail(fmt::format("vertex {}: weights sum to {}", v, sum));
+    if (w.influence_count(v) > 0 && std::abs(sum - 1.0) > 1e-5)
+      fail(fmt::format("vertex {}: weights sum to {}", v, sum));
   }
   for (const auto& [n, p] : t.joints) {
     if (!p.allFinite()) fail("joint '" + n + "' is not finite");

@@ -58,13 +58,13 @@ struct SkinWeights {
 inline constexpr double kMinSkinWeight = 1e-4;
 
 struct BodyTemplate {
-  std::string name;               // "makehuman" or "bash"
-  MatrixX3dR vertices;        // V x 3, m
+  std::string name;     // "makehuman" or "bash"
+  MatrixX3dR vertices;  // V x 3, m
   // F x 3, 0-based: the closed skin only (every edge shared by exactly two triangles),
   // consistently oriented with outward normals (counter-clockwise seen from outside).
   MatrixX3iR triangles;
   std::vector<TemplateBone> bones;
-  SkinWeights weights;            // over `vertices` and `bones`
+  SkinWeights weights;  // over `vertices` and `bones`
   // Named joint positions, m: MakeHuman's 326 skeleton joints ("upperleg01.L____head", ...),
   // BASH's 20 joint centres (named after the bones).
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
@@ -92,10 +92,10 @@ Eigen::AlignedBox3d bounds(const BodyTemplate& t);
 
 // Edge structure of a triangle surface.
 struct SurfaceEdges {
-  int edges = 0;               // distinct undirected edges
-  int boundary_edges = 0;      // used by one triangle
-  int nonmanifold_edges = 0;   // used by three or more triangles
-  int misoriented_edges = 0;   // used by two triangles that traverse it in the same direction
+  int edges = 0;                 // distinct undirected edges
+  int boundary_edges = 0;        // used by one triangle
+  int nonmanifold_edges = 0;     // used by three or more triangles
+  int misoriented_edges = 0;     // used by two triangles that traverse it in the same direction
   int degenerate_triangles = 0;  // a triangle with a repeated corner
   // Every edge shared by exactly two triangles, traversed in opposite directions.
   bool closed_and_consistent() const {
@@ -107,8 +107,7 @@ SurfaceEdges surface_edges(const MatrixX3iR& triangles);
 // For the template loaders: checks that `triangles` form a closed, consistently oriented
 // surface (InputError naming `file` and the counts otherwise) and flips every triangle when the
 // enclosed volume is negative, so that the result is outward oriented.
-void require_closed_outward(const MatrixX3dR& vertices, MatrixX3iR& triangles,
-                            const std::filesystem::path& file);
+void require_closed_outward(const MatrixX3dR& vertices, MatrixX3iR& triangles, const std::filesystem::path& file);
 
 // One (vertex, bone, weight) influence, as the template files list them.
 struct Influence {

@@ -64,9 +64,13 @@ TEST(Template, VolumeAndSurfaceChecks) {
 }
 
 TEST(Template, SkinWeightsAndLookups) {
-  const SkinWeights w = build_skin_weights(3, {{0, 1, 2.0}, {0, 0, 2.0}, {0, 1, 4.0},  // repeated pair adds up
-                                               {1, 2, 1.0}, {1, 0, 1e-5},            // tiny weight dropped
-                                               {2, 0, -1.0}, {2, 1, std::nan("")}});  // nothing usable
+  const SkinWeights w = build_skin_weights(3, {{0, 1, 2.0},
+                                               {0, 0, 2.0},
+                                               {0, 1, 4.0},  // repeated pair adds up
+                                               {1, 2, 1.0},
+                                               {1, 0, 1e-5},  // tiny weight dropped
+                                               {2, 0, -1.0},
+                                               {2, 1, std::nan("")}});  // nothing usable
   ASSERT_EQ(w.vertex_count(), 3);
   ASSERT_EQ(w.influence_count(0), 2);
   EXPECT_EQ(w.bones[0], 0);

@@ -8,8 +8,8 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
-#include <mutex>
 #include <fstream>
+#include <mutex>
 #include <string>
 #include <system_error>
 
@@ -176,8 +176,9 @@ OutputPath resolve_output_path(const fs::path& out) {
     // Opening a FIFO for writing waits for a reader; without one, refuse rather than hang.
     const int fd = ::open(result.path.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
-      throw InputError(out.string(), "",
-                       fmt::format("is a FIFO that nobody reads ({}); expected a file, or a FIFO with a reader", errno_text(errno)));
+      throw InputError(
+          out.string(), "",
+          fmt::format("is a FIFO that nobody reads ({}); expected a file, or a FIFO with a reader", errno_text(errno)));
     }
     ::close(fd);
     result.write_through = true;
@@ -185,7 +186,9 @@ OutputPath resolve_output_path(const fs::path& out) {
   }
   throw InputError(out.string(), "",
                    fmt::format("is a {}, not a regular file (expected a path to the output file)",
-                               fs::is_socket(status) ? "socket" : fs::is_block_file(status) ? "block device" : "special file"));
+                               fs::is_socket(status)       ? "socket"
+                               : fs::is_block_file(status) ? "block device"
+                                                           : "special file"));
 }
 
 void write_file_atomically(const fs::path& requested, const std::function<void(std::ostream&)>& writer) {
@@ -202,9 +205,9 @@ void write_file_atomically(const fs::path& requested, const std::function<void(s
   const fs::path folder = out.has_parent_path() ? out.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
-    throw InputError(out.string(), "",
-                     fmt::format("cannot write: the folder '{}' does not exist (expected an existing folder)",
-                                 folder.string()));
+    throw InputError(
+        out.string(), "",
+        fmt::format("cannot write: the folder '{}' does not exist (expected an existing folder)", folder.string()));
   }
 
   const fs::path temporary = create_temporary_beside(out, folder);

@@ -19,8 +19,7 @@ namespace osimskin {
 //
 // `out` is first resolved with resolve_output_path: a symbolic link is written through to its
 // target, a character device or FIFO is written directly (nothing renamed over it).
-void write_file_atomically(const std::filesystem::path& out,
-                           const std::function<void(std::ostream&)>& writer);
+void write_file_atomically(const std::filesystem::path& out, const std::function<void(std::ostream&)>& writer);
 
 // Where an output named `out` is written. A symbolic link is followed to its target (the link
 // stays a link); an existing character device (/dev/null) or a FIFO that has a reader is written

@@ -17,8 +17,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

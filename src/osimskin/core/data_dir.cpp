@@ -27,7 +27,8 @@ bool is_dir(const fs::path& p) {
 fs::path resolve_data_dir(const std::optional<fs::path>& given) {
   if (given) {
     if (!is_dir(*given)) {
-      throw InputError(given->string(), "data folder", "not a folder (expected the shared data folder, e.g. ../shared/data)");
+      throw InputError(given->string(), "data folder",
+                       "not a folder (expected the shared data folder, e.g. ../shared/data)");
     }
     return *given;
   }
@@ -56,7 +57,8 @@ fs::path resolve_data_dir(const std::optional<fs::path>& given) {
   if (is_dir(from_source)) return from_source;
   std::string list;
   for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t.string();
-  throw InputError("", "data folder", "cannot find the shared data folder (tried " + list + "); give it, or set OSIMSKIN_DATA");
+  throw InputError("", "data folder",
+                   "cannot find the shared data folder (tried " + list + "); give it, or set OSIMSKIN_DATA");
 }
 
 }  // namespace osimskin

@@ -36,7 +36,8 @@ std::string compose(const std::string& file_raw, const std::string& where_raw, c
   const std::string file = printable(file_raw), where = printable(where_raw), message = printable(message_raw);
   // "file:12: ..." for lines, "file: <element>: ..." for XML paths.
   if (where.rfind("line ", 0) == 0) return fmt::format("{}:{}: {}", file, where.substr(5), message);
-  if (!where.empty()) return file.empty() ? fmt::format("{}: {}", where, message) : fmt::format("{}: {}: {}", file, where, message);
+  if (!where.empty())
+    return file.empty() ? fmt::format("{}: {}", where, message) : fmt::format("{}: {}: {}", file, where, message);
   return file.empty() ? message : fmt::format("{}: {}", file, message);
 }
 

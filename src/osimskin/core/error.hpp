@@ -36,15 +36,14 @@ class InputError : public std::runtime_error {
 };
 
 // An InputError at a line of a text file ("file:12: message").
-[[noreturn]] void throw_at_line(const std::filesystem::path& file, std::size_t line,
-                                const std::string& message);
+[[noreturn]] void throw_at_line(const std::filesystem::path& file, std::size_t line, const std::string& message);
 
 // An InputError without a location inside the file ("file: message").
 [[noreturn]] void throw_in_file(const std::filesystem::path& file, const std::string& message);
 
 template <typename... Args>
-[[noreturn]] void throw_input(const std::filesystem::path& file, std::string where,
-                              fmt::format_string<Args...> format, Args&&... args) {
+[[noreturn]] void throw_input(const std::filesystem::path& file, std::string where, fmt::format_string<Args...> format,
+                              Args&&... args) {
   throw InputError(file.string(), std::move(where), fmt::format(format, std::forward<Args>(args)...));
 }
 

@@ -15,11 +15,11 @@ TEST(Printable, KeepsTextAndUtf8AndEscapesControlBytesAndInvalidSequences) {
   EXPECT_EQ(printable("a\0b"s), "a\\x00b");
   EXPECT_EQ(printable("\x1b[31mred"), "\\x1b[31mred");  // a terminal escape is not obeyed
   EXPECT_EQ(printable("\x7f"), "\\x7f");
-  EXPECT_EQ(printable("\xff\xfe"), "\\xff\\xfe");          // not UTF-8 at all
-  EXPECT_EQ(printable("\xc0\xaf"), "\\xc0\\xaf");          // overlong '/'
-  EXPECT_EQ(printable("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // a UTF-16 surrogate
+  EXPECT_EQ(printable("\xff\xfe"), "\\xff\\xfe");                    // not UTF-8 at all
+  EXPECT_EQ(printable("\xc0\xaf"), "\\xc0\\xaf");                    // overlong '/'
+  EXPECT_EQ(printable("\xed\xa0\x80"), "\\xed\\xa0\\x80");           // a UTF-16 surrogate
   EXPECT_EQ(printable("\xf4\x90\x80\x80"), "\\xf4\\x90\\x80\\x80");  // above U+10FFFF
-  EXPECT_EQ(printable("caf\xc3"), "caf\\xc3");             // cut in the middle of a sequence
+  EXPECT_EQ(printable("caf\xc3"), "caf\\xc3");                       // cut in the middle of a sequence
   EXPECT_EQ(printable("\xe9t\xe9 (ISO-8859-1)"), "\\xe9t\\xe9 (ISO-8859-1)");
 }
 

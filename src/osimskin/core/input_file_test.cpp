@@ -11,8 +11,8 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin {
 namespace {

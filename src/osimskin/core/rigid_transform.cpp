@@ -10,9 +10,8 @@ Eigen::Matrix3d body_fixed_xyz_rotation(const Eigen::Vector3d& angles) {
   const double cc = std::cos(angles.z()), sc = std::sin(angles.z());
   Eigen::Matrix3d r;
   // Rx(a) * Ry(b) * Rz(c), written out.
-  r << cb * cc, -cb * sc, sb,
-      ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb,
-      sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb;
+  r << cb * cc, -cb * sc, sb, ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb, sa * sc - ca * sb * cc,
+      sa * cc + ca * sb * sc, ca * cb;
   return r;
 }
 

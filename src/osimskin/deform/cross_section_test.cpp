@@ -21,8 +21,8 @@ constexpr double kPi = std::numbers::pi;
 
 // As cmd_quality.cpp measures a joint: 9 planes over the first 8 cm of the child bone, counting
 // only loops around the bone axis.
-geometry::CrossSection below_joint(Eigen::Ref<const MatrixX3dR> v, Eigen::Ref<const MatrixX3iR> t, const Eigen::Vector3d& centre,
-                         const Eigen::Vector3d& distal) {
+geometry::CrossSection below_joint(Eigen::Ref<const MatrixX3dR> v, Eigen::Ref<const MatrixX3iR> t,
+                                   const Eigen::Vector3d& centre, const Eigen::Vector3d& distal) {
   const Eigen::Vector3d n = (distal - centre).normalized();
   return geometry::min_cross_section(v, t, centre + 0.04 * n, n, 0.04, 9, true);
 }
@@ -60,14 +60,16 @@ TEST(QualityJointMeasures, RigidMotionOfTheWholeBodyKeepsEveryRegionAndSection) 
       EXPECT_NEAR(volumes[static_cast<std::size_t>(r)] / rest_volumes[static_cast<std::size_t>(r)], 1.0, 1e-9) << r;
     }
     for (std::size_t j = 1; j <= 2; ++j) {  // the two interior joints
-      const geometry::CrossSection rest = below_joint(tube.rest_vertices, tube.triangles, rest_centres[j], rest_centres[j + 1]);
+      const geometry::CrossSection rest =
+          below_joint(tube.rest_vertices, tube.triangles, rest_centres[j], rest_centres[j + 1]);
       const geometry::CrossSection posed = below_joint(*skin, tube.triangles, centres[j], centres[j + 1]);
       ASSERT_GT(rest.loop_count, 0);
       ASSERT_GT(posed.loop_count, 0);
       EXPECT_NEAR(posed.area / rest.area, 1.0, 1e-9) << "joint " << j;
     }
-    const geometry::CandyWrapper cw = geometry::candy_wrapper(tube.rest_vertices, *skin, tube.triangles, rest_centres[1], rest_centres[2], centres[1],
-                                          centres[2], 9, 0.1, true);
+    const geometry::CandyWrapper cw =
+        geometry::candy_wrapper(tube.rest_vertices, *skin, tube.triangles, rest_centres[1], rest_centres[2], centres[1],
+                                centres[2], 9, 0.1, true);
     EXPECT_NEAR(cw.min_ratio, 1.0, 1e-9);
   }
 }
@@ -79,19 +81,25 @@ TEST(QualityJointMeasures, EnclosingOnlyCountsNoLoopBesideTheAxis) {
   const double area = 0.5 * 40 * 0.05 * 0.05 * std::sin(2.0 * kPi / 40);
   // The axis point 20 cm beside the tube: by default the nearest loop, the tube's, is taken.
   const Eigen::Vector3d beside(0.2, 0.2, 0.0), x = Eigen::Vector3d::UnitX();
-  const geometry::CrossSection nearest = geometry::min_cross_section(tube.rest_vertices, tube.triangles, beside, x, 0.02, 3);
+  const geometry::CrossSection nearest =
+      geometry::min_cross_section(tube.rest_vertices, tube.triangles, beside, x, 0.02, 3);
   EXPECT_EQ(nearest.loop_count, 1);
   EXPECT_NEAR(nearest.area, area, 1e-12);
-  const geometry::CrossSection none = geometry::min_cross_section(tube.rest_vertices, tube.triangles, beside, x, 0.02, 3, true);
+  const geometry::CrossSection none =
+      geometry::min_cross_section(tube.rest_vertices, tube.triangles, beside, x, 0.02, 3, true);
   EXPECT_EQ(none.loop_count, 0);
   EXPECT_EQ(none.area, 0.0);
   // On the axis the rule changes nothing.
-  const geometry::CrossSection on_axis = geometry::min_cross_section(tube.rest_vertices, tube.triangles, {0.2, 0, 0}, x, 0.02, 3, true);
+  const geometry::CrossSection on_axis =
+      geometry::min_cross_section(tube.rest_vertices, tube.triangles, {0.2, 0, 0}, x, 0.02, 3, true);
   EXPECT_TRUE(on_axis.encloses_axis);
   EXPECT_NEAR(on_axis.area, area, 1e-12);
   const Eigen::Vector3d a(0, 0.2, 0), b(0.6, 0.2, 0);
-  EXPECT_NEAR(geometry::candy_wrapper(tube.rest_vertices, tube.rest_vertices, tube.triangles, a, b, a, b, 5).min_ratio, 1.0, 1e-12);
-  EXPECT_TRUE(std::isnan(geometry::candy_wrapper(tube.rest_vertices, tube.rest_vertices, tube.triangles, a, b, a, b, 5, 0.1, true).min_ratio));
+  EXPECT_NEAR(geometry::candy_wrapper(tube.rest_vertices, tube.rest_vertices, tube.triangles, a, b, a, b, 5).min_ratio,
+              1.0, 1e-12);
+  EXPECT_TRUE(std::isnan(
+      geometry::candy_wrapper(tube.rest_vertices, tube.rest_vertices, tube.triangles, a, b, a, b, 5, 0.1, true)
+          .min_ratio));
 }
 
 TEST(QualityJointMeasures, EnclosingOnlyStillSeesTheCandyWrapper) {
@@ -101,13 +109,15 @@ TEST(QualityJointMeasures, EnclosingOnlyStillSeesTheCandyWrapper) {
   spec.ring_vertices = 48;
   spec.rings_per_segment = 48;
   const fit::FittedBody tube = test::tube_chain(spec);
-  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitX(), kPi * 170.0 / 180.0)};
+  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(),
+                                            axis_angle_rotation(Eigen::Vector3d::UnitX(), kPi * 170.0 / 180.0)};
   std::vector<RigidTransform> bones(3);
   bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(tube.bind), bones);
   MatrixX3dR lbs(tube.rest_vertices.rows(), 3);
   linear_blend_skinning(tube, bones, lbs);
   const Eigen::Vector3d a(0, 0, 0), e(0.6, 0, 0);
-  const geometry::CandyWrapper cw = geometry::candy_wrapper(tube.rest_vertices, lbs, tube.triangles, a, e, a, e, 41, 0.05, true);
+  const geometry::CandyWrapper cw =
+      geometry::candy_wrapper(tube.rest_vertices, lbs, tube.triangles, a, e, a, e, 41, 0.05, true);
   EXPECT_LT(cw.min_ratio, 0.05);
   EXPECT_NEAR(cw.at_fraction, 0.5, 0.05);
 }

@@ -1,8 +1,8 @@
 #include "osimskin/deform/deformation_gradient_solve.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <numeric>
 #include <stdexcept>
 
@@ -102,14 +102,14 @@ struct DeformationGradientSolver::Impl {
   MatrixX3iR triangles;
   std::vector<Eigen::Vector3d> edge1, edge2;  // rest edges v1 - v0, v2 - v0 per triangle
   std::vector<int> anchors;
-  std::vector<int> reduced;                   // vertex -> unknown index, -1 for anchors
+  std::vector<int> reduced;  // vertex -> unknown index, -1 for anchors
   MatrixX3dR rest_anchor_positions;
-  MatrixX3dR rest;                            // the soft positions' default targets
-  std::vector<double> position_weight;        // per vertex; empty without soft positions
-  Eigen::SparseMatrix<double> a;              // reduced L, full symmetric storage, CSC
-  Eigen::SparseMatrix<double> coupling;       // n_free x A: L(free, anchor)
-  std::vector<double> rhs;                    // n_free x 3, column-major
-  std::vector<double> x;                      // n_free x 3, column-major (UMFPACK output)
+  MatrixX3dR rest;                       // the soft positions' default targets
+  std::vector<double> position_weight;   // per vertex; empty without soft positions
+  Eigen::SparseMatrix<double> a;         // reduced L, full symmetric storage, CSC
+  Eigen::SparseMatrix<double> coupling;  // n_free x A: L(free, anchor)
+  std::vector<double> rhs;               // n_free x 3, column-major
+  std::vector<double> x;                 // n_free x 3, column-major (UMFPACK output)
   double lnz = 0.0, factor_time = 0.0;
 
   // CHOLMOD
@@ -137,7 +137,10 @@ struct DeformationGradientSolver::Impl {
     common.supernodal = CHOLMOD_SIMPLICIAL;
     umfpack_di_defaults(control);
   }
-  ~Impl() { release(); if (common_started) cholmod_finish(&common); }
+  ~Impl() {
+    release();
+    if (common_started) cholmod_finish(&common);
+  }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
 
@@ -189,8 +192,7 @@ struct DeformationGradientSolver::Impl {
       factor = cholmod_analyze(&s, &common);
       if (!factor || common.status < CHOLMOD_OK)
         throw std::runtime_error(fmt::format("CHOLMOD analysis of the eq. 4 matrix failed (status {})", common.status));
-      if (!cholmod_factorize(&s, factor, &common) || common.status != CHOLMOD_OK ||
-          factor->minor < factor->n)
+      if (!cholmod_factorize(&s, factor, &common) || common.status != CHOLMOD_OK || factor->minor < factor->n)
         throw std::runtime_error(fmt::format(
             "CHOLMOD factorisation of the eq. 4 matrix failed (status {}, not positive definite at column {} of {})",
             common.status, factor->minor, factor->n));
@@ -201,12 +203,15 @@ struct DeformationGradientSolver::Impl {
     } else {
       void* symbolic = nullptr;
       const int n = static_cast<int>(n_free);
-      int status = umfpack_di_symbolic(n, n, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), &symbolic, control, info);
+      int status =
+          umfpack_di_symbolic(n, n, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), &symbolic, control, info);
       if (status != UMFPACK_OK) {
         if (symbolic) umfpack_di_free_symbolic(&symbolic);
-        throw std::runtime_error(fmt::format("UMFPACK symbolic analysis of the eq. 4 matrix failed (status {})", status));
+        throw std::runtime_error(
+            fmt::format("UMFPACK symbolic analysis of the eq. 4 matrix failed (status {})", status));
       }
-      status = umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic, &numeric, control, info);
+      status =
+          umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic, &numeric, control, info);
       umfpack_di_free_symbolic(&symbolic);
       if (status != UMFPACK_OK)
         throw std::runtime_error(fmt::format("UMFPACK factorisation of the eq. 4 matrix failed (status {})", status));
@@ -237,9 +242,9 @@ struct DeformationGradientSolver::Impl {
     } else {
       const std::size_t n = static_cast<std::size_t>(n_free);
       for (std::size_t c = 0; c < 3; ++c) {
-        const int status = umfpack_di_wsolve(UMFPACK_A, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(),
-                                             x.data() + c * n, rhs.data() + c * n, numeric, control, info, wi.data(),
-                                             w.data());
+        const int status =
+            umfpack_di_wsolve(UMFPACK_A, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), x.data() + c * n,
+                              rhs.data() + c * n, numeric, control, info, wi.data(), w.data());
         if (status != UMFPACK_OK) throw std::runtime_error(fmt::format("UMFPACK solve failed (status {})", status));
       }
     }
@@ -266,8 +271,8 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
   impl->triangles = triangles;
   if (!position_weights.empty()) {
     if (static_cast<Eigen::Index>(position_weights.size()) != nv)
-      throw std::invalid_argument(fmt::format("DeformationGradientSolver: {} position weights for {} vertices",
-                                              position_weights.size(), nv));
+      throw std::invalid_argument(
+          fmt::format("DeformationGradientSolver: {} position weights for {} vertices", position_weights.size(), nv));
     for (const double w : position_weights)
       if (!(w >= 0.0) || !std::isfinite(w))
         throw std::invalid_argument("DeformationGradientSolver: position weights must be finite and >= 0");
@@ -282,7 +287,8 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
     const int components = label.empty() ? 0 : *std::max_element(label.begin(), label.end()) + 1;
     std::vector<char> held(static_cast<std::size_t>(components), 0);
     for (Eigen::Index v = 0; v < nv; ++v)
-      if (impl->position_weight[static_cast<std::size_t>(v)] > 0.0) held[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
+      if (impl->position_weight[static_cast<std::size_t>(v)] > 0.0)
+        held[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
     for (int v : component_anchors(triangles, nv))
       if (!held[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])]) impl->anchors.push_back(v);
   } else if (anchors.empty()) {
@@ -300,13 +306,15 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
     }
     if (!impl->position_weight.empty())
       for (Eigen::Index v = 0; v < nv; ++v)
-        if (impl->position_weight[static_cast<std::size_t>(v)] > 0.0) covered[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
+        if (impl->position_weight[static_cast<std::size_t>(v)] > 0.0)
+          covered[static_cast<std::size_t>(label[static_cast<std::size_t>(v)])] = 1;
     for (int c = 0; c < components; ++c)
       if (!covered[static_cast<std::size_t>(c)]) {
         const auto it = std::find(label.begin(), label.end(), c);
         throw std::invalid_argument(fmt::format(
             "DeformationGradientSolver: the component containing vertex {} has no anchor (eq. 4 fixes a mesh only "
-            "up to one translation per connected component)", it - label.begin()));
+            "up to one translation per connected component)",
+            it - label.begin()));
       }
   }
   impl->reduced.assign(static_cast<std::size_t>(nv), 0);
@@ -316,7 +324,8 @@ void DeformationGradientSolver::precompute(Eigen::Ref<const MatrixX3dR> rest, Ei
     if (r == 0) r = static_cast<int>(next++);
   impl->n_free = next;
   std::vector<int> anchor_slot(static_cast<std::size_t>(nv), -1);
-  for (std::size_t k = 0; k < impl->anchors.size(); ++k) anchor_slot[static_cast<std::size_t>(impl->anchors[k])] = static_cast<int>(k);
+  for (std::size_t k = 0; k < impl->anchors.size(); ++k)
+    anchor_slot[static_cast<std::size_t>(impl->anchors[k])] = static_cast<int>(k);
 
   impl->rest_anchor_positions.resize(static_cast<Eigen::Index>(impl->anchors.size()), 3);
   for (std::size_t k = 0; k < impl->anchors.size(); ++k)
@@ -367,19 +376,19 @@ void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients
 }
 
 void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients,
-                                      Eigen::Ref<const MatrixX3dR> anchor_positions, Eigen::Ref<const MatrixX3dR> targets,
-                                      Eigen::Ref<MatrixX3dR> out) {
+                                      Eigen::Ref<const MatrixX3dR> anchor_positions,
+                                      Eigen::Ref<const MatrixX3dR> targets, Eigen::Ref<MatrixX3dR> out) {
   if (!impl_) throw std::logic_error("DeformationGradientSolver::solve before precompute");
   Impl& s = *impl_;
   if (!s.position_weight.empty() && targets.rows() != s.n_vertices)
-    throw std::invalid_argument(fmt::format("DeformationGradientSolver::solve: {} soft-position targets for {} vertices",
-                                            targets.rows(), s.n_vertices));
+    throw std::invalid_argument(fmt::format(
+        "DeformationGradientSolver::solve: {} soft-position targets for {} vertices", targets.rows(), s.n_vertices));
   if (gradients.size() != static_cast<std::size_t>(s.triangles.rows()) ||
       anchor_positions.rows() != static_cast<Eigen::Index>(s.anchors.size()) || out.rows() != s.n_vertices)
     throw std::invalid_argument(fmt::format(
         "DeformationGradientSolver::solve: {} gradients for {} triangles, {} anchor positions for {} anchors, {} "
-        "output rows for {} vertices", gradients.size(), s.triangles.rows(), anchor_positions.rows(), s.anchors.size(),
-        out.rows(), s.n_vertices));
+        "output rows for {} vertices",
+        gradients.size(), s.triangles.rows(), anchor_positions.rows(), s.anchors.size(), out.rows(), s.n_vertices));
   const std::size_t n = static_cast<std::size_t>(s.n_free);
   std::fill(s.rhs.begin(), s.rhs.end(), 0.0);
   double* bx = s.rhs.data();
@@ -396,10 +405,20 @@ void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients
     const int r2 = s.reduced[static_cast<std::size_t>(s.triangles(f, 2))];
     if (r0 >= 0) {
       const Eigen::Vector3d sum = d1 + d2;
-      bx[r0] -= sum.x(); by[r0] -= sum.y(); bz[r0] -= sum.z();
+      bx[r0] -= sum.x();
+      by[r0] -= sum.y();
+      bz[r0] -= sum.z();
     }
-    if (r1 >= 0) { bx[r1] += d1.x(); by[r1] += d1.y(); bz[r1] += d1.z(); }
-    if (r2 >= 0) { bx[r2] += d2.x(); by[r2] += d2.y(); bz[r2] += d2.z(); }
+    if (r1 >= 0) {
+      bx[r1] += d1.x();
+      by[r1] += d1.y();
+      bz[r1] += d1.z();
+    }
+    if (r2 >= 0) {
+      bx[r2] += d2.x();
+      by[r2] += d2.y();
+      bz[r2] += d2.z();
+    }
   }
   // Move the anchors' known columns to the right-hand side: b -= L(free, anchors) p_anchors.
   for (int k = 0; k < s.coupling.outerSize(); ++k) {
@@ -427,7 +446,8 @@ void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients
     const int r = s.reduced[static_cast<std::size_t>(v)];
     if (r >= 0) out.row(v) << x[r], x[static_cast<std::size_t>(r) + n], x[static_cast<std::size_t>(r) + 2 * n];
   }
-  for (std::size_t k = 0; k < s.anchors.size(); ++k) out.row(s.anchors[k]) = anchor_positions.row(static_cast<Eigen::Index>(k));
+  for (std::size_t k = 0; k < s.anchors.size(); ++k)
+    out.row(s.anchors[k]) = anchor_positions.row(static_cast<Eigen::Index>(k));
 }
 
 void DeformationGradientSolver::solve(std::span<const Eigen::Matrix3d> gradients, Eigen::Ref<MatrixX3dR> out) {

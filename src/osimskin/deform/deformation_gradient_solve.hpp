@@ -94,10 +94,10 @@ class DeformationGradientSolver {
   const std::vector<int>& anchors() const;
   Eigen::Index vertex_count() const;
   Eigen::Index triangle_count() const;
-  Eigen::Index unknowns() const;     // vertex_count() - anchors().size()
-  double factor_nonzeros() const;    // nnz(L) for CHOLMOD, nnz(L) + nnz(U) for UMFPACK
-  double factor_seconds() const;     // analysis + numeric factorisation of the last precompute
-  bool supernodal() const;           // whether the CHOLMOD factor is supernodal (it is simplicial by choice)
+  Eigen::Index unknowns() const;   // vertex_count() - anchors().size()
+  double factor_nonzeros() const;  // nnz(L) for CHOLMOD, nnz(L) + nnz(U) for UMFPACK
+  double factor_seconds() const;   // analysis + numeric factorisation of the last precompute
+  bool supernodal() const;         // whether the CHOLMOD factor is supernodal (it is simplicial by choice)
 
  private:
   struct Impl;

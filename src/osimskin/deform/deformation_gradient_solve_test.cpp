@@ -8,13 +8,13 @@
 #include <set>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
-#include "support/test_data.hpp"
 #include "osimskin/deform/deformation_gradient_solve.hpp"
-#include "support/synthetic_body.hpp"
 #include "osimskin/io/mesh.hpp"
+#include "support/synthetic_body.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::deform {
 namespace {
@@ -29,7 +29,8 @@ TEST(DeformGradientSolve, IdentityGradientsReproduceTheRestMesh) {
     EXPECT_EQ(s.anchors(), std::vector<int>{0});
     EXPECT_EQ(s.unknowns(), tube.rest_vertices.rows() - 1);
     EXPECT_GT(s.factor_nonzeros(), 0.0);
-    const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()), Eigen::Matrix3d::Identity());
+    const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()),
+                                                Eigen::Matrix3d::Identity());
     MatrixX3dR out(tube.rest_vertices.rows(), 3);
     s.solve(identity, out);
     EXPECT_LT((out - tube.rest_vertices).cwiseAbs().maxCoeff(), 1e-10) << sparse_solver_name(solver);
@@ -85,7 +86,8 @@ TEST(DeformGradientSolve, SolutionIsTheLeastSquaresMinimiser) {
     for (int i = 1; i <= 2; ++i) {
       const int vi = tube.triangles(f, i);
       const Eigen::RowVector3d d =
-          (t[static_cast<std::size_t>(f)] * (tube.rest_vertices.row(vi) - tube.rest_vertices.row(v0)).transpose()).transpose();
+          (t[static_cast<std::size_t>(f)] * (tube.rest_vertices.row(vi) - tube.rest_vertices.row(v0)).transpose())
+              .transpose();
       gtd.row(vi) += d;
       gtd.row(v0) -= d;
     }
@@ -120,18 +122,21 @@ TEST(DeformGradientSolve, SoftPositionsFollowConsistentTargetsAndPullInconsisten
 
     // Identity gradients but the targets moved: the held end goes (nearly) to its targets, the
     // free end keeps the rest shape's offset from it.
-    const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()), Eigen::Matrix3d::Identity());
+    const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()),
+                                                Eigen::Matrix3d::Identity());
     MatrixX3dR shifted = tube.rest_vertices;
     shifted.rowwise() += Eigen::RowVector3d(0.0, 0.05, 0.0);
     s.solve(identity, no_anchors, shifted, out);
     EXPECT_LT((out - shifted).cwiseAbs().maxCoeff(), 1e-9) << "a pure translation is consistent too";
   }
   // Heavier weights everywhere pull a solve with inconsistent gradients closer to its targets.
-  const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()), Eigen::Matrix3d::Identity());
+  const std::vector<Eigen::Matrix3d> identity(static_cast<std::size_t>(tube.triangles.rows()),
+                                              Eigen::Matrix3d::Identity());
   double previous = 1e300;
   for (const double w : {0.01, 1.0, 100.0}) {
     DeformationGradientSolver s;
-    s.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {}, std::vector<double>(static_cast<std::size_t>(nv), w));
+    s.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {},
+                 std::vector<double>(static_cast<std::size_t>(nv), w));
     MatrixX3dR out(nv, 3);
     s.solve(identity, no_anchors, moved, out);
     const double off = (out - moved).norm();
@@ -140,22 +145,25 @@ TEST(DeformGradientSolve, SoftPositionsFollowConsistentTargetsAndPullInconsisten
   }
   EXPECT_LT(previous / moved.norm(), 0.01) << "weight 100 nearly pins every vertex";
   DeformationGradientSolver bad;
-  EXPECT_THROW(bad.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {}, std::vector<double>(3, 1.0)),
-               std::invalid_argument);
+  EXPECT_THROW(
+      bad.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {}, std::vector<double>(3, 1.0)),
+      std::invalid_argument);
   EXPECT_THROW(bad.precompute(tube.rest_vertices, tube.triangles, SparseSolver::cholmod, {},
                               std::vector<double>(static_cast<std::size_t>(nv), -1.0)),
                std::invalid_argument);
 }
 
 TEST(DeformGradientSolve, OneAnchorPerComponent) {
-  const test::SimpleMesh two = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({3, 0, 0}, {0.5, 1.0, 0.5}));
+  const test::SimpleMesh two =
+      test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({3, 0, 0}, {0.5, 1.0, 0.5}));
   EXPECT_EQ(component_anchors(two.triangles, two.vertices.rows()), (std::vector<int>{0, 8}));
   const std::vector<int> labels = connected_components(two.triangles, two.vertices.rows());
   EXPECT_EQ(labels[7], 0);
   EXPECT_EQ(labels[8], 1);
 
   DeformationGradientSolver s;
-  EXPECT_THROW(s.precompute(two.vertices, two.triangles, SparseSolver::cholmod, std::vector<int>{3}), std::invalid_argument);
+  EXPECT_THROW(s.precompute(two.vertices, two.triangles, SparseSolver::cholmod, std::vector<int>{3}),
+               std::invalid_argument);
   EXPECT_THROW(s.precompute(two.vertices, two.triangles, SparseSolver::cholmod, std::vector<int>{3, 3, 9}),
                std::invalid_argument);
   EXPECT_FALSE(s.ready());

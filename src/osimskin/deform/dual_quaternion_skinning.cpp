@@ -2,8 +2,8 @@
 
 #include <stdexcept>
 
-#include <Eigen/SVD>
 #include <fmt/format.h>
+#include <Eigen/SVD>
 
 #include "osimskin/deform/linear_blend_skinning.hpp"
 
@@ -48,8 +48,9 @@ namespace {
 
 // The blended, normalised dual quaternion of vertex v as (real, dual) coefficient 4-vectors
 // (x, y, z, w). Returns false for a vertex without weight.
-inline bool blend(Eigen::Index v, const Eigen::Ref<const MatrixX4iR>& bodies, const Eigen::Ref<const MatrixX4fR>& weights,
-                  std::span<const DualQuaternion> bones, const char* who, Eigen::Vector4d& b0, Eigen::Vector4d& be) {
+inline bool blend(Eigen::Index v, const Eigen::Ref<const MatrixX4iR>& bodies,
+                  const Eigen::Ref<const MatrixX4fR>& weights, std::span<const DualQuaternion> bones, const char* who,
+                  Eigen::Vector4d& b0, Eigen::Vector4d& be) {
   int pivot = -1;
   float best = 0.0f;
   for (int k = 0; k < 4; ++k) {

@@ -14,8 +14,8 @@ void check_skin(Eigen::Index rest_rows, Eigen::Ref<const MatrixX4iR> bodies, Eig
 }
 
 void throw_bad_body(const char* who, Eigen::Index vertex, int body, std::size_t bone_count) {
-  throw std::invalid_argument(fmt::format("{}: vertex {} names body {}, but there are {} bone transforms", who,
-                                          vertex, body, bone_count));
+  throw std::invalid_argument(
+      fmt::format("{}: vertex {} names body {}, but there are {} bone transforms", who, vertex, body, bone_count));
 }
 
 void linear_blend_skinning(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref<const MatrixX4iR> bodies,
@@ -50,7 +50,8 @@ void linear_blend_skinning_normals(Eigen::Ref<const MatrixX3dR> rest_normals, Ei
     for (int k = 0; k < 4; ++k) {
       const int b = bodies(v, k);
       if (b < 0) continue;
-      if (static_cast<std::size_t>(b) >= bones.size()) throw_bad_body("linear_blend_skinning_normals", v, b, bones.size());
+      if (static_cast<std::size_t>(b) >= bones.size())
+        throw_bad_body("linear_blend_skinning_normals", v, b, bones.size());
       const double w = weights(v, k);
       if (w == 0.0) continue;
       acc.noalias() += w * (bones[static_cast<std::size_t>(b)].rotation * n);

@@ -4,8 +4,8 @@
 // Each header documents its definition and sources.
 #pragma once
 
+#include "osimskin/deform/sole_height.hpp"
 #include "osimskin/geometry/cross_section.hpp"
 #include "osimskin/geometry/inside_mesh.hpp"
 #include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/geometry/self_intersection.hpp"
-#include "osimskin/deform/sole_height.hpp"

@@ -50,7 +50,8 @@ TEST(QualityVolume, UnitCubeAndSphere) {
 
   const double sphere = 4.0 / 3.0 * kPi;
   const test::SimpleMesh s4 = test::icosphere(4), s5 = test::icosphere(5);
-  const double v4 = geometry::signed_volume(s4.vertices, s4.triangles), v5 = geometry::signed_volume(s5.vertices, s5.triangles);
+  const double v4 = geometry::signed_volume(s4.vertices, s4.triangles),
+               v5 = geometry::signed_volume(s5.vertices, s5.triangles);
   EXPECT_LT(v4, v5);  // inscribed polyhedra, converging from below
   EXPECT_LT(v5, sphere);
   EXPECT_NEAR(v5 / sphere, 1.0, 2e-3);
@@ -58,7 +59,8 @@ TEST(QualityVolume, UnitCubeAndSphere) {
 
 TEST(QualityVolume, RegionVolumes) {
   // Two closed boxes as two regions: each region's volume is its box's, whatever the reference.
-  const test::SimpleMesh two = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({2, 0, 0}, {1.0, 0.5, 0.5}));
+  const test::SimpleMesh two =
+      test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({2, 0, 0}, {1.0, 0.5, 0.5}));
   std::vector<int> labels(24, 0);
   for (int f = 12; f < 24; ++f) labels[static_cast<std::size_t>(f)] = 1;
   std::vector<double> v = geometry::region_volumes(two.vertices, two.triangles, labels, 3);
@@ -73,11 +75,14 @@ TEST(QualityVolume, RegionVolumes) {
   EXPECT_EQ(dominant.front(), 1);
   EXPECT_EQ(dominant[static_cast<std::size_t>(2 * 32 * 31)], 2) << "a triangle of the second segment's far half";
   const std::vector<double> rest = geometry::region_volumes(tube.rest_vertices, tube.triangles, dominant, 3);
-  const std::vector<double> carried = geometry::region_volumes(moved(tube.rest_vertices, some_motion()), tube.triangles, dominant, 3);
+  const std::vector<double> carried =
+      geometry::region_volumes(moved(tube.rest_vertices, some_motion()), tube.triangles, dominant, 3);
   EXPECT_EQ(rest[0], 0.0);
   EXPECT_GT(rest[1], 0.0);
-  for (int r = 1; r < 3; ++r) EXPECT_NEAR(carried[static_cast<std::size_t>(r)], rest[static_cast<std::size_t>(r)], 1e-12);
-  EXPECT_THROW(geometry::region_volumes(tube.rest_vertices, tube.triangles, std::vector<int>(3, 0), 3), std::invalid_argument);
+  for (int r = 1; r < 3; ++r)
+    EXPECT_NEAR(carried[static_cast<std::size_t>(r)], rest[static_cast<std::size_t>(r)], 1e-12);
+  EXPECT_THROW(geometry::region_volumes(tube.rest_vertices, tube.triangles, std::vector<int>(3, 0), 3),
+               std::invalid_argument);
 }
 
 TEST(QualityInside, CubeIncludingDegenerateRays) {
@@ -159,19 +164,25 @@ TEST(QualityCrossSection, CylinderSlices) {
   test::TubeChainSpec spec;
   spec.ring_vertices = 40;
   const fit::FittedBody tube = test::tube_chain(spec);
-  const geometry::CrossSection c = geometry::limb_cross_section(tube.rest_vertices, tube.triangles, {0.17, 0, 0}, Eigen::Vector3d::UnitX());
+  const geometry::CrossSection c =
+      geometry::limb_cross_section(tube.rest_vertices, tube.triangles, {0.17, 0, 0}, Eigen::Vector3d::UnitX());
   EXPECT_EQ(c.loop_count, 1);
   EXPECT_TRUE(c.encloses_axis);
   EXPECT_NEAR(c.area, polygon_circle_area(40, 0.05), 1e-12);
   EXPECT_LT((c.centroid - Eigen::Vector3d(0.17, 0, 0)).norm(), 1e-12);
   // Through a ring of vertices exactly (vertices on the plane).
-  const geometry::CrossSection on_ring = geometry::limb_cross_section(tube.rest_vertices, tube.triangles, {0.3, 0, 0}, Eigen::Vector3d::UnitX());
+  const geometry::CrossSection on_ring =
+      geometry::limb_cross_section(tube.rest_vertices, tube.triangles, {0.3, 0, 0}, Eigen::Vector3d::UnitX());
   EXPECT_NEAR(on_ring.area, polygon_circle_area(40, 0.05), 1e-12);
   // Beyond the tube.
-  EXPECT_EQ(geometry::limb_cross_section(tube.rest_vertices, tube.triangles, {0.7, 0, 0}, Eigen::Vector3d::UnitX()).loop_count, 0);
-  const auto loops = geometry::plane_section_loops(tube.rest_vertices, tube.triangles, {0.3, 0, 0}, Eigen::Vector3d::UnitY());
+  EXPECT_EQ(geometry::limb_cross_section(tube.rest_vertices, tube.triangles, {0.7, 0, 0}, Eigen::Vector3d::UnitX())
+                .loop_count,
+            0);
+  const auto loops =
+      geometry::plane_section_loops(tube.rest_vertices, tube.triangles, {0.3, 0, 0}, Eigen::Vector3d::UnitY());
   ASSERT_EQ(loops.size(), 1u);
-  EXPECT_NEAR(geometry::polygon_area(loops[0], Eigen::Vector3d::UnitY()), 0.6 * 0.1, 1e-9) << "lengthwise: length x diameter";
+  EXPECT_NEAR(geometry::polygon_area(loops[0], Eigen::Vector3d::UnitY()), 0.6 * 0.1, 1e-9)
+      << "lengthwise: length x diameter";
 
   // Two parallel limbs in one plane: the loop around the axis point is chosen.
   test::SimpleMesh a{tube.rest_vertices, tube.triangles};
@@ -181,13 +192,16 @@ TEST(QualityCrossSection, CylinderSlices) {
   test::SimpleMesh b{other.rest_vertices, other.triangles};
   b.vertices.col(1).array() += 0.3;
   const test::SimpleMesh both = test::concatenate(a, b);
-  const geometry::CrossSection first = geometry::limb_cross_section(both.vertices, both.triangles, {0.2, 0, 0}, Eigen::Vector3d::UnitX());
-  const geometry::CrossSection second = geometry::limb_cross_section(both.vertices, both.triangles, {0.2, 0.3, 0}, Eigen::Vector3d::UnitX());
+  const geometry::CrossSection first =
+      geometry::limb_cross_section(both.vertices, both.triangles, {0.2, 0, 0}, Eigen::Vector3d::UnitX());
+  const geometry::CrossSection second =
+      geometry::limb_cross_section(both.vertices, both.triangles, {0.2, 0.3, 0}, Eigen::Vector3d::UnitX());
   EXPECT_EQ(first.loop_count, 2);
   EXPECT_NEAR(first.area, polygon_circle_area(40, 0.05), 1e-12);
   EXPECT_NEAR(second.area, polygon_circle_area(40, 0.08), 1e-12);
   // Off every limb: the nearest loop.
-  const geometry::CrossSection near = geometry::limb_cross_section(both.vertices, both.triangles, {0.2, 0.2, 0}, Eigen::Vector3d::UnitX());
+  const geometry::CrossSection near =
+      geometry::limb_cross_section(both.vertices, both.triangles, {0.2, 0.2, 0}, Eigen::Vector3d::UnitX());
   EXPECT_FALSE(near.encloses_axis);
   EXPECT_NEAR(near.area, polygon_circle_area(40, 0.08), 1e-12);
 }
@@ -197,7 +211,8 @@ TEST(QualityCrossSection, FindsTheCollapseAtATwistedJoint) {
   spec.ring_vertices = 40;
   const fit::FittedBody tube = test::tube_chain(spec);
   std::vector<RigidTransform> bones(3);
-  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitX(), kPi * 0.9)};
+  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(),
+                                            axis_angle_rotation(Eigen::Vector3d::UnitX(), kPi * 0.9)};
   const std::vector<RigidTransform> x = test::tube_chain_ground_transforms(spec, joints);
   bone_transforms(x, inverse_bind(tube.bind), bones);
   MatrixX3dR lbs(tube.rest_vertices.rows(), 3);
@@ -207,13 +222,15 @@ TEST(QualityCrossSection, FindsTheCollapseAtATwistedJoint) {
   EXPECT_LT((centres[1] - Eigen::Vector3d(0.3, 0, 0)).norm(), 1e-15);
   EXPECT_LT((centres[2] - Eigen::Vector3d(0.6, 0, 0)).norm(), 1e-15);
   const double rest_area = polygon_circle_area(40, 0.05);
-  const geometry::CrossSection at_rest = geometry::min_cross_section(tube.rest_vertices, tube.triangles, {0.3, 0, 0}, {1, 0, 0}, 0.1, 21);
+  const geometry::CrossSection at_rest =
+      geometry::min_cross_section(tube.rest_vertices, tube.triangles, {0.3, 0, 0}, {1, 0, 0}, 0.1, 21);
   EXPECT_NEAR(at_rest.area, rest_area, 1e-12);
-  const geometry::CrossSection twisted = geometry::min_cross_section(lbs, tube.triangles, {0.3, 0, 0}, {2, 0, 0}, 0.1, 21);
+  const geometry::CrossSection twisted =
+      geometry::min_cross_section(lbs, tube.triangles, {0.3, 0, 0}, {2, 0, 0}, 0.1, 21);
   EXPECT_LT(twisted.area, 0.05 * rest_area);
   EXPECT_NEAR(twisted.offset, 0.0, 0.011);
-  const geometry::CandyWrapper same = geometry::candy_wrapper(tube.rest_vertices, tube.rest_vertices, tube.triangles, {0, 0, 0}, {0.6, 0, 0},
-                                          {0, 0, 0}, {0.6, 0, 0}, 11);
+  const geometry::CandyWrapper same = geometry::candy_wrapper(tube.rest_vertices, tube.rest_vertices, tube.triangles,
+                                                              {0, 0, 0}, {0.6, 0, 0}, {0, 0, 0}, {0.6, 0, 0}, 11);
   EXPECT_NEAR(same.min_ratio, 1.0, 1e-12);
   EXPECT_THROW(geometry::min_cross_section(lbs, tube.triangles, {0.3, 0, 0}, {0, 0, 0}, 0.1, 3), std::invalid_argument);
 }
@@ -221,16 +238,21 @@ TEST(QualityCrossSection, FindsTheCollapseAtATwistedJoint) {
 TEST(QualitySelfIntersection, TriangleTriangleCases) {
   using V = Eigen::Vector3d;
   // Crossing.
-  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.2, 0.2, -1), V(0.2, 0.2, 1), V(1, 1, 0.5)));
+  EXPECT_TRUE(
+      geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.2, 0.2, -1), V(0.2, 0.2, 1), V(1, 1, 0.5)));
   // Parallel planes apart.
-  EXPECT_FALSE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0, 0, 0.1), V(1, 0, 0.1), V(0, 1, 0.1)));
+  EXPECT_FALSE(
+      geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0, 0, 0.1), V(1, 0, 0.1), V(0, 1, 0.1)));
   // The second's plane cuts the first's, but the segments miss each other.
   EXPECT_FALSE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(2, 2, -1), V(2, 2, 1), V(3, 3, 0)));
   // A corner touching the other's interior.
-  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.25, 0.25, 0), V(0.25, 0.25, 1), V(1, 1, 1)));
+  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.25, 0.25, 0), V(0.25, 0.25, 1),
+                                            V(1, 1, 1)));
   // Coplanar: overlapping, nested, disjoint.
-  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.5, 0.5, 0), V(-0.5, 0.5, 0), V(0.5, -0.5, 0)));
-  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.1, 0.1, 0), V(0.2, 0.1, 0), V(0.1, 0.2, 0)));
+  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.5, 0.5, 0), V(-0.5, 0.5, 0),
+                                            V(0.5, -0.5, 0)));
+  EXPECT_TRUE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(0.1, 0.1, 0), V(0.2, 0.1, 0),
+                                            V(0.1, 0.2, 0)));
   EXPECT_FALSE(geometry::triangles_intersect(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(1, 1, 0), V(2, 1, 0), V(1, 2, 0)));
 }
 
@@ -240,10 +262,12 @@ TEST(QualitySelfIntersection, ClosedMeshesAndInterpenetratingBoxes) {
   const fit::FittedBody tube = test::tube_chain({});
   EXPECT_EQ(geometry::count_self_intersections(tube.rest_vertices, tube.triangles), 0u);
 
-  const test::SimpleMesh apart = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({2, 0, 0}, {0.5, 0.5, 0.5}));
+  const test::SimpleMesh apart =
+      test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({2, 0, 0}, {0.5, 0.5, 0.5}));
   EXPECT_EQ(geometry::count_self_intersections(apart.vertices, apart.triangles), 0u);
 
-  const test::SimpleMesh crossing = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
+  const test::SimpleMesh crossing =
+      test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
   std::vector<std::pair<int, int>> pairs;
   const std::size_t n = geometry::count_self_intersections(crossing.vertices, crossing.triangles, &pairs);
   EXPECT_GT(n, 0u);
@@ -253,7 +277,8 @@ TEST(QualitySelfIntersection, ClosedMeshesAndInterpenetratingBoxes) {
     EXPECT_GE(g, 12);
   }
   // Face to face contact counts as touching.
-  const test::SimpleMesh touching = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({1, 0, 0}, {0.5, 0.5, 0.5}));
+  const test::SimpleMesh touching =
+      test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({1, 0, 0}, {0.5, 0.5, 0.5}));
   EXPECT_GT(geometry::count_self_intersections(touching.vertices, touching.triangles), 0u);
 }
 
@@ -261,7 +286,8 @@ TEST(QualitySelfIntersection, LbsFoldsASharplyBentTube) {
   test::TubeChainSpec spec;
   const fit::FittedBody tube = test::tube_chain(spec);
   std::vector<RigidTransform> bones(3);
-  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(), axis_angle_rotation(Eigen::Vector3d::UnitZ(), kPi * 160.0 / 180.0)};
+  const std::vector<Eigen::Matrix3d> joints{Eigen::Matrix3d::Identity(),
+                                            axis_angle_rotation(Eigen::Vector3d::UnitZ(), kPi * 160.0 / 180.0)};
   bone_transforms(test::tube_chain_ground_transforms(spec, joints), inverse_bind(tube.bind), bones);
   MatrixX3dR lbs(tube.rest_vertices.rows(), 3);
   linear_blend_skinning(tube, bones, lbs);
@@ -272,7 +298,8 @@ TEST(QualitySelfIntersection, LbsFoldsASharplyBentTube) {
 // step does between its passes), finds what a fresh count finds.
 TEST(QualitySelfIntersection, RefitAndPartialQueriesGiveTheFullCount) {
   // Two spheres, the second moved into the first step by step; the tree is built once, apart.
-  const test::SimpleMesh apart_spheres = test::concatenate(test::icosphere(3, 0.1), test::icosphere(3, 0.1, {0.3, 0, 0}));
+  const test::SimpleMesh apart_spheres =
+      test::concatenate(test::icosphere(3, 0.1), test::icosphere(3, 0.1, {0.3, 0, 0}));
   test::SimpleMesh both = apart_spheres;
   const auto half = static_cast<int>(both.triangles.rows() / 2);
   const Eigen::Index second_start = both.vertices.rows() / 2;
@@ -282,7 +309,8 @@ TEST(QualitySelfIntersection, RefitAndPartialQueriesGiveTheFullCount) {
   std::vector<int> second(static_cast<std::size_t>(half));
   for (int i = 0; i < half; ++i) second[static_cast<std::size_t>(i)] = half + i;
   for (double x : {0.25, 0.19, 0.15, 0.1}) {
-    for (Eigen::Index v = second_start; v < both.vertices.rows(); ++v) both.vertices(v, 0) = apart_spheres.vertices(v, 0) + x - 0.3;
+    for (Eigen::Index v = second_start; v < both.vertices.rows(); ++v)
+      both.vertices(v, 0) = apart_spheres.vertices(v, 0) + x - 0.3;
     const std::size_t n = geometry::count_self_intersections(both.vertices, both.triangles, &full);
     tree.refit(both.vertices);
     EXPECT_EQ(tree.all_pairs(both.vertices, &refitted), n) << x;
@@ -310,7 +338,8 @@ TEST(QualitySelfIntersection, RefitAndPartialQueriesGiveTheFullCount) {
   // (by the side of y = 0, across both spheres, every fourth triangle in none)
   std::vector<int> groups(both.triangles.rows(), -1);
   for (int f = 0; f < 2 * half; ++f) {
-    const double y = both.vertices(both.triangles(f, 0), 1) + both.vertices(both.triangles(f, 1), 1) + both.vertices(both.triangles(f, 2), 1);
+    const double y = both.vertices(both.triangles(f, 0), 1) + both.vertices(both.triangles(f, 1), 1) +
+                     both.vertices(both.triangles(f, 2), 1);
     groups[static_cast<std::size_t>(f)] = f % 4 == 0 ? -1 : (y > 0.0 ? 1 : 2);
   }
   std::vector<int> scattered;

@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/body_roles.hpp"
@@ -19,7 +19,8 @@ namespace osimskin::deform {
 ScapeDeformerOptions scape_options_for(const osim::Model& model) {
   ScapeDeformerOptions o;
   for (std::size_t b = 1; b < model.bodies.size() && o.root_body < 0; ++b) {
-    if (model.joints[static_cast<std::size_t>(model.bodies[b].joint)].parent_body == 0) o.root_body = static_cast<int>(b);
+    if (model.joints[static_cast<std::size_t>(model.bodies[b].joint)].parent_body == 0)
+      o.root_body = static_cast<int>(b);
   }
   return o;
 }
@@ -60,7 +61,7 @@ struct ScapeDeformer::Impl {
 
   // Blended source.
   PartRotationSource part_rotations = PartRotationSource::bone_transforms;
-  MatrixX4iR tri_bodies;                       // F x 4, -1 = unused
+  MatrixX4iR tri_bodies;  // F x 4, -1 = unused
   Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> tri_weights;
   std::vector<Eigen::Quaterniond> body_quaternions;
   std::vector<std::vector<int>> body_regions;  // kabsch option: vertices each body dominates
@@ -134,8 +135,8 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
     body_weights.resize(s.n_bodies, 1.0);
   }
   if (body_weights.size() != s.n_bodies)
-    throw std::invalid_argument(fmt::format("ScapeDeformer: {} registration body weights for {} bodies",
-                                            body_weights.size(), s.n_bodies));
+    throw std::invalid_argument(
+        fmt::format("ScapeDeformer: {} registration body weights for {} bodies", body_weights.size(), s.n_bodies));
   s.registration_weights.resize(static_cast<std::size_t>(s.n_vertices));
   geometry::vertex_weights_from_bodies(body.weight_bodies, body.weight_values, body_weights, s.registration_weights);
 
@@ -160,7 +161,8 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
         }
       }
       for (int i = 1; i < n; ++i)  // insertion sort of at most 12 entries, largest first
-        for (int j = i; j > 0 && acc[static_cast<std::size_t>(j)].first > acc[static_cast<std::size_t>(j - 1)].first; --j)
+        for (int j = i; j > 0 && acc[static_cast<std::size_t>(j)].first > acc[static_cast<std::size_t>(j - 1)].first;
+             --j)
           std::swap(acc[static_cast<std::size_t>(j)], acc[static_cast<std::size_t>(j - 1)]);
       const int keep = std::min(n, 4);
       double sum = 0.0;
@@ -176,7 +178,8 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
       const std::vector<int> dominant = fit::dominant_body(body);
       for (Eigen::Index v = 0; v < s.n_vertices; ++v)
         if (dominant[static_cast<std::size_t>(v)] >= 0)
-          s.body_regions[static_cast<std::size_t>(dominant[static_cast<std::size_t>(v)])].push_back(static_cast<int>(v));
+          s.body_regions[static_cast<std::size_t>(dominant[static_cast<std::size_t>(v)])].push_back(
+              static_cast<int>(v));
     }
     return;
   }
@@ -185,9 +188,10 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
   s.source = GradientSource::learned;
   const std::string file = model->file.string();
   if (model->vertex_count() != s.n_vertices)
-    throw InputError(file, "", fmt::format("the SCAPE model has {} template vertices, the fitted body {}: a learned "
-                                           "model only applies to a body with the model's own topology",
-                                           model->vertex_count(), s.n_vertices));
+    throw InputError(file, "",
+                     fmt::format("the SCAPE model has {} template vertices, the fitted body {}: a learned "
+                                 "model only applies to a body with the model's own topology",
+                                 model->vertex_count(), s.n_vertices));
   std::unordered_map<std::uint64_t, int> by_vertices;
   by_vertices.reserve(static_cast<std::size_t>(model->triangle_count()) * 2);
   for (Eigen::Index t = 0; t < model->triangle_count(); ++t)
@@ -210,8 +214,10 @@ ScapeDeformer::ScapeDeformer(const fit::FittedBody& body, const ScapeModel* mode
   for (Eigen::Index f = 0; f < s.n_triangles; ++f) {
     const auto it = by_vertices.find(triangle_key(body.triangles(f, 0), body.triangles(f, 1), body.triangles(f, 2)));
     if (it == by_vertices.end())
-      throw InputError(file, "", fmt::format("the fitted body's triangle {} ({}, {}, {}) is not a triangle of the SCAPE "
-                                             "model", f, body.triangles(f, 0), body.triangles(f, 1), body.triangles(f, 2)));
+      throw InputError(file, "",
+                       fmt::format("the fitted body's triangle {} ({}, {}, {}) is not a triangle of the SCAPE "
+                                   "model",
+                                   f, body.triangles(f, 0), body.triangles(f, 1), body.triangles(f, 2)));
     const std::size_t t = static_cast<std::size_t>(it->second), fi = static_cast<std::size_t>(f);
     s.tri_part[fi] = model->triangle_parts[t];
     s.tri_joints[fi] = {model->triangle_joints(it->second, 0), model->triangle_joints(it->second, 1)};
@@ -234,8 +240,7 @@ void ScapeDeformer::Impl::blended_gradients(Eigen::Ref<const MatrixX3dR> lbs, st
     Eigen::Matrix3d r;
     if (part_rotations == PartRotationSource::kabsch && body_regions[b].size() >= 3)
       r = geometry::kabsch(rest, lbs, body_regions[b]).rotation;
-    else
-      r = nearest_rotation_matrix(bones[b].rotation);
+    else r = nearest_rotation_matrix(bones[b].rotation);
     body_quaternions[b] = Eigen::Quaterniond(r).normalized();
   }
   for (Eigen::Index f = 0; f < n_triangles; ++f) {
@@ -257,7 +262,8 @@ void ScapeDeformer::Impl::blended_gradients(Eigen::Ref<const MatrixX3dR> lbs, st
 }
 
 void ScapeDeformer::Impl::learned_gradients(Eigen::Ref<const MatrixX3dR> lbs) {
-  for (std::size_t p = 0; p < part_vertices.size(); ++p) part_frame[p] = geometry::kabsch(scape_template, lbs, part_vertices[p]).rotation;
+  for (std::size_t p = 0; p < part_vertices.size(); ++p)
+    part_frame[p] = geometry::kabsch(scape_template, lbs, part_vertices[p]).rotation;
   for (std::size_t j = 0; j < joint_parts.size(); ++j)
     twists[j] = scape_joint_twist(part_frame[static_cast<std::size_t>(joint_parts[j][0])],
                                   part_frame[static_cast<std::size_t>(joint_parts[j][1])], joint_bases[j]);
@@ -285,14 +291,15 @@ void ScapeDeformer::deform(Eigen::Ref<const MatrixX3dR> lbs, std::span<const Rig
   if (lbs.data() == out.data()) throw std::invalid_argument("ScapeDeformer::deform: out must not be the skinned input");
   if (s.source == GradientSource::blended) {
     if (bones.size() != s.n_bodies)
-      throw std::invalid_argument(fmt::format("ScapeDeformer::deform: {} bone transforms for {} bodies", bones.size(),
-                                              s.n_bodies));
+      throw std::invalid_argument(
+          fmt::format("ScapeDeformer::deform: {} bone transforms for {} bodies", bones.size(), s.n_bodies));
     s.blended_gradients(lbs, bones);
   } else {
     s.learned_gradients(lbs);
   }
   const std::vector<int>& anchors = s.solve.anchors();
-  for (std::size_t k = 0; k < anchors.size(); ++k) s.anchor_positions.row(static_cast<Eigen::Index>(k)) = lbs.row(anchors[k]);
+  for (std::size_t k = 0; k < anchors.size(); ++k)
+    s.anchor_positions.row(static_cast<Eigen::Index>(k)) = lbs.row(anchors[k]);
   s.solve.solve(s.gradients, s.anchor_positions, lbs, out);
   if (s.register_rigidly && !s.soft_positions) {
     s.registration = geometry::procrustes(out, lbs, s.registration_weights);

@@ -7,8 +7,8 @@
 #include <numbers>
 #include <stdexcept>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/mesh.hpp"
@@ -95,7 +95,8 @@ void read_triangles(Reader& in, MatrixX3iR& out, std::size_t n, int vertex_count
       const std::size_t at = in.offset();
       const int v = in.i32(what);
       if (v < 0 || v >= vertex_count)
-        in.fail(at, fmt::format("{}: triangle {} names vertex {}, but there are {} vertices", what, f, v, vertex_count));
+        in.fail(at,
+                fmt::format("{}: triangle {} names vertex {}, but there are {} vertices", what, f, v, vertex_count));
       out(static_cast<Eigen::Index>(f), c) = v;
     }
 }
@@ -270,7 +271,8 @@ ScapeModel read_scape_model(const std::filesystem::path& file) {
   return parse_scape_model(bytes, file);
 }
 
-Eigen::Matrix3d ScapeModel::pose_deformation(Eigen::Index f, const Eigen::Vector3d& r0, const Eigen::Vector3d& r1) const {
+Eigen::Matrix3d ScapeModel::pose_deformation(Eigen::Index f, const Eigen::Vector3d& r0,
+                                             const Eigen::Vector3d& r1) const {
   const double* a = regression.data() + static_cast<std::size_t>(f) * 63;
   Eigen::Matrix3d q;
   for (int i = 0; i < 3; ++i)
@@ -298,8 +300,9 @@ Eigen::Vector3d scape_joint_twist(const Eigen::Matrix3d& r_part0, const Eigen::M
 void scape_joint_twists(const ScapeModel& model, std::span<const Eigen::Matrix3d> part_rotations,
                         std::span<Eigen::Vector3d> out) {
   if (part_rotations.size() != model.parts.size() || out.size() != model.joints.size())
-    throw std::invalid_argument(fmt::format("scape_joint_twists: {} part rotations for {} parts, {} outputs for {} joints",
-                                            part_rotations.size(), model.parts.size(), out.size(), model.joints.size()));
+    throw std::invalid_argument(
+        fmt::format("scape_joint_twists: {} part rotations for {} parts, {} outputs for {} joints",
+                    part_rotations.size(), model.parts.size(), out.size(), model.joints.size()));
   for (std::size_t j = 0; j < model.joints.size(); ++j) {
     const ScapeJoint& joint = model.joints[j];
     out[j] = scape_joint_twist(part_rotations[static_cast<std::size_t>(joint.part0)],
@@ -310,8 +313,9 @@ void scape_joint_twists(const ScapeModel& model, std::span<const Eigen::Matrix3d
 void scape_pose_deformations(const ScapeModel& model, std::span<const Eigen::Vector3d> twists,
                              std::span<Eigen::Matrix3d> out) {
   if (twists.size() != model.joints.size() || out.size() != static_cast<std::size_t>(model.triangle_count()))
-    throw std::invalid_argument(fmt::format("scape_pose_deformations: {} twists for {} joints, {} outputs for {} triangles",
-                                            twists.size(), model.joints.size(), out.size(), model.triangle_count()));
+    throw std::invalid_argument(
+        fmt::format("scape_pose_deformations: {} twists for {} joints, {} outputs for {} triangles", twists.size(),
+                    model.joints.size(), out.size(), model.triangle_count()));
   const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   for (Eigen::Index f = 0; f < model.triangle_count(); ++f) {
     const int j0 = model.triangle_joints(f, 0), j1 = model.triangle_joints(f, 1);

@@ -33,14 +33,14 @@ namespace osimskin::deform {
 
 struct ScapePart {
   int id = 0;
-  std::vector<int> vertices;    // into ScapeModel::vertices
-  std::vector<int> triangles;   // into ScapeModel::triangles
-  RigidTransform transform;     // as stored (translation, then row-major rotation)
+  std::vector<int> vertices;   // into ScapeModel::vertices
+  std::vector<int> triangles;  // into ScapeModel::triangles
+  RigidTransform transform;    // as stored (translation, then row-major rotation)
 };
 
 struct ScapeJoint {
   int id = 0;
-  int part0 = 0, part1 = 0;     // into ScapeModel::parts
+  int part0 = 0, part1 = 0;  // into ScapeModel::parts
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Vector3d rotation = Eigen::Vector3d::Zero();
 };
@@ -52,20 +52,20 @@ struct ScapePca {
 };
 
 struct ScapeModel {
-  std::filesystem::path file;                 // where it was read from (for messages)
-  MatrixX3dR vertices;                        // the SCAPE template, numV x 3
-  MatrixX3iR triangles;                       // numT x 3
-  std::vector<ScapePart> parts;               // numP
-  MatrixX2iR triangle_joints;                 // numT x 2, joint indices, -1 = none
-  std::vector<double> regression;             // numT * 63: a_f[i][j][k] at ((f*3 + i)*3 + j)*7 + k
-  std::vector<Eigen::Matrix3d> joint_bases;   // numJ PCA bases B (r = B^T rho)
-  std::vector<ScapeJoint> joints;             // numJ
-  std::vector<int> triangle_parts;            // numT, part index of each triangle
-  std::vector<double> mean_gradient;          // numT * 9 in BASH's files (shape space; unused here)
-  MatrixX3iR triangle_neighbours;             // as stored
+  std::filesystem::path file;                // where it was read from (for messages)
+  MatrixX3dR vertices;                       // the SCAPE template, numV x 3
+  MatrixX3iR triangles;                      // numT x 3
+  std::vector<ScapePart> parts;              // numP
+  MatrixX2iR triangle_joints;                // numT x 2, joint indices, -1 = none
+  std::vector<double> regression;            // numT * 63: a_f[i][j][k] at ((f*3 + i)*3 + j)*7 + k
+  std::vector<Eigen::Matrix3d> joint_bases;  // numJ PCA bases B (r = B^T rho)
+  std::vector<ScapeJoint> joints;            // numJ
+  std::vector<int> triangle_parts;           // numT, part index of each triangle
+  std::vector<double> mean_gradient;         // numT * 9 in BASH's files (shape space; unused here)
+  MatrixX3iR triangle_neighbours;            // as stored
   ScapePca shape_pca;
-  MatrixX3iR manifold_triangles;              // the triangles BASH renders
-  bool has_pose_pca = false;                  // the optional tail (item 14)
+  MatrixX3iR manifold_triangles;  // the triangles BASH renders
+  bool has_pose_pca = false;      // the optional tail (item 14)
   std::vector<double> mean_joint_angles;
   ScapePca pose_pca;
   bool has_mean_coefficients = false;

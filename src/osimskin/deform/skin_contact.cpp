@@ -6,12 +6,12 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "osimskin/core/parse.hpp"
 #include "osimskin/deform/body_regions.hpp"
 #include "osimskin/deform/body_roles.hpp"
-#include "osimskin/geometry/vertex_normals.hpp"
-#include "osimskin/core/parse.hpp"
 #include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/geometry/procrustes.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 
 namespace osimskin::deform {
 
@@ -25,7 +25,8 @@ bool within_one_group(const std::vector<int>& digits, const std::pair<int, int>&
 // Whether p, in the triangle's plane, lies on the triangle or near it (barycentric coordinates
 // no less than -1, a triangle's size off it): beyond that the plane says nothing of how deep p
 // went in.
-bool projects_near(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+bool projects_near(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                   const Eigen::Vector3d& c) {
   const Eigen::Vector3d e0 = b - a, e1 = c - a, d = p - a;
   const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = d.dot(e0), d21 = d.dot(e1);
   const double den = d00 * d11 - d01 * d01;
@@ -97,12 +98,14 @@ YieldingParts hand_parts(const osim::Model& model, const fit::FittedBody& body) 
     // The arm: up from the hand while each body carries only the next (to the shoulder), short
     // of the model's root body (an arm-only model's base).
     const auto arm_body = [&](int up) {
-      if (up <= 0 || children[static_cast<std::size_t>(up)] != 1 || part_of_body[static_cast<std::size_t>(up)] >= 0) return false;
+      if (up <= 0 || children[static_cast<std::size_t>(up)] != 1 || part_of_body[static_cast<std::size_t>(up)] >= 0)
+        return false;
       const int j = joint_of_body[static_cast<std::size_t>(up)];
       return j >= 0 && model.joints[static_cast<std::size_t>(j)].parent_body > 0;
     };
     int top = static_cast<int>(child);
-    for (int up = joint.parent_body; arm_body(up); up = model.joints[static_cast<std::size_t>(joint_of_body[static_cast<std::size_t>(up)])].parent_body) {
+    for (int up = joint.parent_body; arm_body(up);
+         up = model.joints[static_cast<std::size_t>(joint_of_body[static_cast<std::size_t>(up)])].parent_body) {
       part_of_body[static_cast<std::size_t>(up)] = part;
       top = up;
     }
@@ -124,15 +127,24 @@ YieldingParts hand_parts(const osim::Model& model, const fit::FittedBody& body) 
     const Arm& arm = arms[static_cast<std::size_t>(out.part[v])];
     const Eigen::Vector3d axis = arm.wrist - arm.shoulder;
     const double length2 = axis.squaredNorm();
-    const double along = length2 > 0.0 ? std::clamp((body.rest_vertices.row(static_cast<Eigen::Index>(v)).transpose() - arm.shoulder).dot(axis) / length2, 0.0, 1.0) : 1.0;
+    const double along =
+        length2 > 0.0
+            ? std::clamp(
+                  (body.rest_vertices.row(static_cast<Eigen::Index>(v)).transpose() - arm.shoulder).dot(axis) / length2,
+                  0.0, 1.0)
+            : 1.0;
     out.weight[v] = on_arm * along;
   }
   return out;
 }
 
-SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options,
-                         YieldingParts yielding)
-    : triangles_(body.triangles), firm_(std::move(firm)), digits_(std::move(digits)), options_(options), yielding_(std::move(yielding)) {
+SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits,
+                         SkinContactOptions options, YieldingParts yielding)
+    : triangles_(body.triangles),
+      firm_(std::move(firm)),
+      digits_(std::move(digits)),
+      options_(options),
+      yielding_(std::move(yielding)) {
   const auto nv = static_cast<std::size_t>(body.rest_vertices.rows());
   const auto nf = static_cast<std::size_t>(triangles_.rows());
   if (firm_.size() != nv || digits_.size() != nf) {
@@ -151,12 +163,15 @@ SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, st
   for (std::size_t v = 0; v < nv; ++v) {
     if (moves(v)) ++part_start_[static_cast<std::size_t>(yielding_.part[v]) + 1];
   }
-  for (int p = 0; p < yielding_.count; ++p) part_start_[static_cast<std::size_t>(p) + 1] += part_start_[static_cast<std::size_t>(p)];
+  for (int p = 0; p < yielding_.count; ++p)
+    part_start_[static_cast<std::size_t>(p) + 1] += part_start_[static_cast<std::size_t>(p)];
   part_vertices_.resize(static_cast<std::size_t>(part_start_.back()));
   {
     std::vector<int> fill(part_start_.begin(), part_start_.end() - 1);
     for (std::size_t v = 0; v < nv; ++v) {
-      if (moves(v)) part_vertices_[static_cast<std::size_t>(fill[static_cast<std::size_t>(yielding_.part[v])]++)] = static_cast<int>(v);
+      if (moves(v))
+        part_vertices_[static_cast<std::size_t>(fill[static_cast<std::size_t>(yielding_.part[v])]++)] =
+            static_cast<int>(v);
     }
   }
   shift_sum_.assign(static_cast<std::size_t>(yielding_.count), Eigen::Vector3d::Zero());
@@ -168,7 +183,8 @@ SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, st
   vertex_start_.assign(nv + 1, 0);
   for (std::size_t f = 0; f < nf; ++f) {
     for (int k = 0; k < 3; ++k) {
-      const int a = triangles_(static_cast<Eigen::Index>(f), k), b = triangles_(static_cast<Eigen::Index>(f), (k + 1) % 3);
+      const int a = triangles_(static_cast<Eigen::Index>(f), k),
+                b = triangles_(static_cast<Eigen::Index>(f), (k + 1) % 3);
       next[static_cast<std::size_t>(a)].push_back(b);
       next[static_cast<std::size_t>(b)].push_back(a);
       ++vertex_start_[static_cast<std::size_t>(a) + 1];
@@ -188,8 +204,8 @@ SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, st
   std::vector<int> fill(vertex_start_.begin(), vertex_start_.end() - 1);
   for (std::size_t f = 0; f < nf; ++f) {
     for (int k = 0; k < 3; ++k) {
-      vertex_triangles_[static_cast<std::size_t>(fill[static_cast<std::size_t>(triangles_(static_cast<Eigen::Index>(f), k))]++)] =
-          static_cast<int>(f);
+      vertex_triangles_[static_cast<std::size_t>(
+          fill[static_cast<std::size_t>(triangles_(static_cast<Eigen::Index>(f), k))]++)] = static_cast<int>(f);
     }
   }
   push_.assign(nv, 0.0);
@@ -218,7 +234,8 @@ SkinContact::SkinContact(const fit::FittedBody& body, std::vector<bool> firm, st
     for (std::size_t f = 0; f < nf; ++f) {
       if (first_groups_[f] >= 0) continue;
       const int b = rigid_body(triangles_(static_cast<Eigen::Index>(f), 0));
-      if (b >= 0 && b == rigid_body(triangles_(static_cast<Eigen::Index>(f), 1)) && b == rigid_body(triangles_(static_cast<Eigen::Index>(f), 2))) {
+      if (b >= 0 && b == rigid_body(triangles_(static_cast<Eigen::Index>(f), 1)) &&
+          b == rigid_body(triangles_(static_cast<Eigen::Index>(f), 2))) {
         first_groups_[f] = offset + b;
       }
     }
@@ -239,7 +256,8 @@ std::size_t SkinContact::find_pairs(Eigen::Ref<const MatrixX3dR> skin, bool firs
   tree_.refit(skin, step_triangles_);
   kept_.clear();
   for (const auto& pr : pairs_) {
-    if (!step_triangle_[static_cast<std::size_t>(pr.first)] && !step_triangle_[static_cast<std::size_t>(pr.second)]) kept_.push_back(pr);
+    if (!step_triangle_[static_cast<std::size_t>(pr.first)] && !step_triangle_[static_cast<std::size_t>(pr.second)])
+      kept_.push_back(pr);
   }
   tree_.pairs_with(skin, step_triangles_, found_, digits_);
   std::copy_if(found_.begin(), found_.end(), std::back_inserter(kept_), outside_digits);
@@ -252,7 +270,8 @@ void SkinContact::vertex_normal(Eigen::Ref<const MatrixX3dR> skin, int v) {
   Eigen::RowVector3d n = Eigen::RowVector3d::Zero();
   for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1]; ++e) {
     const int f = vertex_triangles_[static_cast<std::size_t>(e)];
-    n += (skin.row(triangles_(f, 1)) - skin.row(triangles_(f, 0))).cross(skin.row(triangles_(f, 2)) - skin.row(triangles_(f, 0)));
+    n += (skin.row(triangles_(f, 1)) - skin.row(triangles_(f, 0)))
+             .cross(skin.row(triangles_(f, 2)) - skin.row(triangles_(f, 0)));
   }
   const double len = n.norm();
   normals_.row(v) = len > 0.0 ? Eigen::RowVector3d(n / len) : Eigen::RowVector3d::Zero();
@@ -299,7 +318,8 @@ void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
         // triangles in a thigh's large ones, whose corners project far off the hand's).
         // What g's corners cannot give within max_push, a yielding part (a hand) takes.
         double room = options_.max_push;
-        for (int j = 0; j < 3; ++j) room = std::min(room, options_.max_push - total_[static_cast<std::size_t>(triangles_(g, j))]);
+        for (int j = 0; j < 3; ++j)
+          room = std::min(room, options_.max_push - total_[static_cast<std::size_t>(triangles_(g, j))]);
         for (int k = 0; k < 3; ++k) {
           const int v = triangles_(f, k);
           const Eigen::Vector3d p = skin.row(v).transpose();
@@ -315,7 +335,8 @@ void SkinContact::push(Eigen::Ref<MatrixX3dR> skin) {
           const int part = yielding_.part[static_cast<std::size_t>(v)];
           if (part >= 0 && need > room) {
             shift_sum_[static_cast<std::size_t>(part)] += (need - room) * ng;
-            shift_need_[static_cast<std::size_t>(part)] = std::max(shift_need_[static_cast<std::size_t>(part)], need - room);
+            shift_need_[static_cast<std::size_t>(part)] =
+                std::max(shift_need_[static_cast<std::size_t>(part)], need - room);
           }
         }
         continue;
@@ -400,7 +421,8 @@ void SkinContact::relax(Eigen::Ref<MatrixX3dR> skin) {
     }
   }
   std::erase_if(relaxed_list_, [&](int v) {
-    const bool keep = !pushed_[static_cast<std::size_t>(v)] && ring_start_[static_cast<std::size_t>(v) + 1] > ring_start_[static_cast<std::size_t>(v)];
+    const bool keep = !pushed_[static_cast<std::size_t>(v)] &&
+                      ring_start_[static_cast<std::size_t>(v) + 1] > ring_start_[static_cast<std::size_t>(v)];
     if (!keep) relaxed_[static_cast<std::size_t>(v)] = 0;
     return !keep;
   });
@@ -410,13 +432,16 @@ void SkinContact::relax(Eigen::Ref<MatrixX3dR> skin) {
     for (std::size_t i = 0; i < relaxed_list_.size(); ++i) {
       const int v = relaxed_list_[i];
       Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
-      for (int e = ring_start_[static_cast<std::size_t>(v)]; e < ring_start_[static_cast<std::size_t>(v) + 1]; ++e) mean += skin.row(ring_[static_cast<std::size_t>(e)]);
-      mean /= static_cast<double>(ring_start_[static_cast<std::size_t>(v) + 1] - ring_start_[static_cast<std::size_t>(v)]);
+      for (int e = ring_start_[static_cast<std::size_t>(v)]; e < ring_start_[static_cast<std::size_t>(v) + 1]; ++e)
+        mean += skin.row(ring_[static_cast<std::size_t>(e)]);
+      mean /=
+          static_cast<double>(ring_start_[static_cast<std::size_t>(v) + 1] - ring_start_[static_cast<std::size_t>(v)]);
       // Bounded as the pushes are, apart from them: a step no longer than two passes' push, the
       // relaxation's moves within max_push (on a coarse patch the ring's mean is far off).
       Eigen::RowVector3d step_move = options_.relax_rate * (mean - skin.row(v));
       const double norm = step_move.norm();
-      const double length = std::min({norm, 2.0 * options_.max_pass_push, options_.max_push - relaxed_total_[static_cast<std::size_t>(v)]});
+      const double length = std::min(
+          {norm, 2.0 * options_.max_pass_push, options_.max_push - relaxed_total_[static_cast<std::size_t>(v)]});
       if (length <= 0.0 || norm == 0.0) {
         relaxed_to_.row(static_cast<Eigen::Index>(i)) = skin.row(v);
         continue;
@@ -424,7 +449,8 @@ void SkinContact::relax(Eigen::Ref<MatrixX3dR> skin) {
       relaxed_total_[static_cast<std::size_t>(v)] += length;
       relaxed_to_.row(static_cast<Eigen::Index>(i)) = skin.row(v) + step_move * (length / norm);
     }
-    for (std::size_t i = 0; i < relaxed_list_.size(); ++i) skin.row(relaxed_list_[i]) = relaxed_to_.row(static_cast<Eigen::Index>(i));
+    for (std::size_t i = 0; i < relaxed_list_.size(); ++i)
+      skin.row(relaxed_list_[i]) = relaxed_to_.row(static_cast<Eigen::Index>(i));
   }
   for (int v : relaxed_list_) {
     mark_moved(v);
@@ -435,7 +461,8 @@ void SkinContact::relax(Eigen::Ref<MatrixX3dR> skin) {
 
 void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
   const std::size_t nv = push_.size();
-  if (static_cast<std::size_t>(skin.rows()) != nv) throw std::invalid_argument("SkinContact::apply: the skin has another vertex count");
+  if (static_cast<std::size_t>(skin.rows()) != nv)
+    throw std::invalid_argument("SkinContact::apply: the skin has another vertex count");
   if (!again || groups_.size() != first_groups_.size()) groups_ = first_groups_;
   if (again) {
     for (int f : moved_triangles_) groups_[static_cast<std::size_t>(f)] = digits_[static_cast<std::size_t>(f)];
@@ -478,7 +505,8 @@ void SkinContact::apply(Eigen::Ref<MatrixX3dR> skin, bool again) {
         moved_vertex_[static_cast<std::size_t>(v)] = 1;
         ++moved_vertices_;
       }
-      for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1]; ++e) {
+      for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1];
+           ++e) {
         const int f = vertex_triangles_[static_cast<std::size_t>(e)];
         if (!step_triangle_[static_cast<std::size_t>(f)]) {
           step_triangle_[static_cast<std::size_t>(f)] = 1;

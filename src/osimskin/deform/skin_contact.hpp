@@ -61,8 +61,8 @@
 
 #include "osimskin/deform/body_regions.hpp"
 #include "osimskin/deform/body_roles.hpp"
-#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::deform {
@@ -98,9 +98,9 @@ struct SkinContactStats {
   std::size_t pairs_after = 0;   // and after the contact step
   int passes = 0;
   std::size_t moved_vertices = 0;
-  double max_push = 0.0;         // m, the largest total push of a vertex
-  double max_move = 0.0;         // m, the farthest a vertex moved (pushes and relaxation)
-  double max_hand_shift = 0.0;   // m, the largest translation of a yielding part (a hand) in the frame
+  double max_push = 0.0;        // m, the largest total push of a vertex
+  double max_move = 0.0;        // m, the farthest a vertex moved (pushes and relaxation)
+  double max_hand_shift = 0.0;  // m, the largest translation of a yielding part (a hand) in the frame
 };
 
 class SkinContact {
@@ -108,8 +108,8 @@ class SkinContact {
   // firm: per vertex, whether it is on a firm part (firm_vertices below); digits: per triangle,
   // its group of digits or -1 (triangle_digit_groups below).
   // yielding: the parts moved as wholes (hand_parts below); none by default.
-  SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits, SkinContactOptions options = {},
-              YieldingParts yielding = {});
+  SkinContact(const fit::FittedBody& body, std::vector<bool> firm, std::vector<int> digits,
+              SkinContactOptions options = {}, YieldingParts yielding = {});
 
   // again: the skin is the last apply()'s output moved since only where the skinning moves it
   // (the volume correction's zones), so the triangles that apply() moved are no longer carried
@@ -132,10 +132,10 @@ class SkinContact {
   std::vector<int> groups_;        // the first pass's: first_groups_ less what an earlier apply moved
   SkinContactOptions options_;
   YieldingParts yielding_;
-  std::vector<int> part_start_, part_vertices_;  // each yielding part's vertices (CSR)
-  std::vector<Eigen::Vector3d> shift_sum_;        // per part: the pass's requests, summed
-  std::vector<double> shift_need_, shift_total_;  // per part: the pass's largest request, the frame's path
-  std::vector<Eigen::Vector3d> shift_;            // per part: the frame's translation
+  std::vector<int> part_start_, part_vertices_;       // each yielding part's vertices (CSR)
+  std::vector<Eigen::Vector3d> shift_sum_;            // per part: the pass's requests, summed
+  std::vector<double> shift_need_, shift_total_;      // per part: the pass's largest request, the frame's path
+  std::vector<Eigen::Vector3d> shift_;                // per part: the frame's translation
   std::vector<int> ring_start_, ring_;                // vertex neighbours (CSR)
   std::vector<int> vertex_start_, vertex_triangles_;  // triangles about each vertex (CSR)
   geometry::SelfIntersectionTree tree_;

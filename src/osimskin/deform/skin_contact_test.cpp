@@ -5,17 +5,17 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
-#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/skin_contact.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
-#include "support/synthetic_body.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/synthetic_body.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::deform {
 namespace {
@@ -81,7 +81,8 @@ TEST(SkinContact, FlattensTheCreaseOfABentTube) {
   EXPECT_LE(s.max_move, 2.0 * SkinContactOptions{}.max_push);
   // Contact dents: some volume goes (measured 5.6 % of this thin tube; the volume correction gives
   // it back in a skin, skin_deformer.hpp).
-  const double loss = 1.0 - geometry::signed_volume(skin, tube.triangles) / geometry::signed_volume(skinned, tube.triangles);
+  const double loss =
+      1.0 - geometry::signed_volume(skin, tube.triangles) / geometry::signed_volume(skinned, tube.triangles);
   EXPECT_GT(loss, 0.0);
   EXPECT_LT(loss, 0.08);
 }
@@ -92,7 +93,8 @@ TEST(SkinContact, AFirmPartDentsASoftOneAndKeepsItsShape) {
   const test::SimpleMesh both = test::concatenate(soft, firm);
   const fit::FittedBody body = body_of(both);
   std::vector<bool> is_firm(static_cast<std::size_t>(both.vertices.rows()), false);
-  for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v) is_firm[static_cast<std::size_t>(v)] = true;
+  for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v)
+    is_firm[static_cast<std::size_t>(v)] = true;
   MatrixX3dR skin = both.vertices;
   SkinContact contact(body, is_firm, std::vector<int>(static_cast<std::size_t>(both.triangles.rows()), -1));
   contact.apply(skin);
@@ -101,7 +103,8 @@ TEST(SkinContact, AFirmPartDentsASoftOneAndKeepsItsShape) {
   EXPECT_EQ(geometry::count_self_intersections(skin, both.triangles), 0u);
   // The firm sphere did not move at all; the soft one is dented where it met it, at least as deep
   // as the firm sphere went in (6 mm), and round elsewhere.
-  for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v) EXPECT_EQ(skin.row(v), both.vertices.row(v));
+  for (Eigen::Index v = soft.vertices.rows(); v < both.vertices.rows(); ++v)
+    EXPECT_EQ(skin.row(v), both.vertices.row(v));
   double deepest = 0.0, far_moved = 0.0;
   for (Eigen::Index v = 0; v < soft.vertices.rows(); ++v) {
     const double depth = 0.1 - skin.row(v).norm();
@@ -164,7 +167,8 @@ TEST(SkinContact, AHandBuriedDeeperThanTheTissueGivesMovesOutAsAWhole) {
 }
 
 TEST(SkinContact, LeavesTheDigitsAndCountsWhatItCouldNotMend) {
-  const test::SimpleMesh crossing = test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
+  const test::SimpleMesh crossing =
+      test::concatenate(test::box_mesh({0, 0, 0}, {0.5, 0.5, 0.5}), test::box_mesh({0.6, 0.3, 0.2}, {0.5, 0.5, 0.5}));
   const fit::FittedBody body = body_of(crossing);
   const std::vector<bool> soft(8 * 2, false);
   // One group of digits: nothing to do.
@@ -194,7 +198,8 @@ TEST(SkinContact, LeavesTheDigitsAndCountsWhatItCouldNotMend) {
 }
 
 TEST(SkinContact, HandsAndFeetOfARealModelAreFirmAndTheirDigitsGrouped) {
-  const osim::Model model = osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
+  const osim::Model model =
+      osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
   // One vertex a body and a triangle of three vertices of one body each: enough for the names.
   auto index = [&](const char* name) {
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {
@@ -233,7 +238,8 @@ TEST(SkinContact, HandsAndFeetOfARealModelAreFirmAndTheirDigitsGrouped) {
 }
 
 TEST(SkinContact, TheArmsOfARealModelYieldFromTheShoulderToTheHand) {
-  const osim::Model model = osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
+  const osim::Model model =
+      osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
   fit::FittedBody body;
   body.bind = osim::body_transforms(model, osim::default_coordinates(model));
   const auto centre = [&](const char* name) {  // the rest position of the joint a body hangs from

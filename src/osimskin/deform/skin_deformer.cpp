@@ -17,7 +17,8 @@ Method parse_method(std::string_view name) {
   if (name == "lbs") return Method::lbs;
   if (name == "dqs") return Method::dqs;
   if (name == "scape") return Method::scape;
-  throw InputError("", "skinning method", fmt::format("'{}' is not a skinning method: expected lbs, dqs or scape", name));
+  throw InputError("", "skinning method",
+                   fmt::format("'{}' is not a skinning method: expected lbs, dqs or scape", name));
 }
 
 const char* method_name(Method m) {
@@ -65,8 +66,21 @@ struct SkinDeformer::Impl {
   SkinContactStats contact_stats;
 };
 
-SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method, VolumeMode volume, ContactMode contact_mode)
-    : impl_(new Impl{model, body, method, inverse_bind(body.bind), {}, {}, {}, {}, std::nullopt, std::nullopt, std::nullopt, {}, {}}) {
+SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body, Method method, VolumeMode volume,
+                           ContactMode contact_mode)
+    : impl_(new Impl{model,
+                     body,
+                     method,
+                     inverse_bind(body.bind),
+                     {},
+                     {},
+                     {},
+                     {},
+                     std::nullopt,
+                     std::nullopt,
+                     std::nullopt,
+                     {},
+                     {}}) {
   if (body.bind.size() != model.bodies.size()) {
     throw std::invalid_argument("SkinDeformer: the fitted body has a bind transform per body of another model");
   }
@@ -89,7 +103,8 @@ SkinDeformer::SkinDeformer(const osim::Model& model, const fit::FittedBody& body
   if (contact) {
     SkinContactOptions options;
     options.rigid_parts = method != Method::scape;
-    impl_->contact.emplace(body, firm_vertices(model, body), triangle_digit_groups(model, body), options, hand_parts(model, body));
+    impl_->contact.emplace(body, firm_vertices(model, body), triangle_digit_groups(model, body), options,
+                           hand_parts(model, body));
   }
 }
 
@@ -139,13 +154,11 @@ const VolumeCorrectionStats& SkinDeformer::volume_stats() const {
   return impl_->volume ? impl_->volume->last_stats() : impl_->no_stats;
 }
 
-const SkinContactStats& SkinDeformer::contact_stats() const {
-  return impl_->contact_stats;
-}
+const SkinContactStats& SkinDeformer::contact_stats() const { return impl_->contact_stats; }
 
 std::string SkinDeformer::description() const {
   std::string out = impl_->method == Method::scape ? std::string("scape (") + impl_->scape->source_name() + ")"
-                                                    : std::string(method_name(impl_->method));
+                                                   : std::string(method_name(impl_->method));
   if (impl_->volume) out += ", volume kept";
   if (impl_->contact) out += ", contact";
   return out;

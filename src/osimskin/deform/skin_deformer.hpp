@@ -20,8 +20,8 @@
 
 #include "osimskin/core/rigid_transform.hpp"
 #include "osimskin/deform/skin_contact.hpp"
-#include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
+#include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::deform {

@@ -12,7 +12,8 @@ std::vector<SkinJoint> skin_joints(const osim::Model& model, const fit::FittedBo
   for (Eigen::Index v = 0; v < body.weight_bodies.rows(); ++v) {
     for (int k = 0; k < 4; ++k) {
       const int b = body.weight_bodies(v, k);
-      if (b > 0 && static_cast<std::size_t>(b) < skinned.size() && body.weight_values(v, k) > 0.0f) skinned[static_cast<std::size_t>(b)] = 1;
+      if (b > 0 && static_cast<std::size_t>(b) < skinned.size() && body.weight_values(v, k) > 0.0f)
+        skinned[static_cast<std::size_t>(b)] = 1;
     }
   }
   auto parent_of = [&](int b) {
@@ -28,8 +29,10 @@ std::vector<SkinJoint> skin_joints(const osim::Model& model, const fit::FittedBo
       parent = parent_of(top);
     }
     if (parent <= 0) continue;  // the root, or a chain up to ground without skin
-    const osim::Joint& joint = model.joints[static_cast<std::size_t>(model.bodies[static_cast<std::size_t>(top)].joint)];
-    out.push_back({parent, static_cast<int>(b), body.bind[static_cast<std::size_t>(top)].apply(joint.child_offset.translation)});
+    const osim::Joint& joint =
+        model.joints[static_cast<std::size_t>(model.bodies[static_cast<std::size_t>(top)].joint)];
+    out.push_back(
+        {parent, static_cast<int>(b), body.bind[static_cast<std::size_t>(top)].apply(joint.child_offset.translation)});
   }
   return out;
 }

@@ -7,21 +7,23 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
-#include "osimskin/geometry/cross_section.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "support/synthetic_body.hpp"
+#include "osimskin/geometry/cross_section.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/synthetic_body.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::deform {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-Eigen::Matrix3d rotation(const Eigen::Vector3d& axis, double angle) { return axis_angle_rotation(axis.normalized(), angle); }
+Eigen::Matrix3d rotation(const Eigen::Vector3d& axis, double angle) {
+  return axis_angle_rotation(axis.normalized(), angle);
+}
 
 RigidTransform random_rigid(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
@@ -179,7 +181,8 @@ TEST(DualQuaternionSkinning, EqualsLinearBlendSkinningForSingleBoneVertices) {
   dual_quaternion_skinning_normals(normals, body.weight_bodies, body.weight_values, q, nd);
   EXPECT_LT((nl - nd).cwiseAbs().maxCoeff(), 1e-12);
   const int b0 = body.weight_bodies(0, 0);
-  EXPECT_LT((nd.row(0).transpose() - bones[static_cast<std::size_t>(b0)].rotation * Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+  EXPECT_LT((nd.row(0).transpose() - bones[static_cast<std::size_t>(b0)].rotation * Eigen::Vector3d::UnitZ()).norm(),
+            1e-12);
 }
 
 TEST(DualQuaternionSkinning, AlignsAntipodalQuaternions) {
@@ -210,8 +213,10 @@ TEST(DualQuaternionSkinning, KeepsTwistedCylinderCrossSectionWhereLbsCollapses) 
   linear_blend_skinning(body, bones, lbs);
   dual_quaternion_skinning(body, q, dqs);
   const Eigen::Vector3d a(0, 0, 0), e(2 * spec.segment_length, 0, 0);  // the twist leaves the axis in place
-  const geometry::CandyWrapper l = geometry::candy_wrapper(body.rest_vertices, lbs, body.triangles, a, e, a, e, 41, 0.05);
-  const geometry::CandyWrapper d = geometry::candy_wrapper(body.rest_vertices, dqs, body.triangles, a, e, a, e, 41, 0.05);
+  const geometry::CandyWrapper l =
+      geometry::candy_wrapper(body.rest_vertices, lbs, body.triangles, a, e, a, e, 41, 0.05);
+  const geometry::CandyWrapper d =
+      geometry::candy_wrapper(body.rest_vertices, dqs, body.triangles, a, e, a, e, 41, 0.05);
   EXPECT_LT(l.min_ratio, 0.05) << "LBS at 170 degrees of twist: radius * cos(85 deg) at the joint";
   EXPECT_NEAR(l.at_fraction, 0.5, 0.05);
   EXPECT_GT(d.min_ratio, 0.95) << "DQS: only the chords of the twisted triangles between two rings";

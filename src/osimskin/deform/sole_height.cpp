@@ -20,7 +20,8 @@ SoleReference sole_reference(const fit::FittedBody& body, double band, int up_ax
   double lowest = std::numeric_limits<double>::infinity();
   for (std::size_t v = 0; v < dominant.size(); ++v) {
     const int b = dominant[v];
-    if (b < 0 || static_cast<std::size_t>(b) >= body.body_names.size() || !is_foot_body(body.body_names[static_cast<std::size_t>(b)]))
+    if (b < 0 || static_cast<std::size_t>(b) >= body.body_names.size() ||
+        !is_foot_body(body.body_names[static_cast<std::size_t>(b)]))
       continue;
     out.foot_vertices.push_back(static_cast<int>(v));
     lowest = std::min(lowest, body.rest_vertices(static_cast<Eigen::Index>(v), up_axis));
@@ -35,11 +36,13 @@ SoleReference sole_reference(const fit::FittedBody& body, double band, int up_ax
 SoleHeightError sole_height_error(const SoleReference& reference, Eigen::Ref<const MatrixX3dR> method,
                                   Eigen::Ref<const MatrixX3dR> lbs) {
   if (method.rows() != lbs.rows())
-    throw std::invalid_argument(fmt::format("sole_height_error: {} method rows, {} LBS rows", method.rows(), lbs.rows()));
+    throw std::invalid_argument(
+        fmt::format("sole_height_error: {} method rows, {} LBS rows", method.rows(), lbs.rows()));
   const int up = reference.up_axis;
   double low_m = std::numeric_limits<double>::infinity(), low_l = low_m;
   for (int v : reference.foot_vertices) {
-    if (v < 0 || v >= method.rows()) throw std::invalid_argument(fmt::format("sole_height_error: vertex {} out of range", v));
+    if (v < 0 || v >= method.rows())
+      throw std::invalid_argument(fmt::format("sole_height_error: vertex {} out of range", v));
     low_m = std::min(low_m, method(v, up));
     low_l = std::min(low_l, lbs(v, up));
   }

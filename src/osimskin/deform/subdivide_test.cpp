@@ -39,7 +39,8 @@ TEST(LoopSubdivision, ClosedMeshStaysClosedWithFourTimesTheTriangles) {
   expect_closed_oriented(twice.triangles);
   // Euler characteristic 2, outward winding kept, and the smooth surface lies inside the hull.
   EXPECT_EQ(twice.vertices.rows() - 480 + 320, 2);
-  const double v0 = geometry::signed_volume(ico.vertices, ico.triangles), v2 = geometry::signed_volume(twice.vertices, twice.triangles);
+  const double v0 = geometry::signed_volume(ico.vertices, ico.triangles),
+               v2 = geometry::signed_volume(twice.vertices, twice.triangles);
   EXPECT_GT(v2, 0.0);
   EXPECT_LT(v2, v0);
 }
@@ -97,8 +98,9 @@ TEST(LoopSubdivision, UsesCreaseRulesOnBoundaries) {
   for (Eigen::Index e = 0; e < 5; ++e) {
     const int a = s.edge_vertices(e, 0), b = s.edge_vertices(e, 1);
     const bool diagonal = (a == 0 && b == 2);
-    const Eigen::RowVector3d expected = diagonal ? Eigen::RowVector3d(0.375 * (v.row(0) + v.row(2)) + 0.125 * (v.row(1) + v.row(3)))
-                                                 : Eigen::RowVector3d(0.5 * (v.row(a) + v.row(b)));
+    const Eigen::RowVector3d expected =
+        diagonal ? Eigen::RowVector3d(0.375 * (v.row(0) + v.row(2)) + 0.125 * (v.row(1) + v.row(3)))
+                 : Eigen::RowVector3d(0.5 * (v.row(a) + v.row(b)));
     EXPECT_LT((s.vertices.row(4 + e) - expected).norm(), 1e-15);
   }
   // Vertex 0 lies on two boundary edges (to 1 and 3): 3/4 v0 + 1/8 (v1 + v3).

@@ -6,8 +6,8 @@
 
 #include <fmt/format.h>
 
-#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/geometry/mesh_volume.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 
 namespace osimskin::deform {
 
@@ -39,13 +39,14 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
     : triangles_(triangles), options_(options) {
   const Eigen::Index nv = rest.rows();
   if (bodies.rows() != nv || weights.rows() != nv) {
-    throw std::invalid_argument(fmt::format("VolumeCorrection: {} rest rows, {} body rows, {} weight rows", nv,
-                                            bodies.rows(), weights.rows()));
+    throw std::invalid_argument(
+        fmt::format("VolumeCorrection: {} rest rows, {} body rows, {} weight rows", nv, bodies.rows(), weights.rows()));
   }
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
     for (int c = 0; c < 3; ++c) {
       if (triangles(f, c) < 0 || triangles(f, c) >= nv)
-        throw std::invalid_argument(fmt::format("VolumeCorrection: triangle {} names vertex {} of {}", f, triangles(f, c), nv));
+        throw std::invalid_argument(
+            fmt::format("VolumeCorrection: triangle {} names vertex {} of {}", f, triangles(f, c), nv));
     }
   }
   // Each joint's influence per vertex; joints with no blend zone are dropped.
@@ -67,7 +68,8 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
   whole_field_.assign(static_cast<std::size_t>(nv), 0.0);
   for (Eigen::Index v = 0; v < nv; ++v) {
     const auto& list = per_vertex[static_cast<std::size_t>(v)];
-    vertex_start_[static_cast<std::size_t>(v) + 1] = vertex_start_[static_cast<std::size_t>(v)] + static_cast<int>(list.size());
+    vertex_start_[static_cast<std::size_t>(v) + 1] =
+        vertex_start_[static_cast<std::size_t>(v)] + static_cast<int>(list.size());
     for (const Influence& in : list) {
       vertex_influence_.push_back(in);
       whole_field_[static_cast<std::size_t>(v)] = std::max(whole_field_[static_cast<std::size_t>(v)], in.s);
@@ -84,7 +86,8 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
     double sum = 0.0;
     for (int c = 0; c < 3; ++c) {
       const int v = triangles(f, c);
-      for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1]; ++e) {
+      for (int e = vertex_start_[static_cast<std::size_t>(v)]; e < vertex_start_[static_cast<std::size_t>(v) + 1];
+           ++e) {
         const Influence& in = vertex_influence_[static_cast<std::size_t>(e)];
         mean[static_cast<std::size_t>(in.joint)] += in.s / 3.0;
         sum += in.s / 3.0;
@@ -93,14 +96,16 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
     if (!(sum > 0.0)) continue;
     for (Eigen::Index j = 0; j < m; ++j) {
       if (mean[static_cast<std::size_t>(j)] > 0.0) {
-        per_joint[static_cast<std::size_t>(j)].push_back({static_cast<int>(f), mean[static_cast<std::size_t>(j)] / sum});
+        per_joint[static_cast<std::size_t>(j)].push_back(
+            {static_cast<int>(f), mean[static_cast<std::size_t>(j)] / sum});
       }
     }
   }
   joint_start_.assign(static_cast<std::size_t>(m) + 1, 0);
   for (Eigen::Index j = 0; j < m; ++j) {
     const auto& list = per_joint[static_cast<std::size_t>(j)];
-    joint_start_[static_cast<std::size_t>(j) + 1] = joint_start_[static_cast<std::size_t>(j)] + static_cast<int>(list.size());
+    joint_start_[static_cast<std::size_t>(j) + 1] =
+        joint_start_[static_cast<std::size_t>(j)] + static_cast<int>(list.size());
     joint_triangles_.insert(joint_triangles_.end(), list.begin(), list.end());
   }
   normals_.resize(nv, 3);
@@ -111,12 +116,14 @@ VolumeCorrection::VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref
   jacobian_.resize(m, m);
   rhs_.resize(m);
   lu_ = Eigen::PartialPivLU<Eigen::MatrixXd>(m);
-  for (Eigen::Index j = 0; j < m; ++j) centres_[static_cast<std::size_t>(j)] = joints_[static_cast<std::size_t>(j)].rest_centre;
+  for (Eigen::Index j = 0; j < m; ++j)
+    centres_[static_cast<std::size_t>(j)] = joints_[static_cast<std::size_t>(j)].rest_centre;
   std::vector<char> touches(static_cast<std::size_t>(triangles.rows()), 0);
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
     for (int c = 0; c < 3; ++c) {
       const int v = triangles(f, c);
-      if (vertex_start_[static_cast<std::size_t>(v) + 1] > vertex_start_[static_cast<std::size_t>(v)]) touches[static_cast<std::size_t>(f)] = 1;
+      if (vertex_start_[static_cast<std::size_t>(v) + 1] > vertex_start_[static_cast<std::size_t>(v)])
+        touches[static_cast<std::size_t>(f)] = 1;
     }
     if (touches[static_cast<std::size_t>(f)]) normal_triangles_.push_back(static_cast<int>(f));
   }
@@ -156,7 +163,8 @@ void VolumeCorrection::measure(Eigen::Ref<const MatrixX3dR> skin, bool with_jaco
       if (!with_jacobian) continue;
       for (int c = 0; c < 3; ++c) {
         const int v = corner[c];
-        const int first = vertex_start_[static_cast<std::size_t>(v)], last = vertex_start_[static_cast<std::size_t>(v) + 1];
+        const int first = vertex_start_[static_cast<std::size_t>(v)],
+                  last = vertex_start_[static_cast<std::size_t>(v) + 1];
         if (first == last) continue;
         const Eigen::Vector3d gradient = p[(c + 1) % 3].cross(p[(c + 2) % 3]) / 6.0;
         const double along_normal = wt.s * normals_.row(v).dot(gradient.transpose());
@@ -171,8 +179,8 @@ void VolumeCorrection::measure(Eigen::Ref<const MatrixX3dR> skin, bool with_jaco
 
 void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<MatrixX3dR> skin) {
   if (skin.rows() != static_cast<Eigen::Index>(vertex_start_.size()) - 1) {
-    throw std::invalid_argument(fmt::format("VolumeCorrection::apply: {} skin rows for a skin of {} vertices", skin.rows(),
-                                            vertex_start_.size() - 1));
+    throw std::invalid_argument(fmt::format("VolumeCorrection::apply: {} skin rows for a skin of {} vertices",
+                                            skin.rows(), vertex_start_.size() - 1));
   }
   stats_ = {};
   const bool measure_whole = options_.whole_skin;
@@ -182,8 +190,9 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
     const int child = joints_[j].child_body;
     if (child < 0 || static_cast<std::size_t>(child) >= bones.size() || joints_[j].parent_body < 0 ||
         static_cast<std::size_t>(joints_[j].parent_body) >= bones.size()) {
-      throw std::invalid_argument(fmt::format("VolumeCorrection::apply: joint {} names bodies {} and {}, but there are {} bones",
-                                              j, joints_[j].parent_body, child, bones.size()));
+      throw std::invalid_argument(
+          fmt::format("VolumeCorrection::apply: joint {} names bodies {} and {}, but there are {} bones", j,
+                      joints_[j].parent_body, child, bones.size()));
     }
     centres_[j] = bones[static_cast<std::size_t>(child)].apply(joints_[j].rest_centre);
   }
@@ -217,8 +226,10 @@ void VolumeCorrection::apply(std::span<const RigidTransform> bones, Eigen::Ref<M
     }
     for (int v : moving_vertices_) {
       double d = 0.0;
-      for (int i = vertex_start_[static_cast<std::size_t>(v)]; i < vertex_start_[static_cast<std::size_t>(v) + 1]; ++i) {
-        d += step_(vertex_influence_[static_cast<std::size_t>(i)].joint) * vertex_influence_[static_cast<std::size_t>(i)].s;
+      for (int i = vertex_start_[static_cast<std::size_t>(v)]; i < vertex_start_[static_cast<std::size_t>(v) + 1];
+           ++i) {
+        d += step_(vertex_influence_[static_cast<std::size_t>(i)].joint) *
+             vertex_influence_[static_cast<std::size_t>(i)].s;
       }
       skin.row(v) += d * normals_.row(v);
     }

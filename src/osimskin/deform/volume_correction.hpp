@@ -48,8 +48,8 @@ struct SkinJoint {
 };
 
 struct VolumeCorrectionOptions {
-  int newton_steps = 3;              // joint solves per frame (each re-measures the volumes)
-  bool whole_skin = false;           // the last scalar step on the whole skin's volume
+  int newton_steps = 3;     // joint solves per frame (each re-measures the volumes)
+  bool whole_skin = false;  // the last scalar step on the whole skin's volume
   // m, a bound on each joint's a (over all the steps). At a joint flexed past 90 degrees
   // (elbow, knee) the crease's skin folds into itself, the cone volume counts a loss there, and
   // the full correction swelled the joint (Hamner run, elbow at 100 degrees: a = 11 mm, the
@@ -57,7 +57,7 @@ struct VolumeCorrectionOptions {
   // looking fuller, not swollen, and meets the whole-body aim (run: SCAPE 4.6 % -> 1.6 %; 4 mm:
   // 2.6 %).
   double max_displacement = 0.008;
-  double min_influence = 1e-3;       // s_ij below this is left out
+  double min_influence = 1e-3;  // s_ij below this is left out
 };
 
 struct VolumeCorrectionStats {
@@ -74,7 +74,8 @@ class VolumeCorrection {
   VolumeCorrection(Eigen::Ref<const MatrixX3dR> rest, Eigen::Ref<const MatrixX3iR> triangles,
                    Eigen::Ref<const MatrixX4iR> bodies, Eigen::Ref<const MatrixX4fR> weights,
                    std::span<const SkinJoint> joints, VolumeCorrectionOptions options = {});
-  VolumeCorrection(const fit::FittedBody& body, std::span<const SkinJoint> joints, VolumeCorrectionOptions options = {});
+  VolumeCorrection(const fit::FittedBody& body, std::span<const SkinJoint> joints,
+                   VolumeCorrectionOptions options = {});
 
   // Moves skin (V x 3, the rest skin posed by any method with these bones) in place.
   void apply(std::span<const RigidTransform> bones, Eigen::Ref<MatrixX3dR> skin);
@@ -97,14 +98,14 @@ class VolumeCorrection {
   MatrixX3iR triangles_;
   std::vector<SkinJoint> joints_;
   VolumeCorrectionOptions options_;
-  std::vector<int> vertex_start_;             // V + 1, CSR into vertex_influence_
+  std::vector<int> vertex_start_;  // V + 1, CSR into vertex_influence_
   std::vector<Influence> vertex_influence_;
-  std::vector<int> joint_start_;              // m + 1, CSR into joint_triangles_
+  std::vector<int> joint_start_;  // m + 1, CSR into joint_triangles_
   std::vector<WeightedTriangle> joint_triangles_;
-  std::vector<int> moving_vertices_;          // vertices with some influence
-  std::vector<int> normal_triangles_;         // the triangles around them
-  std::vector<double> whole_field_;           // V, max_j s_ij
-  Eigen::VectorXd rest_volume_;               // m
+  std::vector<int> moving_vertices_;   // vertices with some influence
+  std::vector<int> normal_triangles_;  // the triangles around them
+  std::vector<double> whole_field_;    // V, max_j s_ij
+  Eigen::VectorXd rest_volume_;        // m
   double rest_whole_volume_ = 0.0;
   // Per-frame buffers.
   MatrixX3dR normals_, gradient_;

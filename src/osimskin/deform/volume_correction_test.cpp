@@ -6,24 +6,26 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/deform/bone_transforms.hpp"
 #include "osimskin/deform/dual_quaternion_skinning.hpp"
 #include "osimskin/deform/linear_blend_skinning.hpp"
-#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/deform/skin_deformer.hpp"
 #include "osimskin/deform/skin_joints.hpp"
-#include "support/synthetic_body.hpp"
 #include "osimskin/deform/volume_correction.hpp"
+#include "osimskin/geometry/mesh_volume.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/synthetic_body.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::deform {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-Eigen::Matrix3d rotation(const Eigen::Vector3d& axis, double angle) { return axis_angle_rotation(axis.normalized(), angle); }
+Eigen::Matrix3d rotation(const Eigen::Vector3d& axis, double angle) {
+  return axis_angle_rotation(axis.normalized(), angle);
+}
 
 struct Chain {
   test::TubeChainSpec spec;
@@ -149,7 +151,8 @@ TEST(VolumeCorrection, DropsJointsWithoutABlendZoneAndRejectsMismatchedInput) {
   EXPECT_EQ(skin, c.body.rest_vertices);
   VolumeCorrection real(c.body, c.joints);
   MatrixX3dR wrong(3, 3);
-  EXPECT_THROW(real.apply(bones_for(c, {Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()}), wrong), std::invalid_argument);
+  EXPECT_THROW(real.apply(bones_for(c, {Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()}), wrong),
+               std::invalid_argument);
   EXPECT_THROW(real.apply(std::vector<RigidTransform>(1), skin), std::invalid_argument);
 }
 
@@ -188,7 +191,8 @@ TEST(SkinJoints, FollowTheModelTreeOverBodiesWithoutSkin) {
       EXPECT_EQ(j.parent_body, index("tibia_r"));
       // The ankle's centre in the tibia: gait2392's ankle_r location_in_parent (0, -0.43, 0),
       // with identity bind transforms.
-      const auto& talus_joint = model.joints[static_cast<std::size_t>(model.bodies[static_cast<std::size_t>(index("talus_r"))].joint)];
+      const auto& talus_joint =
+          model.joints[static_cast<std::size_t>(model.bodies[static_cast<std::size_t>(index("talus_r"))].joint)];
       EXPECT_LT((j.rest_centre - talus_joint.child_offset.translation).norm(), 1e-12);
     }
   }

@@ -17,12 +17,9 @@ void put_u32(std::string& out, std::uint32_t v) {
 }  // namespace
 
 Document::Document() {
-  json = {{"asset", {{"version", "2.0"}}},
-          {"scenes", nlohmann::json::array()},
-          {"nodes", nlohmann::json::array()},
-          {"meshes", nlohmann::json::array()},
-          {"accessors", nlohmann::json::array()},
-          {"bufferViews", nlohmann::json::array()}};
+  json = {{"asset", {{"version", "2.0"}}},        {"scenes", nlohmann::json::array()},
+          {"nodes", nlohmann::json::array()},     {"meshes", nlohmann::json::array()},
+          {"accessors", nlohmann::json::array()}, {"bufferViews", nlohmann::json::array()}};
 }
 
 std::size_t Document::append(const void* data, std::size_t size) {
@@ -42,15 +39,24 @@ int Document::add_view(std::span<const std::byte> bytes, int target, int stride)
 }
 
 int Document::add_meshopt_attribute_view(const void* data, std::size_t count, std::size_t stride, int target) {
-  if (stride % 4 != 0 || stride == 0 || stride > 256) throw std::invalid_argument("meshopt attribute stride must be 4..256, a multiple of 4");
+  if (stride % 4 != 0 || stride == 0 || stride > 256)
+    throw std::invalid_argument("meshopt attribute stride must be 4..256, a multiple of 4");
   std::vector<unsigned char> encoded(meshopt_encodeVertexBufferBound(count, stride));
   encoded.resize(meshopt_encodeVertexBuffer(encoded.data(), encoded.size(), data, count, stride));
   const std::size_t offset = append(encoded.data(), encoded.size());
   const std::size_t fallback_offset = fallback_size_;
   fallback_size_ = pad4(fallback_size_ + count * stride);
-  nlohmann::json v{{"buffer", 1}, {"byteOffset", fallback_offset}, {"byteLength", count * stride},
-                   {"extensions", {{"EXT_meshopt_compression", {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", encoded.size()},
-                                                                {"byteStride", stride}, {"mode", "ATTRIBUTES"}, {"count", count}}}}}};
+  nlohmann::json v{{"buffer", 1},
+                   {"byteOffset", fallback_offset},
+                   {"byteLength", count * stride},
+                   {"extensions",
+                    {{"EXT_meshopt_compression",
+                      {{"buffer", 0},
+                       {"byteOffset", offset},
+                       {"byteLength", encoded.size()},
+                       {"byteStride", stride},
+                       {"mode", "ATTRIBUTES"},
+                       {"count", count}}}}}};
   // Vertex attributes need the stride on the view itself too (the decoded layout).
   if (target == kArrayBuffer) v["byteStride"] = stride;
   if (target != kNoTarget) v["target"] = target;
@@ -59,7 +65,8 @@ int Document::add_meshopt_attribute_view(const void* data, std::size_t count, st
   return static_cast<int>(json["bufferViews"].size()) - 1;
 }
 
-int Document::add_meshopt_triangle_view(std::span<const std::uint32_t> indices, std::size_t vertex_count, int index_bytes) {
+int Document::add_meshopt_triangle_view(std::span<const std::uint32_t> indices, std::size_t vertex_count,
+                                        int index_bytes) {
   if (indices.size() % 3 != 0) throw std::invalid_argument("triangle indices must come in threes");
   std::vector<unsigned char> encoded(meshopt_encodeIndexBufferBound(indices.size(), vertex_count));
   encoded.resize(meshopt_encodeIndexBuffer(encoded.data(), encoded.size(), indices.data(), indices.size()));
@@ -67,10 +74,18 @@ int Document::add_meshopt_triangle_view(std::span<const std::uint32_t> indices, 
   const std::size_t stride = index_bytes == 2 ? 2 : 4;
   const std::size_t fallback_offset = fallback_size_;
   fallback_size_ = pad4(fallback_size_ + indices.size() * stride);
-  json["bufferViews"].push_back(
-      {{"buffer", 1}, {"byteOffset", fallback_offset}, {"byteLength", indices.size() * stride}, {"target", kElementArrayBuffer},
-       {"extensions", {{"EXT_meshopt_compression", {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", encoded.size()},
-                                                    {"byteStride", stride}, {"mode", "TRIANGLES"}, {"count", indices.size()}}}}}});
+  json["bufferViews"].push_back({{"buffer", 1},
+                                 {"byteOffset", fallback_offset},
+                                 {"byteLength", indices.size() * stride},
+                                 {"target", kElementArrayBuffer},
+                                 {"extensions",
+                                  {{"EXT_meshopt_compression",
+                                    {{"buffer", 0},
+                                     {"byteOffset", offset},
+                                     {"byteLength", encoded.size()},
+                                     {"byteStride", stride},
+                                     {"mode", "TRIANGLES"},
+                                     {"count", indices.size()}}}}}});
   use_extension("EXT_meshopt_compression", true);
   return static_cast<int>(json["bufferViews"].size()) - 1;
 }
@@ -90,7 +105,12 @@ int Document::add_accessor(int view, int component_type, std::size_t count, std:
 }
 
 int Document::add_floats(std::span<const float> values, std::string_view type, int target, bool with_min_max) {
-  const std::size_t n = type == "SCALAR" ? 1 : type == "VEC2" ? 2 : type == "VEC3" ? 3 : type == "VEC4" ? 4 : type == "MAT4" ? 16 : 0;
+  const std::size_t n = type == "SCALAR" ? 1
+                        : type == "VEC2" ? 2
+                        : type == "VEC3" ? 3
+                        : type == "VEC4" ? 4
+                        : type == "MAT4" ? 16
+                                         : 0;
   if (n == 0 || values.size() % n != 0) throw std::invalid_argument("add_floats: values do not fill whole elements");
   nlohmann::json mn = nullptr, mx = nullptr;
   if (with_min_max && !values.empty()) {
@@ -125,7 +145,8 @@ nlohmann::json Document::finished_json(bool embed_base64) const {
   if (embed_base64) buffer["uri"] = "data:application/octet-stream;base64," + base64(bin_);
   j["buffers"] = nlohmann::json::array({buffer});
   if (fallback_size_ > 0) {
-    j["buffers"].push_back({{"byteLength", fallback_size_}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+    j["buffers"].push_back(
+        {{"byteLength", fallback_size_}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
   }
   // The validator flags empty top-level arrays.
   for (auto it = j.begin(); it != j.end();) {
@@ -151,12 +172,14 @@ std::string Document::glb() const {
   put_u32(out, 0x4E4F534Au);  // "JSON"
   out += text;
   put_u32(out, static_cast<std::uint32_t>(bin_.size()));  // bin_ is kept 4-aligned
-  put_u32(out, 0x004E4942u);  // "BIN\0"
+  put_u32(out, 0x004E4942u);                              // "BIN\0"
   out += bin_;
   return out;
 }
 
-std::string Document::gltf_embedded() const { return finished_json(true).dump(1, ' ', false, nlohmann::json::error_handler_t::replace); }
+std::string Document::gltf_embedded() const {
+  return finished_json(true).dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 std::string base64(std::string_view bytes) {
   static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -165,7 +188,8 @@ std::string base64(std::string_view bytes) {
   std::size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
     const std::uint32_t v = (std::uint32_t(static_cast<unsigned char>(bytes[i])) << 16) |
-                            (std::uint32_t(static_cast<unsigned char>(bytes[i + 1])) << 8) | static_cast<unsigned char>(bytes[i + 2]);
+                            (std::uint32_t(static_cast<unsigned char>(bytes[i + 1])) << 8) |
+                            static_cast<unsigned char>(bytes[i + 2]);
     out += kAlphabet[(v >> 18) & 63];
     out += kAlphabet[(v >> 12) & 63];
     out += kAlphabet[(v >> 6) & 63];

@@ -48,10 +48,12 @@ class Document {
 
   // Appends an accessor; returns its index. `view` < 0: no bufferView (all zeros, or sparse).
   int add_accessor(int view, int component_type, std::size_t count, std::string_view type, bool normalized = false,
-                   const nlohmann::json& min = nullptr, const nlohmann::json& max = nullptr, std::size_t byte_offset = 0);
+                   const nlohmann::json& min = nullptr, const nlohmann::json& max = nullptr,
+                   std::size_t byte_offset = 0);
 
   // Convenience: a tightly packed view plus accessor for plain arrays.
-  int add_floats(std::span<const float> values, std::string_view type, int target = kNoTarget, bool with_min_max = false);
+  int add_floats(std::span<const float> values, std::string_view type, int target = kNoTarget,
+                 bool with_min_max = false);
 
   // Adds the name to extensionsUsed (and extensionsRequired when `required`), once.
   void use_extension(const std::string& name, bool required);

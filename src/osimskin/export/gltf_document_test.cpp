@@ -49,7 +49,8 @@ TEST(GltfDocument, MeshoptViewsPointIntoAFallbackBuffer) {
 }
 
 TEST(WebPage, FillsTitleAndGlbOnce) {
-  const std::string page = exporter::fill_page("<t>@@OSIMSKIN_TITLE@@</t><s>@@OSIMSKIN_GLB_BASE64@@</s>", "glTF", "a & b");
+  const std::string page =
+      exporter::fill_page("<t>@@OSIMSKIN_TITLE@@</t><s>@@OSIMSKIN_GLB_BASE64@@</s>", "glTF", "a & b");
   EXPECT_EQ(page, "<t>a &amp; b</t><s>Z2xURg==</s>");
 }
 

@@ -15,8 +15,8 @@ namespace osimskin::exporter {
 
 namespace {
 
-using nlohmann::json;
 using gltf::Document;
+using nlohmann::json;
 constexpr int kModeLines = 1;
 constexpr int kModeTriangles = 4;
 
@@ -63,8 +63,10 @@ int add_material(Document& d, const std::string& name, const std::array<float, 3
   auto& mats = d.json["materials"];
   if (!mats.is_array()) mats = json::array();
   mats.push_back({{"name", name},
-                  {"pbrMetallicRoughness", {{"baseColorFactor", {linear[0], linear[1], linear[2], 1.0}}, {"metallicFactor", 0.0},
-                                            {"roughnessFactor", roughness}}}});
+                  {"pbrMetallicRoughness",
+                   {{"baseColorFactor", {linear[0], linear[1], linear[2], 1.0}},
+                    {"metallicFactor", 0.0},
+                    {"roughnessFactor", roughness}}}});
   return static_cast<int>(mats.size()) - 1;
 }
 
@@ -124,21 +126,27 @@ int add_sparse_vec3(Document& d, std::span<const float> delta, float eps, bool m
     const float m = std::max({std::abs(delta[3 * i]), std::abs(delta[3 * i + 1]), std::abs(delta[3 * i + 2])});
     if (m <= eps) continue;
     idx.push_back(static_cast<std::uint32_t>(i));
-    val.insert(val.end(), delta.begin() + static_cast<std::ptrdiff_t>(3 * i), delta.begin() + static_cast<std::ptrdiff_t>(3 * i + 3));
+    val.insert(val.end(), delta.begin() + static_cast<std::ptrdiff_t>(3 * i),
+               delta.begin() + static_cast<std::ptrdiff_t>(3 * i + 3));
   }
   const int a = d.add_accessor(-1, gltf::kFloat, n, "VEC3");
   if (idx.empty()) return a;
-  const int iv = meshopt ? d.add_meshopt_attribute_view(idx.data(), idx.size(), 4) : d.add_view(std::as_bytes(std::span<const std::uint32_t>(idx)));
-  const int vv = meshopt ? d.add_meshopt_attribute_view(val.data(), idx.size(), 12) : d.add_view(std::as_bytes(std::span<const float>(val)));
+  const int iv = meshopt ? d.add_meshopt_attribute_view(idx.data(), idx.size(), 4)
+                         : d.add_view(std::as_bytes(std::span<const std::uint32_t>(idx)));
+  const int vv = meshopt ? d.add_meshopt_attribute_view(val.data(), idx.size(), 12)
+                         : d.add_view(std::as_bytes(std::span<const float>(val)));
   d.json["accessors"][static_cast<std::size_t>(a)]["sparse"] = {
-      {"count", idx.size()}, {"indices", {{"bufferView", iv}, {"componentType", gltf::kUnsignedInt}}}, {"values", {{"bufferView", vv}}}};
+      {"count", idx.size()},
+      {"indices", {{"bufferView", iv}, {"componentType", gltf::kUnsignedInt}}},
+      {"values", {{"bufferView", vv}}}};
   return a;
 }
 
 // A small sphere (radius 1) for the markers: an octahedron subdivided twice, on the unit sphere.
 void unit_sphere(std::vector<float>& v, MatrixX3iR& f) {
   std::vector<Eigen::Vector3d> p{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  std::vector<std::array<int, 3>> t{{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  std::vector<std::array<int, 3>> t{{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                                    {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
   for (int level = 0; level < 2; ++level) {
     std::vector<std::array<int, 3>> next;
     std::map<std::pair<int, int>, int> mid;
@@ -158,7 +166,8 @@ void unit_sphere(std::vector<float>& v, MatrixX3iR& f) {
     t = std::move(next);
   }
   v.clear();
-  for (const auto& q : p) v.insert(v.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())});
+  for (const auto& q : p)
+    v.insert(v.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())});
   f.resize(static_cast<Eigen::Index>(t.size()), 3);
   for (std::size_t i = 0; i < t.size(); ++i) f.row(static_cast<Eigen::Index>(i)) << t[i][0], t[i][1], t[i][2];
 }
@@ -168,7 +177,8 @@ void unit_sphere(std::vector<float>& v, MatrixX3iR& f) {
 void vertex_normals(std::span<const float> p, const MatrixX3iR& tri, std::span<float> n) {
   geometry::vertex_normals(p, std::span<const int>(tri.data(), static_cast<std::size_t>(tri.size())), n);
   for (std::size_t v = 0; v < n.size() / 3; ++v) {
-    if (n[3 * v] == 0.0f && n[3 * v + 1] == 0.0f && n[3 * v + 2] == 0.0f) n[3 * v + 1] = 1.0f;  // glTF wants unit normals
+    if (n[3 * v] == 0.0f && n[3 * v + 1] == 0.0f && n[3 * v + 2] == 0.0f)
+      n[3 * v + 1] = 1.0f;  // glTF wants unit normals
   }
 }
 
@@ -177,13 +187,17 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
   const osim::Model& model = *s.model;
   const fit::FittedBody& body = *s.body;
   const std::size_t nb = model.bodies.size(), k_count = s.times.size(), nv = body.vertex_count();
-  if (k_count == 0 || s.x_gb.size() != k_count * nb) throw std::invalid_argument("build_gltf: x_gb must hold K x bodies transforms");
-  if (body.bind.size() != nb) throw std::invalid_argument("build_gltf: the body's bind transforms do not match the model");
+  if (k_count == 0 || s.x_gb.size() != k_count * nb)
+    throw std::invalid_argument("build_gltf: x_gb must hold K x bodies transforms");
+  if (body.bind.size() != nb)
+    throw std::invalid_argument("build_gltf: the body's bind transforms do not match the model");
   const bool baked = o.form == GltfForm::baked;
-  if (baked && s.baked.size() != k_count * nv * 3) throw std::invalid_argument("build_gltf: baked needs K x V x 3 positions");
+  if (baked && s.baked.size() != k_count * nv * 3)
+    throw std::invalid_argument("build_gltf: baked needs K x V x 3 positions");
   const MuscleActivity* act = s.activity;
   if (act && (static_cast<std::size_t>(act->activations.rows()) != k_count ||
-              static_cast<std::size_t>(act->activations.cols()) != model.muscles.size() || act->influence.vertex_count() != nv)) {
+              static_cast<std::size_t>(act->activations.cols()) != model.muscles.size() ||
+              act->influence.vertex_count() != nv)) {
     throw std::invalid_argument("build_gltf: activations must be K x muscles and influences V");
   }
   const bool meshopt = o.meshopt;
@@ -192,7 +206,8 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
   d.json["asset"]["generator"] = "osimskin " OSIMSKIN_VERSION;
 
   const muscle::ColourOptions colours = act ? act->colours : muscle::ColourOptions{};
-  const int skin_material = add_material(d, "skin", act ? std::array<float, 3>{1, 1, 1} : to_linear(colours.skin), 0.65);
+  const int skin_material =
+      add_material(d, "skin", act ? std::array<float, 3>{1, 1, 1} : to_linear(colours.skin), 0.65);
   const int bone_material = add_material(d, "bone", to_linear({0.90f, 0.87f, 0.78f}), 0.5);
   const int marker_material = add_material(d, "marker", to_linear({1.0f, 0.35f, 0.75f}), 0.4);
   const int line_material = add_material(d, "muscle line", {1, 1, 1}, 0.8);
@@ -210,7 +225,8 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
     if (!n.contains("children")) n["children"] = json::array();
     n["children"].push_back(child);
   };
-  for (std::size_t b = 1; b < nb; ++b) add_child(static_cast<std::size_t>(std::max(0, parent_body(model, b))), static_cast<int>(b));
+  for (std::size_t b = 1; b < nb; ++b)
+    add_child(static_cast<std::size_t>(std::max(0, parent_body(model, b))), static_cast<int>(b));
 
   std::vector<float> ibm;
   ibm.reserve(16 * nb);
@@ -218,27 +234,31 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
   const int ibm_accessor = d.add_floats(ibm, "MAT4");
   json joints = json::array();
   for (std::size_t b = 0; b < nb; ++b) joints.push_back(b);
-  d.json["skins"] = json::array({{{"name", "opensim bodies"}, {"joints", joints}, {"inverseBindMatrices", ibm_accessor}, {"skeleton", 0}}});
+  d.json["skins"] = json::array(
+      {{{"name", "opensim bodies"}, {"joints", joints}, {"inverseBindMatrices", ibm_accessor}, {"skeleton", 0}}});
 
   // --- Per-sample skin colours (the fallback) and the intensities behind them.
-  std::vector<float> base_colour;  // V x 3 linear
+  std::vector<float> base_colour;                // V x 3 linear
   std::vector<std::vector<float>> colour_delta;  // per sample V x 3 linear deltas
   if (act) {
     const muscle::ColourRamp ramp = muscle::colour_ramp(colours);
     const auto skin_lin = to_linear(ramp(0.0f));
     base_colour.resize(3 * nv);
-    for (std::size_t v = 0; v < nv; ++v) std::copy(skin_lin.begin(), skin_lin.end(), base_colour.begin() + static_cast<std::ptrdiff_t>(3 * v));
+    for (std::size_t v = 0; v < nv; ++v)
+      std::copy(skin_lin.begin(), skin_lin.end(), base_colour.begin() + static_cast<std::ptrdiff_t>(3 * v));
     if (o.colour_fallback) {
       std::vector<float> intensity(nv), rgb(3 * nv);
       std::vector<double> a(model.muscles.size());
       colour_delta.resize(k_count);
       for (std::size_t k = 0; k < k_count; ++k) {
-        for (std::size_t m = 0; m < a.size(); ++m) a[m] = act->activations(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(m));
+        for (std::size_t m = 0; m < a.size(); ++m)
+          a[m] = act->activations(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(m));
         muscle::skin_intensity(act->influence, a, act->intensity, intensity);
         muscle::skin_colours(intensity, ramp, rgb);
         auto& delta = colour_delta[k];
         delta.resize(3 * nv);
-        for (std::size_t i = 0; i < 3 * nv; ++i) delta[i] = static_cast<float>(muscle::srgb_decode(rgb[i])) - base_colour[i];
+        for (std::size_t i = 0; i < 3 * nv; ++i)
+          delta[i] = static_cast<float>(muscle::srgb_decode(rgb[i])) - base_colour[i];
       }
     }
   }
@@ -247,7 +267,9 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
   // --- The skin mesh.
   std::vector<float> rest(3 * nv), rest_normals(3 * nv);
   for (std::size_t v = 0; v < nv; ++v) {
-    for (int c = 0; c < 3; ++c) rest[3 * v + static_cast<std::size_t>(c)] = static_cast<float>(body.rest_vertices(static_cast<Eigen::Index>(v), c));
+    for (int c = 0; c < 3; ++c)
+      rest[3 * v + static_cast<std::size_t>(c)] =
+          static_cast<float>(body.rest_vertices(static_cast<Eigen::Index>(v), c));
   }
   vertex_normals(rest, body.triangles, rest_normals);
   json prim{{"mode", kModeTriangles}, {"material", skin_material}, {"attributes", json::object()}};
@@ -270,12 +292,15 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
         w[4 * v + static_cast<std::size_t>(k)] = wv;
         sum += wv;
       }
-      for (int k = 0; k < 4; ++k) w[4 * v + static_cast<std::size_t>(k)] = sum > 0 ? w[4 * v + static_cast<std::size_t>(k)] / sum : (k == 0 ? 1.0f : 0.0f);
+      for (int k = 0; k < 4; ++k)
+        w[4 * v + static_cast<std::size_t>(k)] =
+            sum > 0 ? w[4 * v + static_cast<std::size_t>(k)] / sum : (k == 0 ? 1.0f : 0.0f);
     }
     const bool bytes = nb <= 256;
     int jv;
     if (meshopt) {
-      jv = bytes ? d.add_meshopt_attribute_view(j8.data(), nv, 4, gltf::kArrayBuffer) : d.add_meshopt_attribute_view(j16.data(), nv, 8, gltf::kArrayBuffer);
+      jv = bytes ? d.add_meshopt_attribute_view(j8.data(), nv, 4, gltf::kArrayBuffer)
+                 : d.add_meshopt_attribute_view(j16.data(), nv, 8, gltf::kArrayBuffer);
     } else {
       jv = bytes ? d.add_view(std::as_bytes(std::span<const std::uint8_t>(j8)), gltf::kArrayBuffer)
                  : d.add_view(std::as_bytes(std::span<const std::uint16_t>(j16)), gltf::kArrayBuffer);
@@ -284,14 +309,16 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
     prim["attributes"]["WEIGHTS_0"] = add_vertex_floats(d, w, 4, meshopt, false);
     skin_node["skin"] = 0;
     if (colour_targets) {
-      for (std::size_t k = 0; k < k_count; ++k) targets.push_back({{"COLOR_0", add_sparse_vec3(d, colour_delta[k], 1.0f / 2048, meshopt)}});
+      for (std::size_t k = 0; k < k_count; ++k)
+        targets.push_back({{"COLOR_0", add_sparse_vec3(d, colour_delta[k], 1.0f / 2048, meshopt)}});
     }
   } else {
     // Positions quantized to 16 bits on a grid shared by the base and every target, so that
     // base + delta lands exactly on the quantized frame: p = origin + step * (base + delta).
     Eigen::AlignedBox3f box;
     for (std::size_t i = 0; i < nv; ++i) box.extend(Eigen::Vector3f(rest[3 * i], rest[3 * i + 1], rest[3 * i + 2]));
-    for (std::size_t i = 0; i < k_count * nv; ++i) box.extend(Eigen::Vector3f(s.baked[3 * i], s.baked[3 * i + 1], s.baked[3 * i + 2]));
+    for (std::size_t i = 0; i < k_count * nv; ++i)
+      box.extend(Eigen::Vector3f(s.baked[3 * i], s.baked[3 * i + 1], s.baked[3 * i + 2]));
     const Eigen::Vector3f origin = box.center();
     float reach = (box.max() - origin).maxCoeff();
     for (std::size_t k = 0; k < k_count; ++k) {
@@ -307,7 +334,8 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
     std::vector<std::int8_t> nbase(4 * nv);
     auto snorm8 = [](float x) { return static_cast<std::int8_t>(std::lround(std::clamp(x, -1.0f, 1.0f) * 127.0f)); };
     for (std::size_t v = 0; v < nv; ++v) {
-      for (int c = 0; c < 3; ++c) nbase[4 * v + static_cast<std::size_t>(c)] = snorm8(rest_normals[3 * v + static_cast<std::size_t>(c)]);
+      for (int c = 0; c < 3; ++c)
+        nbase[4 * v + static_cast<std::size_t>(c)] = snorm8(rest_normals[3 * v + static_cast<std::size_t>(c)]);
       nbase[4 * v + 3] = 0;
     }
     auto short_min_max = [&](const std::vector<std::int16_t>& q, std::size_t first, json& mn, json& mx) {
@@ -323,12 +351,13 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
     };
     auto view_of = [&](const void* data, std::size_t count, std::size_t stride) {
       return meshopt ? d.add_meshopt_attribute_view(data, count, stride, gltf::kArrayBuffer)
-                     : d.add_view(std::span<const std::byte>(static_cast<const std::byte*>(data), count * stride), gltf::kArrayBuffer,
-                                  static_cast<int>(stride));
+                     : d.add_view(std::span<const std::byte>(static_cast<const std::byte*>(data), count * stride),
+                                  gltf::kArrayBuffer, static_cast<int>(stride));
     };
     json mn, mx;
     short_min_max(qbase, 0, mn, mx);
-    prim["attributes"]["POSITION"] = d.add_accessor(view_of(qbase.data(), nv, 8), gltf::kShort, nv, "VEC3", false, mn, mx);
+    prim["attributes"]["POSITION"] =
+        d.add_accessor(view_of(qbase.data(), nv, 8), gltf::kShort, nv, "VEC3", false, mn, mx);
     prim["attributes"]["NORMAL"] = d.add_accessor(view_of(nbase.data(), nv, 4), gltf::kByte, nv, "VEC3", true);
 
     // Targets: all samples' deltas in one view per attribute (accessor k at offset k x V).
@@ -402,11 +431,13 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
       json lp{{"mode", kModeLines}, {"material", line_material}, {"attributes", json::object()}};
       lp["attributes"]["POSITION"] = d.add_floats(pos, "VEC3", gltf::kArrayBuffer, true);
       lp["attributes"]["JOINTS_0"] =
-          d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint8_t>(jnt)), gltf::kArrayBuffer), gltf::kUnsignedByte, lv, "VEC4");
+          d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint8_t>(jnt)), gltf::kArrayBuffer),
+                         gltf::kUnsignedByte, lv, "VEC4");
       lp["attributes"]["WEIGHTS_0"] = d.add_floats(w, "VEC4", gltf::kArrayBuffer);
       std::vector<std::uint16_t> seg16(seg.begin(), seg.end());
-      lp["indices"] = d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint16_t>(seg16)), gltf::kElementArrayBuffer),
-                                     gltf::kUnsignedShort, seg16.size(), "SCALAR");
+      lp["indices"] =
+          d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint16_t>(seg16)), gltf::kElementArrayBuffer),
+                         gltf::kUnsignedShort, seg16.size(), "SCALAR");
       // Colours as OpenSim draws them: the first sample's, and one COLOR_0 target per sample.
       std::vector<float> lc(3 * lv);
       auto line_rgb = [&](std::size_t k, std::size_t i) {
@@ -430,7 +461,8 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
         const int view = d.add_view(std::as_bytes(std::span<const float>(all)), gltf::kArrayBuffer, 12);
         json lt = json::array(), lw = json::array();
         for (std::size_t k = 0; k < k_count; ++k) {
-          lt.push_back({{"COLOR_0", d.add_accessor(view, gltf::kFloat, lv, "VEC3", false, nullptr, nullptr, k * 12 * lv)}});
+          lt.push_back(
+              {{"COLOR_0", d.add_accessor(view, gltf::kFloat, lv, "VEC3", false, nullptr, nullptr, k * 12 * lv)}});
           lw.push_back(k == 0 ? 1.0 : 0.0);
         }
         lp["targets"] = lt;
@@ -455,7 +487,9 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
     bp["attributes"]["NORMAL"] = add_vertex_floats(d, n, 3, meshopt, false);
     bp["indices"] = add_triangle_indices(d, bone.mesh.triangles, bv, meshopt);
     const int mesh = add_mesh(d, {{"name", bone.mesh_file}, {"primitives", json::array({bp})}});
-    const int node = add_node(d, {{"name", "bone:" + model.bodies[static_cast<std::size_t>(bone.body)].name + ":" + bone.mesh_file}, {"mesh", mesh}});
+    const int node =
+        add_node(d, {{"name", "bone:" + model.bodies[static_cast<std::size_t>(bone.body)].name + ":" + bone.mesh_file},
+                     {"mesh", mesh}});
     add_child(static_cast<std::size_t>(bone.body), node);
     bone_nodes.push_back(node);
   }
@@ -475,7 +509,8 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
     mp["indices"] = add_triangle_indices(d, sf, sp.size() / 3, false);
     const int mesh = add_mesh(d, {{"name", "marker"}, {"primitives", json::array({mp})}});
     for (const auto& mk : model.markers) {
-      const int node = add_node(d, {{"name", "marker:" + mk.name}, {"mesh", mesh},
+      const int node = add_node(d, {{"name", "marker:" + mk.name},
+                                    {"mesh", mesh},
                                     {"translation", {mk.location.x(), mk.location.y(), mk.location.z()}}});
       add_child(static_cast<std::size_t>(mk.body), node);
       marker_nodes.push_back(node);
@@ -484,8 +519,8 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
 
   // --- The animation: TRS of every moving body, weights of the morphing meshes.
   std::vector<float> times(s.times.begin(), s.times.end());
-  const int input = d.add_accessor(d.add_view(std::as_bytes(std::span<const float>(times))), gltf::kFloat, k_count, "SCALAR", false,
-                                   json::array({times.front()}), json::array({times.back()}));
+  const int input = d.add_accessor(d.add_view(std::as_bytes(std::span<const float>(times))), gltf::kFloat, k_count,
+                                   "SCALAR", false, json::array({times.front()}), json::array({times.back()}));
   json samplers = json::array(), channels = json::array();
   auto add_channel = [&](int node, const char* path, int output) {
     samplers.push_back({{"input", input}, {"output", output}, {"interpolation", "LINEAR"}});
@@ -513,28 +548,33 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
   };
   int one_hot_accessor = -1;
   if (!targets.empty()) add_channel(skin_node_index, "weights", one_hot_accessor = one_hot());
-  if (lines_node >= 0 && act && o.colour_fallback) add_channel(lines_node, "weights", one_hot_accessor >= 0 ? one_hot_accessor : one_hot());
+  if (lines_node >= 0 && act && o.colour_fallback)
+    add_channel(lines_node, "weights", one_hot_accessor >= 0 ? one_hot_accessor : one_hot());
   d.json["animations"] = json::array({{{"name", "motion"}, {"samplers", samplers}, {"channels", channels}}});
 
   // --- Muscle activity for our page: what the renderer needs to colour each frame.
   if (act) {
     json muscles = json::array();
     for (std::size_t m = 0; m < model.muscles.size(); ++m) {
-      muscles.push_back({{"name", model.muscles[m].name}, {"maxIsometricForce", act->influence.max_force[m]},
+      muscles.push_back({{"name", model.muscles[m].name},
+                         {"maxIsometricForce", act->influence.max_force[m]},
                          {"shown", act->influence.shown.empty() || act->influence.shown[m]}});
     }
     std::vector<float> av(k_count * model.muscles.size());
     for (std::size_t k = 0; k < k_count; ++k) {
       for (std::size_t m = 0; m < model.muscles.size(); ++m) {
-        av[k * model.muscles.size() + m] = static_cast<float>(act->activations(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(m)));
+        av[k * model.muscles.size() + m] =
+            static_cast<float>(act->activations(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(m)));
       }
     }
     const auto& inf = act->influence;
     std::vector<std::uint32_t> offsets(inf.offsets.begin(), inf.offsets.end());
     std::vector<std::uint16_t> mus(inf.muscles.begin(), inf.muscles.end());
     if (mus.size() % 2) mus.push_back(0);  // keeps the next view 4-aligned; count below says the real length
-    const int off_acc = d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint32_t>(offsets))), gltf::kUnsignedInt, offsets.size(), "SCALAR");
-    const int mus_acc = d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint16_t>(mus))), gltf::kUnsignedShort, inf.muscles.size(), "SCALAR");
+    const int off_acc = d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint32_t>(offsets))),
+                                       gltf::kUnsignedInt, offsets.size(), "SCALAR");
+    const int mus_acc = d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint16_t>(mus))),
+                                       gltf::kUnsignedShort, inf.muscles.size(), "SCALAR");
     const int w_acc = d.add_floats(inf.weights, "SCALAR");
     const muscle::ColourRamp ramp = muscle::colour_ramp(colours);
     std::vector<float> lut(3 * muscle::kColourMapSize);
@@ -555,20 +595,24 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
              {"muscles", muscles},
              {"activations", d.add_floats(av, "SCALAR")},
              {"influence", {{"offsets", off_acc}, {"muscles", mus_acc}, {"weights", w_acc}}},
-             {"intensity", {{"scale", act->intensity.scale == muscle::IntensityScale::force ? "force" : "activation"},
-                            {"maxMeasure", act->intensity.max_measure}}},
-             {"colour", {{"mode", colours.mode == muscle::ColourMode::paper ? "paper" : "map"}, {"map", colours.map},
-                         {"skin", {colours.skin[0], colours.skin[1], colours.skin[2]}},
-                         {"ramp", d.add_floats(lut, "VEC3")}}},
+             {"intensity",
+              {{"scale", act->intensity.scale == muscle::IntensityScale::force ? "force" : "activation"},
+               {"maxMeasure", act->intensity.max_measure}}},
+             {"colour",
+              {{"mode", colours.mode == muscle::ColourMode::paper ? "paper" : "map"},
+               {"map", colours.map},
+               {"skin", {colours.skin[0], colours.skin[1], colours.skin[2]}},
+               {"ramp", d.add_floats(lut, "VEC3")}}},
              {"legend", {{"title", lg.title}, {"gradient", gradient}, {"ticks", ticks}}}};
     if (lines_node >= 0) {
       std::vector<std::uint16_t> lm = line_muscle;
       const std::size_t count = lm.size();
       if (lm.size() % 2) lm.push_back(0);
-      ext["muscleLines"] = {{"node", lines_node},
-                            {"vertexMuscle", d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint16_t>(lm))),
-                                                            gltf::kUnsignedShort, count, "SCALAR")},
-                            {"colour", "opensim"}};
+      ext["muscleLines"] = {
+          {"node", lines_node},
+          {"vertexMuscle", d.add_accessor(d.add_view(std::as_bytes(std::span<const std::uint16_t>(lm))),
+                                          gltf::kUnsignedShort, count, "SCALAR")},
+          {"colour", "opensim"}};
     }
     d.json["extensions"]["OSIMSKIN_muscle_activity"] = ext;
     d.use_extension("OSIMSKIN_muscle_activity", false);
@@ -582,10 +626,20 @@ gltf::Document build_gltf(const ExportScene& s, const GltfOptions& o) {
         {"nodes", scene_nodes},
         {"extras",
          {{"osimskin",
-           {{"version", 1}, {"form", baked ? "baked" : "skinned"}, {"deform", s.deform}, {"model", model.name},
-            {"motion", s.motion_name}, {"timeOffset", s.time_offset}, {"duration", s.times.back()}, {"samples", k_count},
-            {"bodyNodes", joints}, {"skinNode", skin_node_index}, {"muscleLinesNode", lines_node < 0 ? json(nullptr) : json(lines_node)},
-            {"boneNodes", bone_nodes}, {"markerNodes", marker_nodes}, {"markerNames", marker_names},
+           {{"version", 1},
+            {"form", baked ? "baked" : "skinned"},
+            {"deform", s.deform},
+            {"model", model.name},
+            {"motion", s.motion_name},
+            {"timeOffset", s.time_offset},
+            {"duration", s.times.back()},
+            {"samples", k_count},
+            {"bodyNodes", joints},
+            {"skinNode", skin_node_index},
+            {"muscleLinesNode", lines_node < 0 ? json(nullptr) : json(lines_node)},
+            {"boneNodes", bone_nodes},
+            {"markerNodes", marker_nodes},
+            {"markerNames", marker_names},
             {"axes", "OpenSim ground: metres, X forward, Y up, Z right (glTF's axes, no conversion)"}}}}}}});
   return d;
 }

@@ -36,28 +36,27 @@ struct MuscleActivity {
   Eigen::MatrixXd activations;  // samples x model muscles, in [0, 1]
   muscle::IntensityOptions intensity;
   muscle::ColourOptions colours;
-  std::string source;           // the activation file, for the record
+  std::string source;  // the activation file, for the record
 };
-
 
 struct ExportScene {
   const osim::Model* model = nullptr;
   const fit::FittedBody* body = nullptr;
-  std::vector<double> times;        // K sample times, s, from 0 (the animation's clock)
-  double time_offset = 0.0;         // the motion's time at sample 0
-  std::vector<RigidTransform> x_gb; // K x bodies: X_GB at each sample, sample-major
-  std::vector<float> baked;         // baked form: K x V x 3 deformed skin positions, sample-major
-  std::string deform;               // the skinning method as run (baked), "lbs" (skinned)
+  std::vector<double> times;                 // K sample times, s, from 0 (the animation's clock)
+  double time_offset = 0.0;                  // the motion's time at sample 0
+  std::vector<RigidTransform> x_gb;          // K x bodies: X_GB at each sample, sample-major
+  std::vector<float> baked;                  // baked form: K x V x 3 deformed skin positions, sample-major
+  std::string deform;                        // the skinning method as run (baked), "lbs" (skinned)
   const MuscleActivity* activity = nullptr;  // optional
-  std::vector<osim::BoneMesh> bones; // optional (--bones): meshes in their bodies' frames
-  bool muscle_lines = false;        // --muscle-lines
-  std::string motion_name;          // for the record
+  std::vector<osim::BoneMesh> bones;         // optional (--bones): meshes in their bodies' frames
+  bool muscle_lines = false;                 // --muscle-lines
+  std::string motion_name;                   // for the record
 };
 
 struct GltfOptions {
   GltfForm form = GltfForm::skinned;
-  bool meshopt = false;        // EXT_meshopt_compression on the big views (baked default)
-  bool colour_fallback = true; // COLOR_0 morph targets for generic viewers
+  bool meshopt = false;         // EXT_meshopt_compression on the big views (baked default)
+  bool colour_fallback = true;  // COLOR_0 morph targets for generic viewers
 };
 
 // Builds the document. std::invalid_argument for inconsistent sizes (a bug, not user input).

@@ -8,7 +8,8 @@
 
 namespace osimskin::exporter {
 
-std::optional<std::filesystem::path> page_template_path(const std::filesystem::path& explicit_path, std::string_view built_in) {
+std::optional<std::filesystem::path> page_template_path(const std::filesystem::path& explicit_path,
+                                                        std::string_view built_in) {
   if (!explicit_path.empty()) return explicit_path;
   if (const char* env = std::getenv("OSIMSKIN_WEB_PAGE"); env && *env) return std::filesystem::path(env);
   if (!built_in.empty()) return std::filesystem::path(built_in);
@@ -18,9 +19,10 @@ std::optional<std::filesystem::path> page_template_path(const std::filesystem::p
 std::string read_page_template(const std::filesystem::path& file) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) {
-    throw InputError(file.string(), "",
-                     "the web page template is not built (run `scripts/web-build.sh`, or `npm ci && npm run build` in web/, "
-                     "or build the osimskin_web target; or pass --page-template FILE)");
+    throw InputError(
+        file.string(), "",
+        "the web page template is not built (run `scripts/web-build.sh`, or `npm ci && npm run build` in web/, "
+        "or build the osimskin_web target; or pass --page-template FILE)");
   }
   std::string t = io::read_file_bytes(file);
   for (const auto placeholder : {kGlbPlaceholder, kTitlePlaceholder}) {
@@ -44,8 +46,10 @@ std::string fill_page(std::string_view page_template, std::string_view glb, std:
   }
   std::string page(page_template);
   // Title first: the base64 text cannot contain '@', so the glb cannot fake a placeholder.
-  if (const auto at = page.find(kTitlePlaceholder); at != std::string::npos) page.replace(at, kTitlePlaceholder.size(), escaped);
-  if (const auto at = page.find(kGlbPlaceholder); at != std::string::npos) page.replace(at, kGlbPlaceholder.size(), gltf::base64(glb));
+  if (const auto at = page.find(kTitlePlaceholder); at != std::string::npos)
+    page.replace(at, kTitlePlaceholder.size(), escaped);
+  if (const auto at = page.find(kGlbPlaceholder); at != std::string::npos)
+    page.replace(at, kGlbPlaceholder.size(), gltf::base64(glb));
   return page;
 }
 

@@ -20,7 +20,8 @@ inline constexpr std::string_view kTitlePlaceholder = "@@OSIMSKIN_TITLE@@";
 // $OSIMSKIN_WEB_PAGE when set, `built_in` (the build tree's web/osimskin-page.html, compiled in)
 // when not empty. Returns the first of these that is named, or nothing; the caller checks it
 // exists (and says how to build it).
-std::optional<std::filesystem::path> page_template_path(const std::filesystem::path& explicit_path, std::string_view built_in);
+std::optional<std::filesystem::path> page_template_path(const std::filesystem::path& explicit_path,
+                                                        std::string_view built_in);
 
 // Reads and checks a template: InputError naming the file when it is missing, unreadable, or
 // lacks a placeholder (a template from another build).

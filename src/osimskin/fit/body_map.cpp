@@ -79,7 +79,8 @@ Role role_from_name(const std::string& name) {
   if (has({"scapula", "shoulder"})) return Role::scapula;
   if (has({"clavic"})) return Role::clavicle;
   if (has({"head", "skull", "neck", "cerv", "jaw"})) return Role::head;
-  if (has({"torso", "thorax", "lumbar", "trunk", "abdomen", "spine", "back", "chest", "thoracic", "sternum", "breast"})) {
+  if (has({"torso", "thorax", "lumbar", "trunk", "abdomen", "spine", "back", "chest", "thoracic", "sternum",
+           "breast"})) {
     return Role::trunk;
   }
   if (has({"arm"})) return Role::humerus;
@@ -105,11 +106,19 @@ Side side_from_name(const std::string& name) {
 
 bool is_sided(Role r) {
   switch (r) {
-    case Role::femur: case Role::patella: case Role::tibia: case Role::talus: case Role::calcn: case Role::toes:
-    case Role::clavicle: case Role::scapula: case Role::humerus: case Role::ulna: case Role::radius: case Role::hand:
-      return true;
-    default:
-      return false;
+    case Role::femur:
+    case Role::patella:
+    case Role::tibia:
+    case Role::talus:
+    case Role::calcn:
+    case Role::toes:
+    case Role::clavicle:
+    case Role::scapula:
+    case Role::humerus:
+    case Role::ulna:
+    case Role::radius:
+    case Role::hand: return true;
+    default: return false;
   }
 }
 
@@ -205,9 +214,10 @@ BodyMap map_bodies(const osim::Model& model, const body::BodyTemplate& tmpl) {
   bool has_root = false;
   for (const auto& r : map.roles) has_root |= r.role == Role::pelvis || r.role == Role::trunk;
   if (!has_root) {
-    throw InputError(model.file.string(), "", "no body maps to a pelvis or a trunk (bodies are named " +
-                                                  (nb > 1 ? model.bodies[1].name : std::string("nothing")) +
-                                                  ", ...): pass --body-map FILE.json to say which body is which");
+    throw InputError(model.file.string(), "",
+                     "no body maps to a pelvis or a trunk (bodies are named " +
+                         (nb > 1 ? model.bodies[1].name : std::string("nothing")) +
+                         ", ...): pass --body-map FILE.json to say which body is which");
   }
 
   // Candidate bodies per (role, side).
@@ -290,7 +300,8 @@ BodyMap map_bodies(const osim::Model& model, const body::BodyTemplate& tmpl) {
     map.notes.push_back(std::to_string(n) + " bone(s) of role " + what + " (the model has no such body)");
   }
   map.bones_of_body.assign(nb, {});
-  for (std::size_t i = 0; i < tmpl.bones.size(); ++i) map.bones_of_body[map.body_of_bone[i]].push_back(static_cast<int>(i));
+  for (std::size_t i = 0; i < tmpl.bones.size(); ++i)
+    map.bones_of_body[map.body_of_bone[i]].push_back(static_cast<int>(i));
   return map;
 }
 
@@ -309,18 +320,24 @@ void apply_body_map_overrides(BodyMap& map, const osim::Model& model, const body
   }
   for (const auto& [body_name, bones] : j["bodies"].items()) {
     const int b = model.body_index(body_name);
-    if (b <= 0) throw InputError(json_file.string(), "bodies." + body_name, "not a (non-ground) body of model " + model.name);
-    if (!bones.is_array()) throw InputError(json_file.string(), "bodies." + body_name, "expected an array of template bone names");
+    if (b <= 0)
+      throw InputError(json_file.string(), "bodies." + body_name, "not a (non-ground) body of model " + model.name);
+    if (!bones.is_array())
+      throw InputError(json_file.string(), "bodies." + body_name, "expected an array of template bone names");
     for (const auto& bone : bones) {
-      if (!bone.is_string()) throw InputError(json_file.string(), "bodies." + body_name, "expected bone names (strings)");
+      if (!bone.is_string())
+        throw InputError(json_file.string(), "bodies." + body_name, "expected bone names (strings)");
       const int i = body::bone_index(tmpl, bone.get<std::string>());
-      if (i < 0) throw InputError(json_file.string(), "bodies." + body_name, "\"" + bone.get<std::string>() + "\" is not a bone of the template");
+      if (i < 0)
+        throw InputError(json_file.string(), "bodies." + body_name,
+                         "\"" + bone.get<std::string>() + "\" is not a bone of the template");
       map.body_of_bone[i] = b;
     }
     map.roles[b].reason = "override";
   }
   map.bones_of_body.assign(model.bodies.size(), {});
-  for (std::size_t i = 0; i < tmpl.bones.size(); ++i) map.bones_of_body[map.body_of_bone[i]].push_back(static_cast<int>(i));
+  for (std::size_t i = 0; i < tmpl.bones.size(); ++i)
+    map.bones_of_body[map.body_of_bone[i]].push_back(static_cast<int>(i));
   map.notes.push_back("overrides from " + json_file.string());
 }
 

@@ -49,10 +49,10 @@ struct BodyRole {
 };
 
 struct BodyMap {
-  std::vector<BodyRole> roles;                // per model body
-  std::vector<int> body_of_bone;              // per template bone: a model body index (never ground)
+  std::vector<BodyRole> roles;                  // per model body
+  std::vector<int> body_of_bone;                // per template bone: a model body index (never ground)
   std::vector<std::vector<int>> bones_of_body;  // per model body: template bone indices
-  std::vector<std::string> notes;             // how unusual cases were resolved
+  std::vector<std::string> notes;               // how unusual cases were resolved
 };
 
 // The automatic mapping. InputError if no body maps to a pelvis or a trunk (the skin needs a

@@ -20,8 +20,8 @@ double margin_of(std::string_view original) {
   const std::string name = ascii_lower(original);
   // Bones close under the skin: the skull and jaw (thin scalp and face), the shin, kneecap,
   // ankle and foot, the forearm and the collarbone.
-  for (const char* w : {"skull", "jaw", "mandib", "head", "cranium", "patella", "tibia", "fibula", "talus", "calcn", "foot",
-                        "toe", "ulna", "radius", "clavic"}) {
+  for (const char* w : {"skull", "jaw", "mandib", "head", "cranium", "patella", "tibia", "fibula", "talus", "calcn",
+                        "foot", "toe", "ulna", "radius", "clavic"}) {
     if (name.find(w) != std::string::npos) return 0.004;
   }
   // The sacrum's back lies at the floor of the buttocks' cleft: held deeper, the floor is pushed
@@ -83,8 +83,8 @@ BoneCloud sample_bone_cloud(const BoneVertices& vertices, const std::vector<int>
   return cloud;
 }
 
-BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies, const std::filesystem::path& data_dir,
-                          std::size_t per_body, double body_weight) {
+BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies,
+                          const std::filesystem::path& data_dir, std::size_t per_body, double body_weight) {
   return sample_bone_cloud(load_bone_vertices(model, data_dir, &bodies), bodies, per_body, body_weight);
 }
 
@@ -99,7 +99,8 @@ SkinProximity::SkinProximity(const MatrixX3dR& vertices, const MatrixX3iR& trian
   {
     std::vector<int> fill(vt_start_.begin(), vt_start_.end() - 1);
     for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-      for (int k = 0; k < 3; ++k) vt_items_[static_cast<std::size_t>(fill[static_cast<std::size_t>(triangles(f, k))]++)] = static_cast<int>(f);
+      for (int k = 0; k < 3; ++k)
+        vt_items_[static_cast<std::size_t>(fill[static_cast<std::size_t>(triangles(f, k))]++)] = static_cast<int>(f);
     }
   }
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
@@ -127,7 +128,9 @@ SkinProximity::SkinProximity(const MatrixX3dR& vertices, const MatrixX3iR& trian
   for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
   items_.resize(static_cast<std::size_t>(v_.rows()));
   std::vector<int> fill(start_.begin(), start_.end() - 1);
-  for (Eigen::Index v = 0; v < v_.rows(); ++v) items_[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[static_cast<std::size_t>(v)])]++)] = static_cast<int>(v);
+  for (Eigen::Index v = 0; v < v_.rows(); ++v)
+    items_[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[static_cast<std::size_t>(v)])]++)] =
+        static_cast<int>(v);
 }
 
 int SkinProximity::nearest_vertex(const Eigen::Vector3d& p) const {
@@ -171,7 +174,8 @@ geometry::SurfacePoint SkinProximity::closest_point(const Eigen::Vector3d& p) co
   for (int depth = 0; depth < 2; ++depth) {
     const std::size_t n = ring.size();
     for (std::size_t i = 0; i < n; ++i) {
-      for (int k = vt_start_[static_cast<std::size_t>(ring[i])]; k < vt_start_[static_cast<std::size_t>(ring[i]) + 1]; ++k) {
+      for (int k = vt_start_[static_cast<std::size_t>(ring[i])]; k < vt_start_[static_cast<std::size_t>(ring[i]) + 1];
+           ++k) {
         const int f = vt_items_[static_cast<std::size_t>(k)];
         for (int c = 0; c < 3; ++c) ring.push_back(f_(f, c));
       }
@@ -180,14 +184,15 @@ geometry::SurfacePoint SkinProximity::closest_point(const Eigen::Vector3d& p) co
     ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
   }
   for (int v : ring) {
-    for (int k = vt_start_[static_cast<std::size_t>(v)]; k < vt_start_[static_cast<std::size_t>(v) + 1]; ++k) tris.push_back(vt_items_[static_cast<std::size_t>(k)]);
+    for (int k = vt_start_[static_cast<std::size_t>(v)]; k < vt_start_[static_cast<std::size_t>(v) + 1]; ++k)
+      tris.push_back(vt_items_[static_cast<std::size_t>(k)]);
   }
   std::sort(tris.begin(), tris.end());
   tris.erase(std::unique(tris.begin(), tris.end()), tris.end());
   for (int f : tris) {
     Eigen::Vector3d bc;
-    const Eigen::Vector3d q = geometry::closest_point_on_triangle(p, v_.row(f_(f, 0)).transpose(), v_.row(f_(f, 1)).transpose(),
-                                                        v_.row(f_(f, 2)).transpose(), &bc);
+    const Eigen::Vector3d q = geometry::closest_point_on_triangle(
+        p, v_.row(f_(f, 0)).transpose(), v_.row(f_(f, 1)).transpose(), v_.row(f_(f, 2)).transpose(), &bc);
     const double d = (q - p).norm();
     if (d < best.distance) {
       best.distance = d;
@@ -210,7 +215,8 @@ double SkinProximity::signed_distance(const Eigen::Vector3d& p, Eigen::Vector3d*
   return plane > 0.0 ? plane : d.norm();
 }
 
-std::vector<BoneTarget> bone_targets(const BoneCloud& cloud, const SkinProximity& skin, const std::vector<RigidTransform>& x) {
+std::vector<BoneTarget> bone_targets(const BoneCloud& cloud, const SkinProximity& skin,
+                                     const std::vector<RigidTransform>& x) {
   std::vector<BoneTarget> out;
   for (std::size_t i = 0; i < cloud.body.size(); ++i) {
     const Eigen::Vector3d p = x[static_cast<std::size_t>(cloud.body[i])].apply(cloud.local[i]);
@@ -225,12 +231,14 @@ std::vector<BoneTarget> bone_targets(const BoneCloud& cloud, const SkinProximity
 double bone_inside_share(const BoneCloud& cloud, const SkinProximity& skin, const std::vector<RigidTransform>& x) {
   if (cloud.empty()) return 1.0;
   std::size_t in = 0;
-  for (std::size_t i = 0; i < cloud.body.size(); ++i) in += skin.inside(x[static_cast<std::size_t>(cloud.body[i])].apply(cloud.local[i]));
+  for (std::size_t i = 0; i < cloud.body.size(); ++i)
+    in += skin.inside(x[static_cast<std::size_t>(cloud.body[i])].apply(cloud.local[i]));
   return static_cast<double>(in) / static_cast<double>(cloud.body.size());
 }
 
-PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<double>& part_weight,
-                                 const Eigen::Vector3d& pivot, const BoneCloud& cloud, const std::vector<RigidTransform>& x_bodies,
+PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& triangles,
+                                 const std::vector<double>& part_weight, const Eigen::Vector3d& pivot,
+                                 const BoneCloud& cloud, const std::vector<RigidTransform>& x_bodies,
                                  const std::vector<Eigen::Vector3d>& markers) {
   PartCorrection t;
   t.pivot = pivot;
@@ -253,20 +261,23 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
       const geometry::SurfacePoint sp = skin.closest_point(m);
       if (sp.triangle < 0) continue;
       double w = 0.0;
-      for (int k = 0; k < 3; ++k) w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
+      for (int k = 0; k < 3; ++k)
+        w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
       if (w > 0.5) own_markers.push_back(m);
     }
   }
   const double w_bone = 8.0 / static_cast<double>(bone_points.size());  // all samples together: 8 markers' worth
   // Parameters: rotation vector, translation, scale; kept near zero.
   Eigen::Matrix<double, 7, 1> theta = Eigen::Matrix<double, 7, 1>::Zero();
-  const Eigen::Matrix<double, 7, 1> reg = (Eigen::Matrix<double, 7, 1>() << 0.05, 0.05, 0.05, 0.3, 0.3, 0.3, 0.2).finished();
+  const Eigen::Matrix<double, 7, 1> reg =
+      (Eigen::Matrix<double, 7, 1>() << 0.05, 0.05, 0.05, 0.3, 0.3, 0.3, 0.2).finished();
   MatrixX3dR v = vertices;
   auto build = [&](const Eigen::Matrix<double, 7, 1>& th) {
     PartCorrection c;
     c.pivot = pivot;
     const double angle = th.head<3>().norm();
-    c.rotation = angle > 1e-12 ? Eigen::AngleAxisd(angle, th.head<3>() / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    c.rotation =
+        angle > 1e-12 ? Eigen::AngleAxisd(angle, th.head<3>() / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
     c.translation = th.segment<3>(3);
     c.scale = th[6];
     return c;
@@ -308,7 +319,8 @@ PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& t
       const double sd = skin.inside(m) ? -dist : dist;
       const Eigen::Vector3d n = diff / dist * (sd < 0 ? -1.0 : 1.0);  // outward
       double w = 0.0;
-      for (int k = 0; k < 3; ++k) w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
+      for (int k = 0; k < 3; ++k)
+        w += sp.barycentric[k] * part_weight[static_cast<std::size_t>(triangles(sp.triangle, k))];
       add(sd, sp.point, n, w, 1.0);
     }
     for (int k = 0; k < 7; ++k) {

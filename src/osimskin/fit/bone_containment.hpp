@@ -20,8 +20,8 @@
 #include <Eigen/Core>
 
 #include "osimskin/core/rigid_transform.hpp"
-#include "osimskin/geometry/inside_mesh.hpp"
 #include "osimskin/fit/fitted_body.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
 #include "osimskin/geometry/surface_distance.hpp"
 #include "osimskin/osim/model.hpp"
 
@@ -41,7 +41,7 @@ struct BoneCloud {
 // missing or unreadable meshes are skipped. Read once, before a fit's steps.
 struct BoneVertices {
   std::vector<std::vector<Eigen::Vector3d>> points;  // per body (Model::bodies order), m
-  std::vector<std::vector<double>> margin;          // per body, per point, m
+  std::vector<std::vector<double>> margin;           // per body, per point, m
 };
 BoneVertices load_bone_vertices(const osim::Model& model, const std::filesystem::path& data_dir,
                                 const std::vector<int>* bodies = nullptr);
@@ -56,8 +56,8 @@ BoneCloud sample_bone_cloud(const BoneVertices& vertices, const std::vector<int>
                             double body_weight);
 
 // load_bone_vertices of `bodies`, then sample_bone_cloud.
-BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies, const std::filesystem::path& data_dir,
-                          std::size_t per_body, double body_weight);
+BoneCloud load_bone_cloud(const osim::Model& model, const std::vector<int>& bodies,
+                          const std::filesystem::path& data_dir, std::size_t per_body, double body_weight);
 
 // The skin the bones are tested against: inside test, vertex normals, nearest-vertex grid.
 class SkinProximity {
@@ -95,7 +95,8 @@ struct BoneTarget {
 };
 
 // The hinge targets at the body transforms x (ground from body).
-std::vector<BoneTarget> bone_targets(const BoneCloud& cloud, const SkinProximity& skin, const std::vector<RigidTransform>& x);
+std::vector<BoneTarget> bone_targets(const BoneCloud& cloud, const SkinProximity& skin,
+                                     const std::vector<RigidTransform>& x);
 
 // Share of the cloud's samples inside the skin at x.
 double bone_inside_share(const BoneCloud& cloud, const SkinProximity& skin, const std::vector<RigidTransform>& x);
@@ -109,11 +110,14 @@ struct PartCorrection {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   double scale = 0.0;  // relative: 0 keeps the size
-  Eigen::Vector3d apply(const Eigen::Vector3d& x) const { return pivot + (1.0 + scale) * (rotation * (x - pivot)) + translation; }
+  Eigen::Vector3d apply(const Eigen::Vector3d& x) const {
+    return pivot + (1.0 + scale) * (rotation * (x - pivot)) + translation;
+  }
 };
 
-PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<double>& part_weight,
-                                 const Eigen::Vector3d& pivot, const BoneCloud& cloud, const std::vector<RigidTransform>& x_bodies,
+PartCorrection fit_part_to_bones(const MatrixX3dR& vertices, const MatrixX3iR& triangles,
+                                 const std::vector<double>& part_weight, const Eigen::Vector3d& pivot,
+                                 const BoneCloud& cloud, const std::vector<RigidTransform>& x_bodies,
                                  const std::vector<Eigen::Vector3d>& markers);
 
 }  // namespace osimskin::fit

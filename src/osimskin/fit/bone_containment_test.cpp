@@ -3,8 +3,8 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::fit {
 namespace {

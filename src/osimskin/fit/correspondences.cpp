@@ -15,7 +15,8 @@ std::string anatomical_joint(Role parent, Role child) {
   if ((parent == Role::calcn || parent == Role::talus) && child == Role::toes) return "mtp";
   if (parent == Role::pelvis && child == Role::trunk) return "lumbar";
   if (parent == Role::trunk && child == Role::head) return "neck";
-  if ((parent == Role::trunk || parent == Role::clavicle || parent == Role::scapula) && child == Role::humerus) return "shoulder";
+  if ((parent == Role::trunk || parent == Role::clavicle || parent == Role::scapula) && child == Role::humerus)
+    return "shoulder";
   if (parent == Role::humerus && (child == Role::ulna || child == Role::radius)) return "elbow";
   if ((parent == Role::radius || parent == Role::ulna) && child == Role::hand) return "wrist";
   return "";
@@ -37,7 +38,8 @@ std::vector<int> entry_bones(const body::BodyTemplate& tmpl, Role child_role, Si
     if (p < 0) continue;
     const BodyRole pr = template_bone_role(tmpl.bones[p].name);
     Role prole = pr.role;
-    if (joint == "ankle" && prole == Role::talus) continue;  // BASH: calcn's parent is talus; the talus bone is the entry
+    if (joint == "ankle" && prole == Role::talus)
+      continue;  // BASH: calcn's parent is talus; the talus bone is the entry
     if (prole == role) continue;
     if (prole == Role::none) continue;
     out.push_back(static_cast<int>(i));

@@ -16,12 +16,12 @@
 namespace osimskin::fit {
 
 struct JointCorrespondence {
-  std::string name;      // anatomical name: "hip_r", "knee_l", "lumbar", ...
-  int joint = -1;        // model joint index (its child frame origin is the model's centre)
-  int body = -1;         // the model body the centre is fixed in (the joint's child body)
-  Eigen::Vector3d body_point = Eigen::Vector3d::Zero();  // the centre in that body's frame
+  std::string name;  // anatomical name: "hip_r", "knee_l", "lumbar", ...
+  int joint = -1;    // model joint index (its child frame origin is the model's centre)
+  int body = -1;     // the model body the centre is fixed in (the joint's child body)
+  Eigen::Vector3d body_point = Eigen::Vector3d::Zero();      // the centre in that body's frame
   Eigen::Vector3d template_point = Eigen::Vector3d::Zero();  // the template's joint, m
-  std::vector<int> template_bones;  // bones whose heads define template_point (mean)
+  std::vector<int> template_bones;                           // bones whose heads define template_point (mean)
 };
 
 // One correspondence per model joint whose parent and child roles form a known anatomical joint

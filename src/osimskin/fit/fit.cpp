@@ -6,8 +6,8 @@
 #include <cmath>
 #include <optional>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "osimskin/body/bash_template.hpp"
 #include "osimskin/body/makehuman.hpp"
@@ -73,8 +73,8 @@ json correction_json(const PartCorrection& c) {
 }
 
 // The fit report, from what the steps returned.
-json fit_report(const osim::Model& model, const FitResult& result, const PoseFitOutcome& outcome, const json& shape_report,
-                const FitBones& bones, const BoneVertices& meshes) {
+json fit_report(const osim::Model& model, const FitResult& result, const PoseFitOutcome& outcome,
+                const json& shape_report, const FitBones& bones, const BoneVertices& meshes) {
   const body::BodyTemplate& tmpl = result.fitted_template;
   const Eigen::VectorXd& q0 = result.body.q0;
   const SkinProximity skin(tmpl.vertices, tmpl.triangles);
@@ -90,17 +90,25 @@ json fit_report(const osim::Model& model, const FitResult& result, const PoseFit
   }
   if (outcome.refinement) {
     const SkinRefinementResult& r = outcome.refinement->result;
-    report["skin_refinement"] = {{"max_displacement_m", r.max_displacement}, {"rms_displacement_m", r.rms_displacement},
-                                 {"rounds", r.rounds}, {"marker_constraints", r.marker_constraints},
-                                 {"bone_constraints", r.bone_constraints}, {"bone_samples", outcome.refinement->bone_samples},
-                                 {"bones_inside_before", r.bones_inside_before}, {"bones_inside_after", r.bones_inside_after},
-                                 {"intersecting_pairs_made", r.intersecting_pairs_made}, {"intersecting_pairs_left", r.intersecting_pairs_left},
+    report["skin_refinement"] = {{"max_displacement_m", r.max_displacement},
+                                 {"rms_displacement_m", r.rms_displacement},
+                                 {"rounds", r.rounds},
+                                 {"marker_constraints", r.marker_constraints},
+                                 {"bone_constraints", r.bone_constraints},
+                                 {"bone_samples", outcome.refinement->bone_samples},
+                                 {"bones_inside_before", r.bones_inside_before},
+                                 {"bones_inside_after", r.bones_inside_after},
+                                 {"intersecting_pairs_made", r.intersecting_pairs_made},
+                                 {"intersecting_pairs_left", r.intersecting_pairs_left},
                                  {"untangle_passes", r.untangle_passes},
-                                 {"crossing_pairs_drawn_apart", r.crossing_pairs_before}, {"crossing_pairs_left", r.crossing_pairs_after},
+                                 {"crossing_pairs_drawn_apart", r.crossing_pairs_before},
+                                 {"crossing_pairs_left", r.crossing_pairs_after},
                                  {"seconds", outcome.refinement->seconds}};
     if (const auto& h = outcome.refinement->holdout) {
-      report["skin_refinement"]["holdout"] = {{"folds", outcome.refinement->holdout_folds}, {"rmse_m", (*h)[0]},
-                                              {"skin_distance_min_m", (*h)[1]}, {"skin_distance_max_m", (*h)[2]}};
+      report["skin_refinement"]["holdout"] = {{"folds", outcome.refinement->holdout_folds},
+                                              {"rmse_m", (*h)[0]},
+                                              {"skin_distance_min_m", (*h)[1]},
+                                              {"skin_distance_max_m", (*h)[2]}};
     }
   }
   report["bone_samples"] = bones.trunk.body.size();
@@ -117,13 +125,16 @@ json fit_report(const osim::Model& model, const FitResult& result, const PoseFit
     }
     dmin = std::min(dmin, sd);
     dmax = std::max(dmax, sd);
-    markers.push_back({{"name", mk.name}, {"error_m", (p - result.virtual_markers[i].second).norm()}, {"skin_distance_m", sd}});
+    markers.push_back(
+        {{"name", mk.name}, {"error_m", (p - result.virtual_markers[i].second).norm()}, {"skin_distance_m", sd}});
   }
   const MarkerErrors errors = marker_errors(model, result);
   json joints = json::array();
   for (const auto& c : result.correspondences) {
     const Eigen::Vector3d mp = x0[c.body].apply(c.body_point);
-    joints.push_back({{"name", c.name}, {"joint", model.joints[c.joint].name}, {"distance_m", (mp - c.template_point).norm()},
+    joints.push_back({{"name", c.name},
+                      {"joint", model.joints[c.joint].name},
+                      {"distance_m", (mp - c.template_point).norm()},
                       {"model_m", json::array({mp.x(), mp.y(), mp.z()})},
                       {"template_m", json::array({c.template_point.x(), c.template_point.y(), c.template_point.z()})}});
   }
@@ -138,7 +149,8 @@ json fit_report(const osim::Model& model, const FitResult& result, const PoseFit
   for (std::size_t b = 1; b < model.bodies.size(); ++b) {
     json template_bones = json::array();
     for (int i : result.map.bones_of_body[b]) template_bones.push_back(tmpl.bones[i].name);
-    body_map[model.bodies[b].name] = {{"role", role_name(result.map.roles[b].role)}, {"found_by", result.map.roles[b].reason},
+    body_map[model.bodies[b].name] = {{"role", role_name(result.map.roles[b].role)},
+                                      {"found_by", result.map.roles[b].reason},
                                       {"bones", template_bones}};
   }
   const auto box = body::bounds(tmpl);
@@ -150,7 +162,8 @@ json fit_report(const osim::Model& model, const FitResult& result, const PoseFit
                              {"template_width_m", result.hip_placement.template_width},
                              {"target_width_m", result.hip_placement.target_width},
                              {"moved_m", result.hip_placement.moved}};
-  report["trunk_stretch"] = {{"applied", result.trunk_stretch.applied}, {"ratio", result.trunk_stretch.ratio},
+  report["trunk_stretch"] = {{"applied", result.trunk_stretch.applied},
+                             {"ratio", result.trunk_stretch.ratio},
                              {"template_hips_to_shoulders_m", result.trunk_stretch.template_length},
                              {"model_hips_to_shoulders_m", result.trunk_stretch.model_length}};
   report["model"] = model.name;
@@ -207,9 +220,10 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
   if (options.body_map_file) apply_body_map_overrides(result.map, model, tmpl, *options.body_map_file);
   result.correspondences = find_joint_correspondences(model, result.map, tmpl);
   if (result.correspondences.size() < 3) {
-    throw InputError(model.file.string(), "", fmt::format("only {} joint correspondences between the model and the {} template "
-                                                          "(hip, knee, ankle, lumbar, shoulder...): cannot fit",
-                                                          result.correspondences.size(), tmpl.name));
+    throw InputError(model.file.string(), "",
+                     fmt::format("only {} joint correspondences between the model and the {} template "
+                                 "(hip, knee, ankle, lumbar, shoulder...): cannot fit",
+                                 result.correspondences.size(), tmpl.name));
   }
   // The model's bone meshes, read once: the pose fit's bone samples and the skeleton's height.
   const BoneVertices meshes = load_bone_vertices(model, options.data_dir);
@@ -219,8 +233,10 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
   if (assets && options.fit_shape) {
     const ShapeFitOutcome s = fit_shape(*assets, model, result.correspondences);
     tmpl = body::instantiate(*assets, s.shape);
-    shape_report = {{"parameters", shape_json(s.shape)}, {"fitted", s.fitted},
-                    {"segment_length_rms_before_m", s.rms_before}, {"segment_length_rms_after_m", s.rms_after}};
+    shape_report = {{"parameters", shape_json(s.shape)},
+                    {"fitted", s.fitted},
+                    {"segment_length_rms_before_m", s.rms_before},
+                    {"segment_length_rms_after_m", s.rms_after}};
     // Segment lengths say little of the sex of a body; the markers on the skin say more (the
     // thighs' and shoulders' girths): with enough skin markers, the female and male ends are
     // fitted too and the body whose skin the markers fit best is kept (Hamner: marker RMSE
@@ -245,8 +261,10 @@ FitResult fit_body(const osim::Model& model, const FitOptions& options) {
       for (const double g : {0.0, 1.0}) {
         if (std::abs(g - s.shape.gender) < 0.1) continue;
         const ShapeFitOutcome sg = fit_shape(*assets, model, result.correspondences, g);
-        const json report_g = {{"parameters", shape_json(sg.shape)}, {"fitted", sg.fitted},
-                               {"segment_length_rms_before_m", sg.rms_before}, {"segment_length_rms_after_m", sg.rms_after}};
+        const json report_g = {{"parameters", shape_json(sg.shape)},
+                               {"fitted", sg.fitted},
+                               {"segment_length_rms_before_m", sg.rms_before},
+                               {"segment_length_rms_after_m", sg.rms_after}};
         const body::BodyTemplate tg = body::instantiate(*assets, sg.shape);
         const double rmse = rmse_of(tg);
         tried.push_back({{"gender", g}, {"markers_rmse_m", rmse}});

@@ -22,9 +22,9 @@
 #include "osimskin/fit/correspondences.hpp"
 #include "osimskin/fit/fitted_body.hpp"
 #include "osimskin/fit/hip_joints.hpp"
+#include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/fit/skin_refinement.hpp"
 #include "osimskin/fit/trunk_height.hpp"
-#include "osimskin/fit/segment_scaling.hpp"
 #include "osimskin/osim/model.hpp"
 
 namespace osimskin::fit {
@@ -45,15 +45,15 @@ struct FitOptions {
   // IK weight of the trunk's and head's bone meshes lying under the skin (shared by each body's
   // samples; bone_containment.hpp); 0 turns it off.
   double bone_weight = 10.0;
-  bool correct_head = true;         // fit the template's head and neck to the skull (needs bone_weight > 0)
-  bool correct_feet = true;         // and each foot to its calcaneus, talus and toes
-  bool refine_skin = true;          // move the skin onto the markers and over the bones (skin_refinement.hpp)
+  bool correct_head = true;  // fit the template's head and neck to the skull (needs bone_weight > 0)
+  bool correct_feet = true;  // and each foot to its calcaneus, talus and toes
+  bool refine_skin = true;   // move the skin onto the markers and over the bones (skin_refinement.hpp)
   SkinRefinementOptions skin_refinement;
   // With K > 1, the report also says where the markers end up when the skin is refined without
   // them (K folds, every K-th marker held out; skin_refinement.holdout): the honest measure of
   // the refined shape, since the refinement fits the skin to the markers it is given.
   int holdout_folds = 0;
-  bool place_hips = true;           // move the template's hip joints to the model's width (hip_joints.hpp)
+  bool place_hips = true;  // move the template's hip joints to the model's width (hip_joints.hpp)
 };
 
 struct FitResult {

@@ -29,7 +29,8 @@ constexpr std::uint64_t kTriangleBytes = 3 * sizeof(std::int32_t);
 
 template <typename Matrix>
 void write_matrix(std::ostream& out, const Matrix& m) {
-  out.write(reinterpret_cast<const char*>(m.data()), static_cast<std::streamsize>(sizeof(typename Matrix::Scalar) * m.size()));
+  out.write(reinterpret_cast<const char*>(m.data()),
+            static_cast<std::streamsize>(sizeof(typename Matrix::Scalar) * m.size()));
 }
 
 // The header's fields, each checked for its type, naming the file and the field.
@@ -41,7 +42,8 @@ class Header {
 
   const json& field(const char* key) const {
     const auto it = h_.find(key);
-    if (it == h_.end()) fail(fmt::format("the fit file's header has no \"{}\" (expected what osimskin fit writes)", key));
+    if (it == h_.end())
+      fail(fmt::format("the fit file's header has no \"{}\" (expected what osimskin fit writes)", key));
     return *it;
   }
   std::string text(const char* key) const {
@@ -51,7 +53,8 @@ class Header {
   }
   std::uint64_t count(const char* key) const {
     const json& v = field(key);
-    if (!v.is_number_unsigned()) fail(fmt::format("the fit file's header: \"{}\" is not a count (a whole number >= 0)", key));
+    if (!v.is_number_unsigned())
+      fail(fmt::format("the fit file's header: \"{}\" is not a count (a whole number >= 0)", key));
     return v.get<std::uint64_t>();
   }
   // Finite numbers; `size` of them unless it is -1.
@@ -94,9 +97,9 @@ void write_fit(const std::filesystem::path& file, const FittedBody& body, const 
   header["q0"] = std::vector<double>(body.q0.data(), body.q0.data() + body.q0.size());
   json bind = json::array();
   for (const auto& x : body.bind) {
-    bind.push_back(std::vector<double>{x.rotation(0, 0), x.rotation(0, 1), x.rotation(0, 2), x.rotation(1, 0), x.rotation(1, 1),
-                                       x.rotation(1, 2), x.rotation(2, 0), x.rotation(2, 1), x.rotation(2, 2),
-                                       x.translation.x(), x.translation.y(), x.translation.z()});
+    bind.push_back(std::vector<double>{x.rotation(0, 0), x.rotation(0, 1), x.rotation(0, 2), x.rotation(1, 0),
+                                       x.rotation(1, 1), x.rotation(1, 2), x.rotation(2, 0), x.rotation(2, 1),
+                                       x.rotation(2, 2), x.translation.x(), x.translation.y(), x.translation.z()});
   }
   header["bind"] = bind;
   header["report"] = report;
@@ -161,11 +164,13 @@ FittedBody parse_fit(const std::string& bytes, const std::filesystem::path& file
     body.body_names.push_back(b.get<std::string>());
   }
   std::vector<double> numbers;
-  if (!Header::finite_numbers(header.field("q0"), numbers)) fail("the fit file's header: \"q0\" is not a list of finite numbers");
+  if (!Header::finite_numbers(header.field("q0"), numbers))
+    fail("the fit file's header: \"q0\" is not a list of finite numbers");
   body.q0 = Eigen::Map<const Eigen::VectorXd>(numbers.data(), static_cast<Eigen::Index>(numbers.size()));
   const json& bind = header.field("bind");
   if (!bind.is_array() || bind.size() != body.body_names.size()) {
-    fail(fmt::format("the fit file's header: \"bind\" is not one transform per body ({} bodies)", body.body_names.size()));
+    fail(fmt::format("the fit file's header: \"bind\" is not one transform per body ({} bodies)",
+                     body.body_names.size()));
   }
   for (const json& b : bind) {
     if (!Header::finite_numbers(b, numbers, 12)) {
@@ -182,8 +187,9 @@ FittedBody parse_fit(const std::string& bytes, const std::filesystem::path& file
   const std::uint64_t nv = header.count("vertices"), nt = header.count("triangles");
   const std::uint64_t left = after_preamble - n;
   if (nv > left / kVertexBytes || nt > left / kTriangleBytes || nv * kVertexBytes + nt * kTriangleBytes > left) {
-    fail(fmt::format("the fit file is truncated: {} vertices and {} triangles need {} bytes after the header, it has {}", nv,
-                     nt, nv * kVertexBytes + nt * kTriangleBytes, left));
+    fail(
+        fmt::format("the fit file is truncated: {} vertices and {} triangles need {} bytes after the header, it has {}",
+                    nv, nt, nv * kVertexBytes + nt * kTriangleBytes, left));
   }
   if (nv * kVertexBytes + nt * kTriangleBytes != left) {
     fail(fmt::format("the fit file has {} bytes after its arrays ({} vertices, {} triangles): it is corrupt",
@@ -235,8 +241,9 @@ void check_fit_matches_model(const FittedBody& body, const osim::Model& model, c
   bool same = body.body_names.size() == model.bodies.size() && static_cast<std::size_t>(body.q0.size()) == model.dof();
   for (std::size_t b = 0; same && b < model.bodies.size(); ++b) same = body.body_names[b] == model.bodies[b].name;
   if (!same) {
-    throw InputError(file.string(), "", "this fit was made for model \"" + body.model_name + "\", whose bodies differ from \"" +
-                                            model.name + "\"'s: run `osimskin fit` on this model");
+    throw InputError(file.string(), "",
+                     "this fit was made for model \"" + body.model_name + "\", whose bodies differ from \"" +
+                         model.name + "\"'s: run `osimskin fit` on this model");
   }
 }
 

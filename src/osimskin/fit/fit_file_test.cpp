@@ -1,19 +1,19 @@
 // The fit file: a round trip, and every truncated, bit-flipped or foreign file refused with an
 // InputError (exit code 2) naming what was expected, never a crash.
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iterator>
-#include <cstdint>
-#include <cstring>
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/fit/fit_file.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::fit {
 namespace {
@@ -46,7 +46,8 @@ std::string bytes_of(const fs::path& file) {
 }
 
 void write_bytes(const fs::path& file, const std::string& bytes) {
-  std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(file, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 void expect_input_error(const std::function<void()>& f, const std::string& fragment) {

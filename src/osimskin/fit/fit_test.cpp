@@ -9,19 +9,19 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/body/makehuman.hpp"
 #include "osimskin/core/error.hpp"
-#include "osimskin/geometry/inside_mesh.hpp"
-#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/fit/body_map.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/fit/fit_file.hpp"
 #include "osimskin/fit/internal_markers.hpp"
 #include "osimskin/fit/segment_scaling.hpp"
+#include "osimskin/geometry/inside_mesh.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/geometry/surface_distance.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/osim/kinematics.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::fit {
 namespace {
@@ -53,7 +53,8 @@ TEST(FitBodyMap, EveryModelWithLegsMapsItsLegsAndTrunk) {
     const BodyMap map = map_bodies(m, makehuman());
     ++mapped;
     const auto& t = makehuman();
-    for (std::size_t i = 0; i < t.bones.size(); ++i) ASSERT_GT(map.body_of_bone[i], 0) << e.path() << " " << t.bones[i].name;
+    for (std::size_t i = 0; i < t.bones.size(); ++i)
+      ASSERT_GT(map.body_of_bone[i], 0) << e.path() << " " << t.bones[i].name;
     auto body_of = [&](const char* bone) { return m.bodies[map.body_of_bone[body::bone_index(t, bone)]].name; };
     if (m.body_index("femur_r") >= 0) {
       EXPECT_EQ(body_of("upperleg01.R"), "femur_r") << e.path();
@@ -131,7 +132,7 @@ TEST(FitScaling, EquationOneScalesEachSegmentAboutItsOwnJointWithoutInheriting) 
   const SegmentScaling s = compute_segment_scaling(m, cs, osim::default_coordinates(m));
   const int femur = m.body_index("femur_r"), tibia = m.body_index("tibia_r"), calcn = m.body_index("calcn_r");
   EXPECT_NEAR(s.scale[femur], 0.5 / 0.4, 1e-12);
-  EXPECT_NEAR(s.scale[tibia], 0.3 / 0.4, 1e-12);  // not 1.25 * 0.75: not inherited
+  EXPECT_NEAR(s.scale[tibia], 0.3 / 0.4, 1e-12);       // not 1.25 * 0.75: not inherited
   EXPECT_NEAR(s.scale[calcn], s.scale[tibia], 1e-12);  // nothing below: the parent's
   // The joints land on the model's: knee at -0.5, ankle at -0.8.
   EXPECT_TRUE(s.apply(femur, cs[1].template_point).isApprox(Eigen::Vector3d(0, -0.5, 0)));
@@ -168,7 +169,9 @@ double torso_containment(const osim::Model& model, const std::filesystem::path& 
     const std::size_t n = tester.count_inside(p);
     inside += n;
     total += static_cast<std::size_t>(p.rows());
-    if (per_mesh) *per_mesh += fmt::format(" {} {:.1f}%", b.mesh_file, 100.0 * static_cast<double>(n) / std::max<Eigen::Index>(1, p.rows()));
+    if (per_mesh)
+      *per_mesh +=
+          fmt::format(" {} {:.1f}%", b.mesh_file, 100.0 * static_cast<double>(n) / std::max<Eigen::Index>(1, p.rows()));
   }
   return total ? static_cast<double>(inside) / static_cast<double>(total) : 1.0;
 }
@@ -189,7 +192,8 @@ TEST_P(FitModels, MeetsTheAims) {
   const auto& rep = r.report;
   std::cout << c.name << ": markers rmse " << rep["markers"]["rmse_m"] << " max " << rep["markers"]["max_m"] << " skin "
             << rep["markers"]["skin_distance_min_m"] << " .. " << rep["markers"]["skin_distance_max_m"] << " height "
-            << rep["height_m"] << " skeleton " << rep["skeleton_height_m"] << " seconds " << rep["seconds"] << " reposed " << rep["reposed_segments"] << " xyz " << rep["scales_xyz"].dump() << "\n";
+            << rep["height_m"] << " skeleton " << rep["skeleton_height_m"] << " seconds " << rep["seconds"]
+            << " reposed " << rep["reposed_segments"] << " xyz " << rep["scales_xyz"].dump() << "\n";
   std::size_t checked = 0;
   for (const auto& j : rep["joint_centers"]) {
     const std::string n = j["name"];
@@ -221,21 +225,24 @@ TEST_P(FitModels, MeetsTheAims) {
   for (std::size_t k = 0; k < model.coordinates.size(); ++k) {
     const std::string& n = model.coordinates[k].name;
     if (n == "pelvis_tilt" || n == "pelvis_list" || n.rfind("lumbar_", 0) == 0) {
-      EXPECT_LE(std::abs(r.body.q0[static_cast<Eigen::Index>(k)]), 16.0 * 3.14159265358979 / 180.0) << c.name << " " << n;
+      EXPECT_LE(std::abs(r.body.q0[static_cast<Eigen::Index>(k)]), 16.0 * 3.14159265358979 / 180.0)
+          << c.name << " " << n;
     }
   }
   // The soles lie under the foot bones (fit_part_to_bones on each foot): before the feet were
   // fitted to their bones, the Hamner and Rajagopal calcanei came 8-12 mm through the skin's sole
   // (the models in Models/), the registered Hamner's 36 mm.
   {
-    const osim::BoneMeshes bones = osim::load_bone_meshes(model, test::data(c.model).parent_path(), {}, test::data_dir());
+    const osim::BoneMeshes bones =
+        osim::load_bone_meshes(model, test::data(c.model).parent_path(), {}, test::data_dir());
     for (const char* side : {"_r", "_l"}) {
       double bone_low = 1e300, skin_low = 1e300;
       for (const auto& b : bones.meshes) {
         const std::string& n = model.bodies[static_cast<std::size_t>(b.body)].name;
         if (n != std::string("calcn") + side && n != std::string("toes") + side) continue;
         for (Eigen::Index v = 0; v < b.mesh.vertices.rows(); ++v)
-          bone_low = std::min(bone_low, r.body.bind[static_cast<std::size_t>(b.body)].apply(b.mesh.vertices.row(v).transpose()).y());
+          bone_low = std::min(
+              bone_low, r.body.bind[static_cast<std::size_t>(b.body)].apply(b.mesh.vertices.row(v).transpose()).y());
       }
       if (bone_low > 1e299) continue;
       for (Eigen::Index v = 0; v < r.body.rest_vertices.rows(); ++v) {
@@ -249,7 +256,8 @@ TEST_P(FitModels, MeetsTheAims) {
       // Within 3 mm (the heel pad is soft), except the registered Hamner model, whose scaled
       // feet the correction's bounded scale cannot cover: 36-37 mm through before, 20-27 mm now.
       const bool registered_hamner = std::string(c.name).rfind("hamner", 0) == 0;
-      EXPECT_LT(skin_low, bone_low + (registered_hamner ? 0.03 : 0.003)) << c.name << side << ": the foot bones come through the sole";
+      EXPECT_LT(skin_low, bone_low + (registered_hamner ? 0.03 : 0.003))
+          << c.name << side << ": the foot bones come through the sole";
     }
   }
   {
@@ -283,12 +291,17 @@ TEST_P(FitModels, MeetsTheAims) {
 INSTANTIATE_TEST_SUITE_P(
     Models, FitModels,
     ::testing::Values(
-        FitCase{"gait2392", "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim", "makehuman", false},
-        FitCase{"gait2354", "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody.osim", "makehuman", false},
+        FitCase{"gait2392",
+                "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim",
+                "makehuman", false},
+        FitCase{"gait2354", "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody.osim",
+                "makehuman", false},
         FitCase{"gait10dof18musc", "opensim-models/Models/Gait10dof18musc/gait10dof18musc.osim", "makehuman", false},
         FitCase{"rajagopal2016", "opensim-models/Models/Rajagopal/Rajagopal2016.osim", "makehuman", true},
-        FitCase{"hamner", "opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim", "makehuman", true},
-        FitCase{"hamner_bash", "opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim", "bash", true}),
+        FitCase{"hamner", "opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim", "makehuman",
+                true},
+        FitCase{"hamner_bash", "opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim", "bash",
+                true}),
     [](const ::testing::TestParamInfo<FitCase>& p) { return std::string(p.param.name); });
 
 TEST(Fit, ShapeFitReducesSegmentLengthError) {
@@ -310,7 +323,6 @@ TEST(Fit, MissingTemplateFilesAreAClearError) {
 
 // Fit files: fit_file_test.cpp.
 
-
 // Markers at joint centres are not on the skin (internal_markers.hpp): the Hamner model's
 // virtual RHJC, RKJC, RSJC, REJC, RWJC and RAJC (and their left twins) are found, by name and by
 // lying on a joint centre, and no skin marker is taken for one.
@@ -324,7 +336,8 @@ TEST(FitMarkers, JointCentreMarkersAreNotSkinMarkers) {
   EXPECT_FALSE(joint_centre_marker_name("RJCAL"));  // "jc" followed by a letter
   EXPECT_FALSE(joint_centre_marker_name("Sternum"));
 
-  const osim::Model hamner = osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
+  const osim::Model hamner =
+      osim::read_model(test::data("opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim"));
   const auto reasons = internal_marker_reasons(hamner);
   std::set<std::string> internal;
   for (std::size_t i = 0; i < reasons.size(); ++i) {
@@ -378,7 +391,8 @@ TEST(FitHips, ThighsStayApartAtTheBindPose) {
     std::vector<std::pair<int, int>> pairs;
     geometry::count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
     auto is_thigh_or_pelvis = [&](int f) {
-      const std::string& n = model.bodies[static_cast<std::size_t>(r.body.weight_bodies(r.body.triangles(f, 0), 0))].name;
+      const std::string& n =
+          model.bodies[static_cast<std::size_t>(r.body.weight_bodies(r.body.triangles(f, 0), 0))].name;
       return n == "femur_r" || n == "femur_l" || n == "pelvis";
     };
     std::size_t n = 0;
@@ -408,7 +422,8 @@ TEST(FitHips, ThighsStayApartAtTheBindPose) {
 // the template itself, posed, brings the chin into the front of the neck (6-10 pairs), drawn apart.
 TEST(FitRefinement, MakesNoSelfIntersections) {
   std::size_t made = 0;
-  for (const char* file : {"opensim-models/Models/Gait2392_Simbody/subject01.osim", "opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim",
+  for (const char* file : {"opensim-models/Models/Gait2392_Simbody/subject01.osim",
+                           "opensim-models/Models/Hamner/FullBodyModel_Hamner2010_v2_0.osim",
                            "opensim-models/Models/Rajagopal/Rajagopal2016.osim"}) {
     const osim::Model model = osim::read_model(test::data(file));
     const FitResult r = fit_body(model, options());
@@ -424,7 +439,8 @@ TEST(FitRefinement, MakesNoSelfIntersections) {
     geometry::count_self_intersections(r.body.rest_vertices, r.body.triangles, &pairs);
     const std::vector<int> region = dominant_body(r.body);
     auto group = [&](int f) {
-      const std::string& n = model.bodies[static_cast<std::size_t>(region[static_cast<std::size_t>(r.body.triangles(f, 0))])].name;
+      const std::string& n =
+          model.bodies[static_cast<std::size_t>(region[static_cast<std::size_t>(r.body.triangles(f, 0))])].name;
       if (n.find("hand") != std::string::npos) return std::string("hands");
       for (const char* foot : {"calcn", "toes", "talus"}) {
         if (n.find(foot) != std::string::npos) return std::string("foot") + n.back();

@@ -23,15 +23,15 @@
 namespace osimskin::fit {
 
 struct FittedBody {
-  std::string template_name;           // "makehuman", "bash", or a test's name
-  std::string model_name;              // the OpenSim model it was fitted to
-  std::vector<std::string> body_names; // the model's bodies, in Model::bodies order (checked on reuse)
+  std::string template_name;            // "makehuman", "bash", or a test's name
+  std::string model_name;               // the OpenSim model it was fitted to
+  std::vector<std::string> body_names;  // the model's bodies, in Model::bodies order (checked on reuse)
   MatrixX3dR rest_vertices;
   MatrixX3iR triangles;
   MatrixX4iR weight_bodies;
   MatrixX4fR weight_values;
-  Eigen::VectorXd q0;                  // bind-pose coordinates (internal units), couplers applied
-  std::vector<RigidTransform> bind;    // X_GB(q0), one per body
+  Eigen::VectorXd q0;                // bind-pose coordinates (internal units), couplers applied
+  std::vector<RigidTransform> bind;  // X_GB(q0), one per body
 
   std::size_t vertex_count() const { return static_cast<std::size_t>(rest_vertices.rows()); }
   std::size_t triangle_count() const { return static_cast<std::size_t>(triangles.rows()); }

@@ -6,8 +6,9 @@
 
 namespace osimskin::fit {
 
-HipPlacement place_hip_joints(body::BodyTemplate& tmpl, const std::vector<JointCorrespondence>& cs, const osim::Model& model,
-                              const Eigen::VectorXd& q_default, double scale, double tolerance) {
+HipPlacement place_hip_joints(body::BodyTemplate& tmpl, const std::vector<JointCorrespondence>& cs,
+                              const osim::Model& model, const Eigen::VectorXd& q_default, double scale,
+                              double tolerance) {
   HipPlacement out;
   int r = -1, l = -1;
   for (std::size_t i = 0; i < cs.size(); ++i) {

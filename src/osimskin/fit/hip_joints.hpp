@@ -36,7 +36,8 @@ struct HipPlacement {
 
 // Moves the hip joints in `tmpl` (bone heads, coincident parent tails, named joints). Call
 // update_template_points afterwards.
-HipPlacement place_hip_joints(body::BodyTemplate& tmpl, const std::vector<JointCorrespondence>& cs, const osim::Model& model,
-                              const Eigen::VectorXd& q_default, double scale, double tolerance = 0.002);
+HipPlacement place_hip_joints(body::BodyTemplate& tmpl, const std::vector<JointCorrespondence>& cs,
+                              const osim::Model& model, const Eigen::VectorXd& q_default, double scale,
+                              double tolerance = 0.002);
 
 }  // namespace osimskin::fit

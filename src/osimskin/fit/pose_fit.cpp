@@ -63,7 +63,8 @@ RigidTransform align_template(const osim::Model& model, const std::vector<JointC
 }
 
 void transform_template(body::BodyTemplate& t, const RigidTransform& x) {
-  for (Eigen::Index v = 0; v < t.vertices.rows(); ++v) t.vertices.row(v) = x.apply(t.vertices.row(v).transpose()).transpose();
+  for (Eigen::Index v = 0; v < t.vertices.rows(); ++v)
+    t.vertices.row(v) = x.apply(t.vertices.row(v).transpose()).transpose();
   for (auto& b : t.bones) {
     b.head = x.apply(b.head);
     b.tail = x.apply(b.tail);
@@ -102,7 +103,8 @@ bool repose_unreachable_segments(body::BodyTemplate& tmpl, const BodyMap& map, s
     }
   }
   std::erase_if(limb, [&](const auto& l) { return children[cs[l.first].body] != 1; });
-  std::sort(limb.begin(), limb.end(), [&](const auto& l, const auto& r) { return depth[cs[l.first].body] < depth[cs[r.first].body]; });
+  std::sort(limb.begin(), limb.end(),
+            [&](const auto& l, const auto& r) { return depth[cs[l.first].body] < depth[cs[r.first].body]; });
   std::vector<RigidTransform> t(nb);
   bool moved = false;
   for (const auto& [a, c] : limb) {
@@ -119,7 +121,8 @@ bool repose_unreachable_segments(body::BodyTemplate& tmpl, const BodyMap& map, s
     moved = true;
   }
   if (!moved) return false;
-  apply_body_maps(tmpl, map, [&t](int b, const Eigen::Vector3d& p) { return t[b].apply(p); }, wb, wv);
+  apply_body_maps(
+      tmpl, map, [&t](int b, const Eigen::Vector3d& p) { return t[b].apply(p); }, wb, wv);
   update_template_points(cs, tmpl);
   return true;
 }
@@ -131,7 +134,8 @@ std::vector<double> part_weight_per_vertex(const body::BodyTemplate& tmpl, const
   std::vector<double> w(static_cast<std::size_t>(tmpl.vertices.rows()), 0.0);
   for (int v = 0; v < tmpl.weights.vertex_count(); ++v) {
     for (int k = tmpl.weights.offsets[v]; k < tmpl.weights.offsets[v + 1]; ++k) {
-      if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])]) w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
+      if (in_part[static_cast<std::size_t>(tmpl.weights.bones[k])])
+        w[static_cast<std::size_t>(v)] += tmpl.weights.weights[k];
     }
   }
   return w;
@@ -153,7 +157,8 @@ std::vector<int> head_bones(const body::BodyTemplate& tmpl) {
 // ---- The pose fit's steps (4-5 of fit.hpp) -----------------------------------------------------
 
 // The feet's bodies and, per side (right, left), the template bones they map to, sorted.
-void foot_parts(const osim::Model& model, const BodyMap& map, std::vector<int>& bodies, std::array<std::vector<int>, 2>& parts) {
+void foot_parts(const osim::Model& model, const BodyMap& map, std::vector<int>& bodies,
+                std::array<std::vector<int>, 2>& parts) {
   for (std::size_t b = 1; b < model.bodies.size(); ++b) {
     const Role r = map.roles[b].role;
     const Side side = map.roles[b].side;
@@ -168,7 +173,8 @@ void foot_parts(const osim::Model& model, const BodyMap& map, std::vector<int>& 
 
 }  // namespace
 
-FitBones sample_fit_bones(const osim::Model& model, const BodyMap& map, const FitOptions& options, const BoneVertices& meshes) {
+FitBones sample_fit_bones(const osim::Model& model, const BodyMap& map, const FitOptions& options,
+                          const BoneVertices& meshes) {
   FitBones out;
   if (options.bone_weight <= 0.0) return out;
   std::vector<int> trunk;
@@ -211,8 +217,8 @@ struct Placement {
   MatrixX4fR weight_values;
 };
 
-Placement place_on_model(const osim::Model& model, const FitOptions& options, const BodyMap& map, body::BodyTemplate& tmpl,
-                         std::vector<JointCorrespondence>& cs) {
+Placement place_on_model(const osim::Model& model, const FitOptions& options, const BodyMap& map,
+                         body::BodyTemplate& tmpl, std::vector<JointCorrespondence>& cs) {
   Placement out;
   update_template_points(cs, tmpl);
   transform_template(tmpl, align_template(model, cs));
@@ -227,7 +233,8 @@ Placement place_on_model(const osim::Model& model, const FitOptions& options, co
     for (std::size_t b = 1; b < model.bodies.size() && root == 0; ++b) {
       if (model.joints[model.bodies[b].joint].parent_body == 0) root = static_cast<int>(b);
     }
-    out.hip_placement = place_hip_joints(tmpl, cs, model, q_default, out.scaling.scale3[static_cast<std::size_t>(root)].y());
+    out.hip_placement =
+        place_hip_joints(tmpl, cs, model, q_default, out.scaling.scale3[static_cast<std::size_t>(root)].y());
     if (out.hip_placement.applied) {
       update_template_points(cs, tmpl);
       out.scaling = compute_segment_scaling(model, cs, q_default);
@@ -259,7 +266,8 @@ class PoseMatch {
     // (internal_markers.hpp).
     for (std::size_t i = 0; i < model.markers.size(); ++i) {
       const auto& mk = model.markers[i];
-      markers_.push_back({mk.body, mk.location, Eigen::Vector3d::Zero(), internal[i].empty() ? options.marker_weight : 0.0});
+      markers_.push_back(
+          {mk.body, mk.location, Eigen::Vector3d::Zero(), internal[i].empty() ? options.marker_weight : 0.0});
       virtual_markers_.emplace_back(mk.name, Eigen::Vector3d::Zero());
     }
   }
@@ -334,8 +342,8 @@ std::vector<Eigen::Vector3d> skin_marker_points(const osim::Model& model, const 
 // are soft); else only the skin moves about them (the feet: the ankle is a hard
 // correspondence). nullopt (nothing moved) when the part is empty or has no root.
 std::optional<PartCorrection> correct_part(const osim::Model& model, const std::vector<std::string>& internal,
-                                           body::BodyTemplate& tmpl, const std::vector<int>& part, const BoneCloud& cloud,
-                                           const Eigen::VectorXd& q, bool move_rig) {
+                                           body::BodyTemplate& tmpl, const std::vector<int>& part,
+                                           const BoneCloud& cloud, const Eigen::VectorXd& q, bool move_rig) {
   if (part.empty()) return std::nullopt;
   std::vector<bool> in_part(tmpl.bones.size(), false);
   for (int b : part) in_part[static_cast<std::size_t>(b)] = true;
@@ -379,8 +387,8 @@ std::optional<PartCorrection> correct_part(const osim::Model& model, const std::
 // Step 5, last: the skin itself moved smoothly onto the markers and over the bones at q
 // (skin_refinement.hpp).
 SkinRefinementOutcome refine_fitted_skin(const osim::Model& model, const FitOptions& options, const BodyMap& map,
-                                         const std::vector<std::string>& internal, BoneCloud all, body::BodyTemplate& tmpl,
-                                         const Eigen::VectorXd& q) {
+                                         const std::vector<std::string>& internal, BoneCloud all,
+                                         body::BodyTemplate& tmpl, const Eigen::VectorXd& q) {
   SkinRefinementOutcome out;
   const auto x = osim::body_transforms(model, q);
   // Nor the skull and jaw: the head's part was fitted to them as a whole, and the face's thin,
@@ -434,7 +442,8 @@ SkinRefinementOutcome refine_fitted_skin(const osim::Model& model, const FitOpti
     for (int k = 0; k < options.holdout_folds; ++k) {
       std::vector<Eigen::Vector3d> train, test;
       for (std::size_t i = 0; i < marker_points.size(); ++i) {
-        (static_cast<int>(i % static_cast<std::size_t>(options.holdout_folds)) == k ? test : train).push_back(marker_points[i]);
+        (static_cast<int>(i % static_cast<std::size_t>(options.holdout_folds)) == k ? test : train)
+            .push_back(marker_points[i]);
       }
       MatrixX3dR v = tmpl.vertices;
       refine_skin(v, tmpl.triangles, train, all, x, refinement);
@@ -461,8 +470,8 @@ SkinRefinementOutcome refine_fitted_skin(const osim::Model& model, const FitOpti
 // Steps 4-5 for a template of a given shape: placement and scaling, pose matching, the head's
 // and feet's corrections, the skin refinement, and the fitted body. `result` comes with the
 // body map and correspondences set; its scaling, placements, markers, body and template are set.
-PoseFitOutcome pose_fit(const osim::Model& model, const FitOptions& options, const FitBones& bones, body::BodyTemplate tmpl,
-                        FitResult& result) {
+PoseFitOutcome pose_fit(const osim::Model& model, const FitOptions& options, const FitBones& bones,
+                        body::BodyTemplate tmpl, FitResult& result) {
   PoseFitOutcome out;
   auto& cs = result.correspondences;
   const Placement placed = place_on_model(model, options, result.map, tmpl, cs);

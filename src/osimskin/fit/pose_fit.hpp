@@ -24,7 +24,8 @@ struct FitBones {
 // The samples of the bodies the steps use, taken from the bone meshes read before they start:
 // none with FitOptions::bone_weight 0; the feet's only with correct_feet, the skin's only with
 // refine_skin.
-FitBones sample_fit_bones(const osim::Model& model, const BodyMap& map, const FitOptions& options, const BoneVertices& meshes);
+FitBones sample_fit_bones(const osim::Model& model, const BodyMap& map, const FitOptions& options,
+                          const BoneVertices& meshes);
 
 struct SkinRefinementOutcome {
   SkinRefinementResult result;
@@ -37,9 +38,9 @@ struct SkinRefinementOutcome {
 
 // What the pose fit's steps found besides FitResult's fields, for the report.
 struct PoseFitOutcome {
-  bool reposed = false;                      // segments the pose could not reach were turned
-  std::optional<PartCorrection> head;        // the head's correction
-  bool feet_tried = false;                   // the feet's correction ran
+  bool reposed = false;                               // segments the pose could not reach were turned
+  std::optional<PartCorrection> head;                 // the head's correction
+  bool feet_tried = false;                            // the feet's correction ran
   std::array<std::optional<PartCorrection>, 2> feet;  // right, left
   std::optional<SkinRefinementOutcome> refinement;
 };
@@ -47,7 +48,7 @@ struct PoseFitOutcome {
 // Steps 4-5 for a template of a given shape: placement and scaling, pose matching, the head's
 // and feet's corrections, the skin refinement, and the fitted body. `result` comes with the
 // body map and correspondences set; its scaling, placements, markers, body and template are set.
-PoseFitOutcome pose_fit(const osim::Model& model, const FitOptions& options, const FitBones& bones, body::BodyTemplate tmpl,
-                        FitResult& result);
+PoseFitOutcome pose_fit(const osim::Model& model, const FitOptions& options, const FitBones& bones,
+                        body::BodyTemplate tmpl, FitResult& result);
 
 }  // namespace osimskin::fit

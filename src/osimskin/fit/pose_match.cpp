@@ -32,14 +32,15 @@ osim::PoseSolverOptions fit_pose_solver_options() {
   return o;
 }
 
-Eigen::VectorXd match_pose(const osim::Model& model, const std::vector<osim::PointTarget>& targets, const Eigen::VectorXd& q,
-                           const Eigen::VectorXd* prior, double prior_weight) {
+Eigen::VectorXd match_pose(const osim::Model& model, const std::vector<osim::PointTarget>& targets,
+                           const Eigen::VectorXd& q, const Eigen::VectorXd* prior, double prior_weight) {
   osim::PoseSolver solver(model, fit_pose_solver_options());
   solver.points() = targets;
   if (prior != nullptr && prior_weight > 0.0) {
     for (const int c : solver.free_coordinates()) {
       const auto& coord = model.coordinates[static_cast<std::size_t>(c)];
-      if (coord.angular && model.joints[coord.joint].parent_body != 0) solver.goals().push_back({c, prior_weight, (*prior)[c]});
+      if (coord.angular && model.joints[coord.joint].parent_body != 0)
+        solver.goals().push_back({c, prior_weight, (*prior)[c]});
     }
   }
   return solver.solve(q).q;

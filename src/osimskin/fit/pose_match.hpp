@@ -25,7 +25,7 @@ osim::PoseSolverOptions fit_pose_solver_options();
 // The pose matching |weighted point distances|^2, from q, plus, with prior_weight > 0, a pull
 // of each free rotational coordinate below the root joint towards prior (prior_weight per
 // rad^2). Returns every coordinate (couplers applied).
-Eigen::VectorXd match_pose(const osim::Model& model, const std::vector<osim::PointTarget>& targets, const Eigen::VectorXd& q,
-                           const Eigen::VectorXd* prior = nullptr, double prior_weight = 0.0);
+Eigen::VectorXd match_pose(const osim::Model& model, const std::vector<osim::PointTarget>& targets,
+                           const Eigen::VectorXd& q, const Eigen::VectorXd* prior = nullptr, double prior_weight = 0.0);
 
 }  // namespace osimskin::fit

@@ -125,7 +125,8 @@ SegmentScaling compute_segment_scaling(const osim::Model& model, const std::vect
   return s;
 }
 
-void merge_weights_per_body(const body::BodyTemplate& tmpl, const BodyMap& map, MatrixX4iR& bodies, MatrixX4fR& weights) {
+void merge_weights_per_body(const body::BodyTemplate& tmpl, const BodyMap& map, MatrixX4iR& bodies,
+                            MatrixX4fR& weights) {
   const int nv = tmpl.weights.vertex_count();
   bodies.setConstant(nv, 4, -1);
   weights.setZero(nv, 4);
@@ -153,9 +154,10 @@ void merge_weights_per_body(const body::BodyTemplate& tmpl, const BodyMap& map, 
   }
 }
 
-void apply_segment_scaling(body::BodyTemplate& tmpl, const BodyMap& map, const SegmentScaling& s, const MatrixX4iR& bodies,
-                           const MatrixX4fR& weights) {
-  apply_body_maps(tmpl, map, [&s](int b, const Eigen::Vector3d& x) { return s.apply(b, x); }, bodies, weights);
+void apply_segment_scaling(body::BodyTemplate& tmpl, const BodyMap& map, const SegmentScaling& s,
+                           const MatrixX4iR& bodies, const MatrixX4fR& weights) {
+  apply_body_maps(
+      tmpl, map, [&s](int b, const Eigen::Vector3d& x) { return s.apply(b, x); }, bodies, weights);
 }
 
 void apply_body_maps(body::BodyTemplate& tmpl, const BodyMap& map,
@@ -176,7 +178,8 @@ void apply_body_maps(body::BodyTemplate& tmpl, const BodyMap& map,
   for (std::size_t m = 0; m < tmpl.markers.size(); ++m) {
     (tmpl.vertices.rowwise() - tmpl.markers[m].second.transpose()).rowwise().squaredNorm().minCoeff(&marker_vertex[m]);
   }
-  for (std::size_t m = 0; m < tmpl.markers.size(); ++m) tmpl.markers[m].second = blend(marker_vertex[m], tmpl.markers[m].second);
+  for (std::size_t m = 0; m < tmpl.markers.size(); ++m)
+    tmpl.markers[m].second = blend(marker_vertex[m], tmpl.markers[m].second);
   for (Eigen::Index v = 0; v < nv; ++v) {
     const Eigen::Vector3d p = tmpl.vertices.row(v).transpose();
     tmpl.vertices.row(v) = blend(v, p).transpose();

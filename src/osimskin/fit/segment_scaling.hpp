@@ -26,11 +26,11 @@ namespace osimskin::fit {
 // template's hip joints sit wider than any OpenSim model's (22 cm against 16-18 cm), and the
 // lumbar joint sits differently in every model, so neither says much about the trunk's size.
 struct SegmentScaling {
-  std::vector<double> scale;               // S_B (the mean over axes for the root)
+  std::vector<double> scale;  // S_B (the mean over axes for the root)
   std::vector<Eigen::Vector3d> scale3;
-  std::vector<Eigen::Vector3d> origin;     // o_B, template frame
-  std::vector<Eigen::Vector3d> new_origin; // o'_B = A_parent(o_B)
-  std::vector<int> pairs;                  // how many distance ratios each S_B averages (0: inherited)
+  std::vector<Eigen::Vector3d> origin;      // o_B, template frame
+  std::vector<Eigen::Vector3d> new_origin;  // o'_B = A_parent(o_B)
+  std::vector<int> pairs;                   // how many distance ratios each S_B averages (0: inherited)
 
   Eigen::Vector3d apply(int body, const Eigen::Vector3d& x) const {
     return new_origin[body] + scale3[body].cwiseProduct(x - origin[body]);
@@ -39,12 +39,14 @@ struct SegmentScaling {
 
 // Model distances between correspondences are measured in ground at `q` (joint centres that
 // move with a coordinate, such as the knee, are taken there).
-SegmentScaling compute_segment_scaling(const osim::Model& model, const std::vector<JointCorrespondence>& correspondences,
+SegmentScaling compute_segment_scaling(const osim::Model& model,
+                                       const std::vector<JointCorrespondence>& correspondences,
                                        const Eigen::VectorXd& q);
 
 // Per-vertex weights over model bodies: the template's bone weights summed per body (via the
 // body map), the 4 largest kept and renormalised. V x 4 each.
-void merge_weights_per_body(const body::BodyTemplate& tmpl, const BodyMap& map, MatrixX4iR& bodies, MatrixX4fR& weights);
+void merge_weights_per_body(const body::BodyTemplate& tmpl, const BodyMap& map, MatrixX4iR& bodies,
+                            MatrixX4fR& weights);
 
 // Moves the template by one map per model body, x -> map(body, x): vertices blended by the
 // per-body weights, bone heads by their parent bone's body (continuity at joints), tails and

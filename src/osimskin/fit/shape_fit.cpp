@@ -36,14 +36,13 @@ std::vector<std::pair<int, int>> segment_pairs(const osim::Model& model, const s
   return pairs;
 }
 
-
 ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model& model,
                           std::vector<JointCorrespondence>& cs, std::optional<double> fixed_gender) {
   ShapeFitOutcome out;
   const auto names = body::shape_parameter_names(assets);
-  const std::vector<std::string> chosen = {"height", "proportions", "gender", "upperleg-height", "lowerleg-height",
-                                           "upperarm-length", "lowerarm-length", "neck-height", "napetowaist-dist",
-                                           "waisttohip-dist", "shoulder-dist", "hips-circ"};
+  const std::vector<std::string> chosen = {"height",           "proportions",     "gender",          "upperleg-height",
+                                           "lowerleg-height",  "upperarm-length", "lowerarm-length", "neck-height",
+                                           "napetowaist-dist", "waisttohip-dist", "shoulder-dist",   "hips-circ"};
   std::vector<int> param;
   for (const auto& c : chosen) {
     const auto it = std::find(names.begin(), names.end(), c);
@@ -53,7 +52,8 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
     param.erase(std::remove_if(param.begin(), param.end(), [&](int q) { return names[q] == "gender"; }), param.end());
   }
   for (int p : param) out.fitted.push_back(names[p]);
-  const Eigen::VectorXd lo = body::shape_parameter_lower_bounds(assets), hi = body::shape_parameter_upper_bounds(assets);
+  const Eigen::VectorXd lo = body::shape_parameter_lower_bounds(assets),
+                        hi = body::shape_parameter_upper_bounds(assets);
   // Model segment lengths at the default pose: the scaling's pairs, plus the trunk's height from
   // the hips' midpoint to the shoulders' and the shoulders' width where the model has them. The lumbar joint is placed
   // differently in every model and template, so the pairs through it say little of how tall
@@ -124,7 +124,8 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
   auto true_rms = [&](const Eigen::VectorXd& params) {
     const body::BodyTemplate t = body::instantiate(assets, body::shape_parameters_from_vector(assets, params));
     MatrixX3dR joints(static_cast<Eigen::Index>(t.joints.size()), 3);
-    for (std::size_t j = 0; j < t.joints.size(); ++j) joints.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
+    for (std::size_t j = 0; j < t.joints.size(); ++j)
+      joints.row(static_cast<Eigen::Index>(j)) = t.joints[j].second.transpose();
     return rms(joints);
   };
   const double regularisation = 0.02;  // m of segment length per unit of slider away from the default
@@ -141,8 +142,8 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
       res[static_cast<Eigen::Index>(k)] = len - model_len[k];
       const Eigen::Vector3d u = len > 1e-12 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::Zero();
       for (Eigen::Index c = 0; c < np; ++c) {
-        jac(static_cast<Eigen::Index>(k), c) =
-            u.dot(derivative(lin.d_joints, pairs[k].first, param[c]) - derivative(lin.d_joints, pairs[k].second, param[c]));
+        jac(static_cast<Eigen::Index>(k), c) = u.dot(derivative(lin.d_joints, pairs[k].first, param[c]) -
+                                                     derivative(lin.d_joints, pairs[k].second, param[c]));
       }
     }
     for (Eigen::Index c = 0; c < np; ++c) {
@@ -157,7 +158,8 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
     bool improved = false;
     for (double alpha = 1.0; alpha > 0.05 && !improved; alpha *= 0.5) {
       Eigen::VectorXd trial = p;
-      for (Eigen::Index c = 0; c < np; ++c) trial[param[c]] = std::clamp(p[param[c]] + alpha * step[c], lo[param[c]], hi[param[c]]);
+      for (Eigen::Index c = 0; c < np; ++c)
+        trial[param[c]] = std::clamp(p[param[c]] + alpha * step[c], lo[param[c]], hi[param[c]]);
       if (true_rms(trial) < current) {
         p = trial;
         improved = true;
@@ -194,8 +196,9 @@ ShapeFitOutcome fit_shape(const body::MakeHumanAssets& assets, const osim::Model
 }
 
 json shape_json(const body::ShapeParameters& s) {
-  json j{{"gender", s.gender}, {"age", s.age}, {"muscle", s.muscle}, {"weight", s.weight}, {"height", s.height},
-         {"proportions", s.proportions}, {"african", s.african}, {"asian", s.asian}, {"caucasian", s.caucasian}};
+  json j{{"gender", s.gender},   {"age", s.age},       {"muscle", s.muscle},
+         {"weight", s.weight},   {"height", s.height}, {"proportions", s.proportions},
+         {"african", s.african}, {"asian", s.asian},   {"caucasian", s.caucasian}};
   json m = json::object();
   for (const auto& [k, v] : s.measures) m[k] = v;
   j["measures"] = m;

@@ -1,6 +1,5 @@
 #include "osimskin/fit/skin_refinement.hpp"
 
-
 #include "osimskin/geometry/self_intersection.hpp"
 
 #include <algorithm>
@@ -10,8 +9,8 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
 
-#include "osimskin/geometry/vertex_normals.hpp"
 #include "osimskin/geometry/cotangent_laplacian.hpp"
+#include "osimskin/geometry/vertex_normals.hpp"
 
 namespace osimskin::fit {
 
@@ -73,7 +72,8 @@ MatrixX3dR SkinRefiner::solve(const std::vector<SkinConstraint>& constraints) {
     impl_->analysed = true;
   }
   impl_->llt.factorize(a);
-  if (impl_->llt.info() != Eigen::Success) throw std::runtime_error("skin refinement: the sparse Cholesky factorization failed");
+  if (impl_->llt.info() != Eigen::Success)
+    throw std::runtime_error("skin refinement: the sparse Cholesky factorization failed");
   const Eigen::MatrixXd x = impl_->llt.solve(rhs);
   d = x;
   return d;
@@ -103,8 +103,9 @@ bool within_one_group(const std::vector<int>& digits, const std::pair<int, int>&
 // Where the displaced skin passes through itself and the rest skin did not, the displacement is
 // faded out around the pairs (halved on their triangles, less over the next rings) until no new
 // pair is left: the rest skin there is free of them, so this ends, at worst on the rest skin.
-void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, const std::vector<std::vector<int>>& next,
-                           const std::vector<int>& digits, MatrixX3dR& d, MatrixX3dR& vertices, SkinRefinementResult& out) {
+void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles,
+                           const std::vector<std::vector<int>>& next, const std::vector<int>& digits, MatrixX3dR& d,
+                           MatrixX3dR& vertices, SkinRefinementResult& out) {
   const auto within_digits = [&](const std::pair<int, int>& pr) { return within_one_group(digits, pr); };
   constexpr int kRings = 2, kMaxPasses = 12;
   std::vector<std::pair<int, int>> pairs;
@@ -112,8 +113,8 @@ void untangle_displacement(const MatrixX3dR& rest, const MatrixX3iR& triangles, 
   // cheaper than all of the rest skin's pairs).
   const auto at_rest = [&](const std::pair<int, int>& pr) {
     auto corner = [&](int f, int k) { return Eigen::Vector3d(rest.row(triangles(f, k)).transpose()); };
-    return geometry::triangles_intersect(corner(pr.first, 0), corner(pr.first, 1), corner(pr.first, 2), corner(pr.second, 0),
-                               corner(pr.second, 1), corner(pr.second, 2));
+    return geometry::triangles_intersect(corner(pr.first, 0), corner(pr.first, 1), corner(pr.first, 2),
+                                         corner(pr.second, 0), corner(pr.second, 1), corner(pr.second, 2));
   };
   const auto nv = static_cast<std::size_t>(rest.rows());
   std::vector<int> ring(nv);
@@ -184,7 +185,8 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std
         for (int k = 0; k < 3; ++k) {
           const int v = triangles(f, k);
           amount[static_cast<std::size_t>(v)] = 1.0;
-          for (int u : next[static_cast<std::size_t>(v)]) amount[static_cast<std::size_t>(u)] = std::max(amount[static_cast<std::size_t>(u)], 0.5);
+          for (int u : next[static_cast<std::size_t>(v)])
+            amount[static_cast<std::size_t>(u)] = std::max(amount[static_cast<std::size_t>(u)], 0.5);
         }
       }
     }
@@ -195,7 +197,8 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std
     for (std::size_t v = 0; v < nv; ++v) {
       const double len = normals.row(static_cast<Eigen::Index>(v)).norm();
       if (amount[v] > 0.0 && len > 0.0) {
-        vertices.row(static_cast<Eigen::Index>(v)) -= (kStep * amount[v] / len) * normals.row(static_cast<Eigen::Index>(v));
+        vertices.row(static_cast<Eigen::Index>(v)) -=
+            (kStep * amount[v] / len) * normals.row(static_cast<Eigen::Index>(v));
       }
     }
   }
@@ -203,13 +206,15 @@ void separate_crossing_sheets(const MatrixX3iR& triangles, const std::vector<std
 
 }  // namespace
 
-SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<Eigen::Vector3d>& markers,
-                                 const BoneCloud& bones, const std::vector<RigidTransform>& x, const SkinRefinementOptions& options) {
+SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles,
+                                 const std::vector<Eigen::Vector3d>& markers, const BoneCloud& bones,
+                                 const std::vector<RigidTransform>& x, const SkinRefinementOptions& options) {
   SkinRefinementResult out;
   if (vertices.rows() == 0 || (markers.empty() && bones.empty())) return out;
   const MatrixX3dR rest = vertices;
   std::vector<Eigen::Vector3d> bone_points(bones.body.size());
-  for (std::size_t i = 0; i < bones.body.size(); ++i) bone_points[i] = x[static_cast<std::size_t>(bones.body[i])].apply(bones.local[i]);
+  for (std::size_t i = 0; i < bones.body.size(); ++i)
+    bone_points[i] = x[static_cast<std::size_t>(bones.body[i])].apply(bones.local[i]);
   SkinRefiner refiner(rest, triangles, options.reach, options.stiffness);
   std::vector<bool> marker_active(markers.size(), false), bone_active(bone_points.size(), false);
   MatrixX3dR d = MatrixX3dR::Zero(rest.rows(), 3);
@@ -218,7 +223,8 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
     std::vector<SkinConstraint> cs;
     bool violated = false;
     auto face_normal = [&](int f) {
-      const Eigen::Vector3d a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)), c = vertices.row(triangles(f, 2));
+      const Eigen::Vector3d a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)),
+                            c = vertices.row(triangles(f, 2));
       return Eigen::Vector3d((b - a).cross(c - a).normalized());
     };
     for (std::size_t i = 0; i < markers.size(); ++i) {
@@ -230,7 +236,8 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
       if (!off && !marker_active[i]) continue;
       violated |= std::abs(s - band) > 1e-3;
       marker_active[i] = true;
-      cs.push_back({sp.triangle, sp.barycentric, sp.point + (s - band) * face_normal(sp.triangle), options.marker_weight});
+      cs.push_back(
+          {sp.triangle, sp.barycentric, sp.point + (s - band) * face_normal(sp.triangle), options.marker_weight});
     }
     std::size_t inside = 0;  // round 0 measures every sample on the unrefined skin
     for (std::size_t i = 0; i < bone_points.size(); ++i) {
@@ -245,7 +252,8 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
       bone_active[i] = true;
       cs.push_back({sp.triangle, sp.barycentric, sp.point + std::max(0.0, s - need) * n, options.bone_weight});
     }
-    if (round == 0 && !bone_points.empty()) out.bones_inside_before = static_cast<double>(inside) / static_cast<double>(bone_points.size());
+    if (round == 0 && !bone_points.empty())
+      out.bones_inside_before = static_cast<double>(inside) / static_cast<double>(bone_points.size());
     out.rounds = round + 1;
     if (!violated && round > 0) break;
     // The targets are on the displaced skin; the solve is for the whole displacement from rest.
@@ -267,7 +275,8 @@ SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangl
     const SkinProximity skin(vertices, triangles);
     std::size_t in = 0;
     for (const auto& p : bone_points) in += skin.inside(p);
-    out.bones_inside_after = bone_points.empty() ? 1.0 : static_cast<double>(in) / static_cast<double>(bone_points.size());
+    out.bones_inside_after =
+        bone_points.empty() ? 1.0 : static_cast<double>(in) / static_cast<double>(bone_points.size());
   }
   return out;
 }

@@ -80,7 +80,7 @@ struct SkinRefinementOptions {
   double marker_weight = 3.0;   // per marker: a few markers against a region's many bone samples
   double bone_weight = 1.0;     // per bone sample
   int rounds = 6;
-  bool untangle = true;         // fade the displacement where it makes the skin pass through itself
+  bool untangle = true;  // fade the displacement where it makes the skin pass through itself
   // Per triangle, the group of digits it belongs to (the hands, one foot's toes) or -1: pairs
   // within one group are left (digits touch their neighbours), as the quality measure does.
   std::vector<int> triangle_digits;
@@ -95,7 +95,7 @@ struct SkinRefinementResult {
   double bones_inside_before = 1.0;  // share of the bone samples inside the skin
   double bones_inside_after = 1.0;
   std::size_t intersecting_pairs_made = 0;  // self-intersecting triangle pairs the refinement made
-  std::size_t intersecting_pairs_left = 0;   // left after untangling
+  std::size_t intersecting_pairs_left = 0;  // left after untangling
   int untangle_passes = 0;
   std::size_t crossing_pairs_before = 0;  // crossing pairs after the untangling, the template's own
   std::size_t crossing_pairs_after = 0;   // left once the sheets are drawn apart
@@ -103,7 +103,8 @@ struct SkinRefinementResult {
 
 // Refines `vertices` in place. markers: skin markers in ground (the same frame as the skin);
 // bones: samples posed by x (ground from body).
-SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles, const std::vector<Eigen::Vector3d>& markers,
-                                 const BoneCloud& bones, const std::vector<RigidTransform>& x, const SkinRefinementOptions& options);
+SkinRefinementResult refine_skin(MatrixX3dR& vertices, const MatrixX3iR& triangles,
+                                 const std::vector<Eigen::Vector3d>& markers, const BoneCloud& bones,
+                                 const std::vector<RigidTransform>& x, const SkinRefinementOptions& options);
 
 }  // namespace osimskin::fit

@@ -5,10 +5,10 @@
 
 #include <gtest/gtest.h>
 
-#include "osimskin/geometry/self_intersection.hpp"
-#include "support/synthetic_body.hpp"
 #include "osimskin/fit/skin_refinement.hpp"
+#include "osimskin/geometry/self_intersection.hpp"
 #include "osimskin/geometry/surface_distance.hpp"
+#include "support/synthetic_body.hpp"
 
 namespace osimskin::fit {
 namespace {
@@ -70,7 +70,8 @@ TEST(SkinRefinement, BonesEndUnderTheSkinAndMarkersInTheirBand) {
   const SkinRefinementResult res = refine_skin(m.vertices, m.triangles, markers, bones, {RigidTransform{}}, o);
   EXPECT_EQ(res.bones_inside_before, 0.0);
   EXPECT_EQ(res.bones_inside_after, 1.0);
-  EXPECT_LE(geometry::signed_distance(m.vertices, m.triangles, bones.local[0]), -0.003) << "the bone lies its margin under the skin, nearly";
+  EXPECT_LE(geometry::signed_distance(m.vertices, m.triangles, bones.local[0]), -0.003)
+      << "the bone lies its margin under the skin, nearly";
   for (const auto& p : markers) {
     const double s = geometry::signed_distance(m.vertices, m.triangles, p);
     EXPECT_GE(s, o.inside_band - 0.002) << p.transpose();
@@ -100,8 +101,8 @@ TEST(SkinRefinement, FadesTheDisplacementWhereItWouldCrossTheSkin) {
   tangled.untangle = false;
   MatrixX3dR a = two.vertices;
   const SkinRefinementResult ra = refine_skin(a, two.triangles, {}, bones, {RigidTransform{}}, tangled);
-  EXPECT_GT(geometry::count_self_intersections(a, two.triangles), 0u) << "the case: the first ball pushed into the second; max "
-                                                            << ra.max_displacement;
+  EXPECT_GT(geometry::count_self_intersections(a, two.triangles), 0u)
+      << "the case: the first ball pushed into the second; max " << ra.max_displacement;
   EXPECT_EQ(ra.intersecting_pairs_made, 0u) << "not looked for";
   MatrixX3dR b = two.vertices;
   const SkinRefinementResult rb = refine_skin(b, two.triangles, {}, bones, {RigidTransform{}}, SkinRefinementOptions{});

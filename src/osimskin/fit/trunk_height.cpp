@@ -32,8 +32,9 @@ Group group_of(Role r) {
 
 }  // namespace
 
-TrunkStretch stretch_trunk_to_model(body::BodyTemplate& tmpl, const BodyMap& map, const std::vector<JointCorrespondence>& cs,
-                                    const osim::Model& model, const Eigen::VectorXd& q_default, double tolerance) {
+TrunkStretch stretch_trunk_to_model(body::BodyTemplate& tmpl, const BodyMap& map,
+                                    const std::vector<JointCorrespondence>& cs, const osim::Model& model,
+                                    const Eigen::VectorXd& q_default, double tolerance) {
   TrunkStretch out;
   std::vector<int> hips, shoulders;
   for (std::size_t i = 0; i < cs.size(); ++i) {

@@ -41,7 +41,8 @@ struct TrunkStretch {
 // Applies the stretch when the correspondences hold both hips and both shoulders and r differs
 // from 1 by more than `tolerance`; r is clamped to [0.85, 1.2] (beyond that the correspondences,
 // not the proportions, are wrong). Call update_template_points afterwards.
-TrunkStretch stretch_trunk_to_model(body::BodyTemplate& tmpl, const BodyMap& map, const std::vector<JointCorrespondence>& cs,
-                                    const osim::Model& model, const Eigen::VectorXd& q_default, double tolerance = 0.005);
+TrunkStretch stretch_trunk_to_model(body::BodyTemplate& tmpl, const BodyMap& map,
+                                    const std::vector<JointCorrespondence>& cs, const osim::Model& model,
+                                    const Eigen::VectorXd& q_default, double tolerance = 0.005);
 
 }  // namespace osimskin::fit

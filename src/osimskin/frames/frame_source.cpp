@@ -34,7 +34,8 @@ FrameSource::FrameSource(const osim::Model& model, const fit::FittedBody& body, 
     : FrameSource(model, body, motion, activations, std::move(times), {}, std::move(options)) {}
 
 FrameSource FrameSource::at_rows(const osim::Model& model, const fit::FittedBody& body, const osim::Motion& motion,
-                                 const muscle::Activations* activations, std::vector<std::size_t> rows, FrameOptions options) {
+                                 const muscle::Activations* activations, std::vector<std::size_t> rows,
+                                 FrameOptions options) {
   std::vector<double> times;
   times.reserve(rows.size());
   for (const std::size_t r : rows) {
@@ -45,9 +46,14 @@ FrameSource FrameSource::at_rows(const osim::Model& model, const fit::FittedBody
 }
 
 FrameSource::FrameSource(const osim::Model& model, const fit::FittedBody& body, const osim::Motion& motion,
-                         const muscle::Activations* activations, std::vector<double> times, std::vector<std::size_t> rows,
-                         FrameOptions options)
-    : model_(model), body_(body), motion_(motion), times_(std::move(times)), rows_(std::move(rows)), options_(std::move(options)) {
+                         const muscle::Activations* activations, std::vector<double> times,
+                         std::vector<std::size_t> rows, FrameOptions options)
+    : model_(model),
+      body_(body),
+      motion_(motion),
+      times_(std::move(times)),
+      rows_(std::move(rows)),
+      options_(std::move(options)) {
   const FrameParts& parts = options_.parts;
   if (parts.skin) deformer_.emplace(model, body, options_.method, options_.volume, options_.contact);
   if (parts.colours) ramp_ = muscle::colour_ramp(options_.colours);
@@ -55,7 +61,8 @@ FrameSource::FrameSource(const osim::Model& model, const fit::FittedBody& body, 
     has_activations_ = true;
     resampled_ = muscle::resample_activations(*activations, times_);
   } else {
-    resampled_.a = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(times_.size()), static_cast<Eigen::Index>(model.muscles.size()));
+    resampled_.a = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(times_.size()),
+                                         static_cast<Eigen::Index>(model.muscles.size()));
   }
   if (parts.colours || parts.paths || activations != nullptr) {
     influence_ = muscle::skin_influence(model, muscle::muscle_areas(model, body, options_.areas), body.vertex_count(),
@@ -73,11 +80,12 @@ FrameSource::~FrameSource() = default;
 
 std::string FrameSource::deform_description() const { return deformer_ ? deformer_->description() : std::string(); }
 
-void FrameSource::pose_stage(std::optional<deform::SkinDeformer>& deformer, const Frame& frame, std::vector<float>& positions,
-                             std::vector<float>& normals) {
+void FrameSource::pose_stage(std::optional<deform::SkinDeformer>& deformer, const Frame& frame,
+                             std::vector<float>& positions, std::vector<float>& normals) {
   deformer->deform(frame.q.data(), stage_skin_);
   positions.resize(static_cast<std::size_t>(stage_skin_.size()));
-  for (Eigen::Index k = 0; k < stage_skin_.size(); ++k) positions[static_cast<std::size_t>(k)] = static_cast<float>(stage_skin_.data()[k]);
+  for (Eigen::Index k = 0; k < stage_skin_.size(); ++k)
+    positions[static_cast<std::size_t>(k)] = static_cast<float>(stage_skin_.data()[k]);
   normals.resize(positions.size());
   geometry::vertex_normals(stage_skin_, body_.triangles, normals);
 }
@@ -113,7 +121,8 @@ void FrameSource::evaluate(std::size_t i, Frame& out) {
 
   const std::size_t muscles = model_.muscles.size();
   out.activation.resize(muscles);
-  for (std::size_t m = 0; m < muscles; ++m) out.activation[m] = resampled_.a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(m));
+  for (std::size_t m = 0; m < muscles; ++m)
+    out.activation[m] = resampled_.a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(m));
   if (parts.colours) {
     out.intensity.resize(v);
     muscle::skin_intensity(influence_, out.activation, options_.intensity, out.intensity);

@@ -76,7 +76,7 @@ struct Frame {
   std::optional<std::size_t> row;            // the motion row shown, when the frames are rows
   std::vector<double> q;                     // model.dof(), radians and metres
   std::vector<RigidTransform> x_gb;          // per body, in ground
-  MatrixX3dR skin;                      // V x 3, m (parts.skin)
+  MatrixX3dR skin;                           // V x 3, m (parts.skin)
   std::vector<float> positions, normals;     // V * 3, what the renderer takes
   deform::SkinContactStats contact;          // what contact resolution did to this frame's skin
   std::vector<float> intensity;              // V (parts.colours)
@@ -99,7 +99,8 @@ class FrameSource {
               const muscle::Activations* activations, std::vector<double> times, FrameOptions options);
   // Frames at motion rows (each < motion.frames()).
   static FrameSource at_rows(const osim::Model& model, const fit::FittedBody& body, const osim::Motion& motion,
-                             const muscle::Activations* activations, std::vector<std::size_t> rows, FrameOptions options);
+                             const muscle::Activations* activations, std::vector<std::size_t> rows,
+                             FrameOptions options);
   FrameSource(FrameSource&&) noexcept;
   ~FrameSource();
 

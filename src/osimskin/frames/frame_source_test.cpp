@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::frames {
 namespace {
@@ -21,21 +21,23 @@ TEST(SampleTimes, FollowsTheGridAndKeepsTheEndWhenAsked) {
 }
 
 TEST(CoordinatesAt, IsTheRowAtItsTimeAndFollowsTheCouplersBetweenRows) {
-  const osim::Model model =
-      osim::read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  const osim::Model model = osim::read_model(
+      test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
   const osim::Motion motion = osim::read_motion(model, test::data("field-models/opencap-processing/walk.mot"));
   ASSERT_FALSE(model.couplers.empty());
   std::vector<double> q(model.dof());
   for (const std::size_t row : {std::size_t{0}, std::size_t{30}, motion.frames() - 1}) {
     coordinates_at(model, motion, motion.time[row], q);
-    for (std::size_t c = 0; c < model.dof(); ++c) EXPECT_EQ(q[c], motion.frame(row)[c]) << "row " << row << " coordinate " << c;
+    for (std::size_t c = 0; c < model.dof(); ++c)
+      EXPECT_EQ(q[c], motion.frame(row)[c]) << "row " << row << " coordinate " << c;
   }
   const double t = 0.5 * (motion.time[30] + motion.time[31]);
   coordinates_at(model, motion, t, q);
   for (const auto& cc : model.couplers) {
     const auto dep = static_cast<std::size_t>(cc.dependent);
     if (motion.column_of[dep] >= 0 && !cc.enforced) continue;
-    EXPECT_DOUBLE_EQ(q[dep], cc.scale_factor * cc.function->value(q[static_cast<std::size_t>(cc.independents[0])])) << cc.name;
+    EXPECT_DOUBLE_EQ(q[dep], cc.scale_factor * cc.function->value(q[static_cast<std::size_t>(cc.independents[0])]))
+        << cc.name;
   }
 }
 

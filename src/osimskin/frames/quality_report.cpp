@@ -41,7 +41,9 @@ bool contains_any(const std::string& lowered, std::initializer_list<const char*>
 
 // "r", "l" or "" from a body name such as femur_r, r_femur, femur_right.
 std::string side_of(const std::string& lowered) {
-  const auto ends = [&](const char* t) { return lowered.size() >= 2 && lowered.compare(lowered.size() - 2, 2, t) == 0; };
+  const auto ends = [&](const char* t) {
+    return lowered.size() >= 2 && lowered.compare(lowered.size() - 2, 2, t) == 0;
+  };
   if (ends("_r") || lowered.rfind("r_", 0) == 0 || lowered.find("right") != std::string::npos) return "r";
   if (ends("_l") || lowered.rfind("l_", 0) == 0 || lowered.find("left") != std::string::npos) return "l";
   return "";
@@ -62,14 +64,16 @@ struct JointSite {
   double rest_area = 0.0, rest_offset = 0.0;  // the smallest section at the bind pose, its offset down the axis
 };
 
-MatrixX3iR limb_triangles(const osim::Model& model, const fit::FittedBody& body, const std::vector<int>& tri_body, int joint) {
+MatrixX3iR limb_triangles(const osim::Model& model, const fit::FittedBody& body, const std::vector<int>& tri_body,
+                          int joint) {
   const auto& j = model.joints[static_cast<std::size_t>(joint)];
   std::vector<bool> in(model.bodies.size(), false);
   in[static_cast<std::size_t>(j.parent_body)] = in[static_cast<std::size_t>(j.child_body)] = true;
   std::vector<bool> below(model.bodies.size(), false);
   below[static_cast<std::size_t>(j.child_body)] = true;
   for (const auto& jk : model.joints) {  // parents come first
-    if (below[static_cast<std::size_t>(jk.parent_body)]) below[static_cast<std::size_t>(jk.child_body)] = in[static_cast<std::size_t>(jk.child_body)] = true;
+    if (below[static_cast<std::size_t>(jk.parent_body)])
+      below[static_cast<std::size_t>(jk.child_body)] = in[static_cast<std::size_t>(jk.child_body)] = true;
   }
   std::vector<Eigen::Index> keep;
   for (std::size_t f = 0; f < tri_body.size(); ++f) {
@@ -105,13 +109,15 @@ std::vector<JointSite> find_joint_sites(const osim::Model& model) {
         if (!below[static_cast<std::size_t>(jk.parent_body)]) continue;
         below[static_cast<std::size_t>(jk.child_body)] = true;
         if (first < 0 && jk.parent_body == model.joints[j].child_body) first = static_cast<int>(k);
-        if (contains_any(ascii_lower(model.bodies[static_cast<std::size_t>(jk.child_body)].name), role.distal)) distal = static_cast<int>(k);
+        if (contains_any(ascii_lower(model.bodies[static_cast<std::size_t>(jk.child_body)].name), role.distal))
+          distal = static_cast<int>(k);
       }
       if (distal < 0) distal = first;
       if (distal < 0) continue;
       const std::string side = side_of(child);
       std::string name = std::string(role.name) + "_" + (side.empty() ? child : side);
-      if (std::any_of(sites.begin(), sites.end(), [&](const JointSite& s) { return s.name == name; })) name = std::string(role.name) + "_" + child;
+      if (std::any_of(sites.begin(), sites.end(), [&](const JointSite& s) { return s.name == name; }))
+        name = std::string(role.name) + "_" + child;
       JointSite site;
       site.name = name;
       site.joint = static_cast<int>(j);
@@ -125,9 +131,10 @@ std::vector<JointSite> find_joint_sites(const osim::Model& model) {
 // Bones that lie close under the skin, where a few millimetres of skin decide containment.
 bool superficial_bone(std::string_view original) {
   const std::string name = ascii_lower(original);
-  for (const char* w : {"tibia", "fibula", "patella", "skull", "jaw", "mandib", "foot", "calcn", "talus", "toe", "phalan",
-                        "hand", "carp", "metac", "ulna", "radius", "clavic", "scapula", "lunate", "capitate", "hamate",
-                        "pisiform", "scaphoid", "trapez", "triquetr", "thumb", "finger", "index", "middle", "ring", "little"}) {
+  for (const char* w : {"tibia",    "fibula",  "patella", "skull",    "jaw",    "mandib",   "foot",     "calcn",
+                        "talus",    "toe",     "phalan",  "hand",     "carp",   "metac",    "ulna",     "radius",
+                        "clavic",   "scapula", "lunate",  "capitate", "hamate", "pisiform", "scaphoid", "trapez",
+                        "triquetr", "thumb",   "finger",  "index",    "middle", "ring",     "little"}) {
     if (name.find(w) != std::string::npos) return true;
   }
   return false;
@@ -145,7 +152,8 @@ struct SelfIntersections {
   std::map<std::string, std::size_t> by_regions;
 };
 SelfIntersections count_skin_self_intersections(const osim::Model& model, const std::vector<int>& tri_body,
-                                                const std::vector<int>& digits, const std::vector<std::pair<int, int>>& pairs,
+                                                const std::vector<int>& digits,
+                                                const std::vector<std::pair<int, int>>& pairs,
                                                 const std::vector<bool>& buried = {}) {
   SelfIntersections out;
   for (const auto& [f1, f2] : pairs) {
@@ -155,7 +163,8 @@ SelfIntersections count_skin_self_intersections(const osim::Model& model, const 
     std::string n1 = b1 >= 0 ? model.bodies[static_cast<std::size_t>(b1)].name : "none";
     std::string n2 = b2 >= 0 ? model.bodies[static_cast<std::size_t>(b2)].name : "none";
     ++out.count;
-    if (!buried.empty() && ((b1 >= 0 && buried[static_cast<std::size_t>(b1)]) || (b2 >= 0 && buried[static_cast<std::size_t>(b2)]))) {
+    if (!buried.empty() &&
+        ((b1 >= 0 && buried[static_cast<std::size_t>(b1)]) || (b2 >= 0 && buried[static_cast<std::size_t>(b2)]))) {
       ++out.forced;
     }
     if (n2 < n1) std::swap(n1, n2);
@@ -167,7 +176,8 @@ SelfIntersections count_skin_self_intersections(const osim::Model& model, const 
 }  // namespace
 
 QualityBones quality_bones(const osim::Model& model, const std::filesystem::path& model_dir,
-                           const std::vector<std::filesystem::path>& geometry_dirs, const std::filesystem::path& data_dir) {
+                           const std::vector<std::filesystem::path>& geometry_dirs,
+                           const std::filesystem::path& data_dir) {
   std::vector<Eigen::Vector3d> points;
   QualityBones cloud;
   for (std::size_t b = 1; b < model.bodies.size(); ++b) {  // ground's geometry (a floor, a treadmill) is no bone
@@ -239,11 +249,12 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
         break;
       }
     }
-    const auto cs = geometry::min_cross_section(body.rest_vertices, site.triangles, c + (site.window + kJointHalfLength) * n, n,
-                                              kJointHalfLength, kJointSamples, true);
+    const auto cs =
+        geometry::min_cross_section(body.rest_vertices, site.triangles, c + (site.window + kJointHalfLength) * n, n,
+                                    kJointHalfLength, kJointSamples, true);
     if (cs.loop_count == 0 || !(cs.area > 0.0)) {
       warn(fmt::format("{}: the skin has no cross-section around {} ({}): not measured", options.model_label, site.name,
-                          model.joints[static_cast<std::size_t>(site.joint)].name));
+                       model.joints[static_cast<std::size_t>(site.joint)].name));
       continue;
     }
     site.rest_area = cs.area;
@@ -254,7 +265,8 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
   std::vector<std::size_t> forearms;  // into sites
   for (std::size_t i = 0; i < sites.size(); ++i) {
     const auto& d = model.joints[static_cast<std::size_t>(sites[i].distal_joint)];
-    if (sites[i].name.rfind("elbow", 0) == 0 && ascii_lower(model.bodies[static_cast<std::size_t>(d.child_body)].name).find("hand") != std::string::npos) {
+    if (sites[i].name.rfind("elbow", 0) == 0 &&
+        ascii_lower(model.bodies[static_cast<std::size_t>(d.child_body)].name).find("hand") != std::string::npos) {
       forearms.push_back(i);
     }
   }
@@ -266,7 +278,8 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
   // The skin as each method deforms it and, for the soles, as LBS without volume correction does,
   // at the measured motion rows.
   FrameOptions skin_only;
-  skin_only.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
+  skin_only.parts = {
+      .skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
   FrameOptions reference_options = skin_only;
   reference_options.method = deform::Method::lbs;
   reference_options.volume = deform::VolumeMode::free;
@@ -292,7 +305,8 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
     std::map<std::string, std::size_t> self_by_regions;  // the most in any frame, per pair of regions
     std::vector<double> sole_errors(frames.size(), 0.0);
     std::vector<double> mesh_min(bones.mesh_names.size(), 1.0);
-    std::vector<double> region_max(regions.size(), 0.0), joint_min(sites.size(), std::numeric_limits<double>::infinity()),
+    std::vector<double> region_max(regions.size(), 0.0),
+        joint_min(sites.size(), std::numeric_limits<double>::infinity()),
         candy_min(forearms.size(), std::numeric_limits<double>::infinity());
     std::vector<std::size_t> joint_unmeasured(sites.size(), 0);
     FrameOptions method_options = skin_only;
@@ -323,8 +337,9 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
       for (std::size_t i = 0; i < sites.size(); ++i) {
         const Eigen::Vector3d c = centres[static_cast<std::size_t>(sites[i].joint)];
         const Eigen::Vector3d n = (centres[static_cast<std::size_t>(sites[i].distal_joint)] - c).normalized();
-        const auto cs = geometry::min_cross_section(skin, sites[i].triangles, c + (sites[i].window + kJointHalfLength) * n, n,
-                                                  kJointHalfLength, kJointSamples, true);
+        const auto cs =
+            geometry::min_cross_section(skin, sites[i].triangles, c + (sites[i].window + kJointHalfLength) * n, n,
+                                        kJointHalfLength, kJointSamples, true);
         // No plane with a limb loop around the bone: the limb's skin is cut open there (the plane
         // leaves the limb's regions) or has crossed the bone (which bone containment reports); not
         // a measure of the section: left out, and counted.
@@ -340,14 +355,16 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
       for (std::size_t i = 0; i < forearms.size(); ++i) {
         const auto& site = sites[forearms[i]];
         const auto e = static_cast<std::size_t>(site.joint), w = static_cast<std::size_t>(site.distal_joint);
-        const auto cw = geometry::candy_wrapper(body.rest_vertices, skin, site.triangles, rest_centres[e], rest_centres[w], centres[e],
-                                              centres[w], kCandySamples, kCandyMargin, true);
+        const auto cw =
+            geometry::candy_wrapper(body.rest_vertices, skin, site.triangles, rest_centres[e], rest_centres[w],
+                                    centres[e], centres[w], kCandySamples, kCandyMargin, true);
         if (std::isnan(cw.min_ratio)) continue;
         candy_min[i] = std::min(candy_min[i], cw.min_ratio);
         candy_ratio[forearm_name(i)] = cw.min_ratio;
       }
       for (Eigen::Index i = 0; i < bones.local.rows(); ++i) {
-        bone_points.row(i) = x[bones.body[static_cast<std::size_t>(i)]].apply(bones.local.row(i).transpose()).transpose();
+        bone_points.row(i) =
+            x[bones.body[static_cast<std::size_t>(i)]].apply(bones.local.row(i).transpose()).transpose();
       }
       inside.build(skin, body.triangles);
       // Winding numbers: 1 inside the skin, 2 where a part's skin lies inside another's too.
@@ -364,7 +381,8 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
         mesh_in[static_cast<std::size_t>(bones.mesh[i])] += flags[i];
       }
       for (std::size_t i = 0; i < mesh_n.size(); ++i) {
-        if (mesh_n[i]) mesh_min[i] = std::min(mesh_min[i], static_cast<double>(mesh_in[i]) / static_cast<double>(mesh_n[i]));
+        if (mesh_n[i])
+          mesh_min[i] = std::min(mesh_min[i], static_cast<double>(mesh_in[i]) / static_cast<double>(mesh_n[i]));
       }
       for (std::size_t i = 0; i < flags.size(); ++i) {
         if (bones.superficial[i]) {
@@ -395,16 +413,23 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
       before_contact_max = std::max(before_contact_max, contact.pairs_before);
       move_max = std::max(move_max, contact.max_move);
       hand_shift_max = std::max(hand_shift_max, contact.max_hand_shift);
-      pf.push_back({{"frame", frames[k]}, {"time", motion.time[frames[k]]}, {"volume_change", volume_change},
-                    {"bone_containment", deep_fraction}, {"superficial_bone_containment", sup_fraction},
-                    {"self_intersections", self}, {"self_intersections_forced", self_found.forced},
+      pf.push_back({{"frame", frames[k]},
+                    {"time", motion.time[frames[k]]},
+                    {"volume_change", volume_change},
+                    {"bone_containment", deep_fraction},
+                    {"superficial_bone_containment", sup_fraction},
+                    {"self_intersections", self},
+                    {"self_intersections_forced", self_found.forced},
                     {"foot_sole_error_m", sole.max_abs_difference},
-                    {"region_volume_change", region_change}, {"joint_cross_section_ratio", joint_ratio},
+                    {"region_volume_change", region_change},
+                    {"joint_cross_section_ratio", joint_ratio},
                     {"candy_wrapper_ratio", candy_ratio}});
-      if (deform::resolves_contact(method_options.method, contact_mode)) pf.back()["hand_shift_m"] = contact.max_hand_shift;
+      if (deform::resolves_contact(method_options.method, contact_mode))
+        pf.back()["hand_shift_m"] = contact.max_hand_shift;
       if (!regions.empty()) {
-        pf.back()["region_volume_change_worst"] = {{"body", model.bodies[static_cast<std::size_t>(regions[worst_region])].name},
-                                                   {"value", change[worst_region]}};
+        pf.back()["region_volume_change_worst"] = {
+            {"body", model.bodies[static_cast<std::size_t>(regions[worst_region])].name},
+            {"value", change[worst_region]}};
       }
       progress.update(k + 1);
     }
@@ -417,21 +442,28 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
         ++stance;
       }
     }
-    summary[method] = {{"volume_change_max", vol_max}, {"bone_containment_min", deep_min},
-                       {"superficial_bone_containment_min", sup_min}, {"self_intersections_max", self_max},
-                       {"foot_sole_error_max_m", sole_max}, {"stance_frames", stance}, {"frames", frames.size()}};
+    summary[method] = {{"volume_change_max", vol_max},
+                       {"bone_containment_min", deep_min},
+                       {"superficial_bone_containment_min", sup_min},
+                       {"self_intersections_max", self_max},
+                       {"foot_sole_error_max_m", sole_max},
+                       {"stance_frames", stance},
+                       {"frames", frames.size()}};
     summary[method]["deform"] = described[method];
     // Pairs not between a part whose bones lie in another part's skin; and, where contact runs,
     // the pairs the skinning left before it, the farthest it moved a vertex and a hand.
     summary[method]["self_intersections_unforced_max"] = unforced_max;
     if (deform::resolves_contact(method_options.method, contact_mode)) {
-      summary[method]["contact"] = {{"self_intersections_before_max", before_contact_max}, {"max_move_m", move_max}, {"hand_shift_max_m", hand_shift_max}};
+      summary[method]["contact"] = {{"self_intersections_before_max", before_contact_max},
+                                    {"max_move_m", move_max},
+                                    {"hand_shift_max_m", hand_shift_max}};
     }
     summary[method]["self_intersections_max_by_regions"] = self_by_regions;
     nlohmann::json per_mesh = nlohmann::json::object();
     for (std::size_t i = 0; i < mesh_min.size(); ++i) per_mesh[bones.mesh_names[i]] = mesh_min[i];
     summary[method]["bone_containment_min_per_mesh"] = per_mesh;
-    nlohmann::json region_json = nlohmann::json::object(), joint_json = nlohmann::json::object(), candy_json = nlohmann::json::object();
+    nlohmann::json region_json = nlohmann::json::object(), joint_json = nlohmann::json::object(),
+                   candy_json = nlohmann::json::object();
     std::size_t worst_region = 0, worst_joint = 0;
     for (std::size_t i = 0; i < regions.size(); ++i) {
       region_json[model.bodies[static_cast<std::size_t>(regions[i])].name] = region_max[i];
@@ -459,38 +491,52 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
       extra += fmt::format("region volume change worst {} {:.2f}%", name, 100 * region_max[worst_region]);
     }
     if (!sites.empty() && std::isfinite(joint_min[worst_joint])) {
-      summary[method]["joint_cross_section_worst"] = {{"joint", sites[worst_joint].name}, {"value", joint_min[worst_joint]}};
-      extra += fmt::format("{}joint cross-section min {:.3f} of rest ({})", extra.empty() ? "" : ", ", joint_min[worst_joint],
-                           sites[worst_joint].name);
+      summary[method]["joint_cross_section_worst"] = {{"joint", sites[worst_joint].name},
+                                                      {"value", joint_min[worst_joint]}};
+      extra += fmt::format("{}joint cross-section min {:.3f} of rest ({})", extra.empty() ? "" : ", ",
+                           joint_min[worst_joint], sites[worst_joint].name);
     }
     if (!forearms.empty() && std::isfinite(candy_min[worst_candy])) {
-      summary[method]["candy_wrapper_worst"] = {{"forearm", forearm_name(worst_candy)}, {"value", candy_min[worst_candy]}};
+      summary[method]["candy_wrapper_worst"] = {{"forearm", forearm_name(worst_candy)},
+                                                {"value", candy_min[worst_candy]}};
       extra += fmt::format(", candy wrapper min {:.3f} ({})", candy_min[worst_candy], forearm_name(worst_candy));
     }
     per_frame[method] = pf;
-    say(fmt::format("{:>5}: volume change max {:.2f}%, deep bones inside min {:.2f}%, superficial {:.2f}%, "
-                       "self-intersections max {} ({} at rest, {} outside the parts whose bones lie in another's skin), "
-                       "foot sole error max {:.1f} mm ({} stance frames of {})",
-                       method, 100 * vol_max, 100 * deep_min, 100 * sup_min, self_max, rest_self.count, unforced_max,
-                       1e3 * sole_max, stance, frames.size()));
+    say(
+        fmt::format("{:>5}: volume change max {:.2f}%, deep bones inside min {:.2f}%, superficial {:.2f}%, "
+                    "self-intersections max {} ({} at rest, {} outside the parts whose bones lie in another's skin), "
+                    "foot sole error max {:.1f} mm ({} stance frames of {})",
+                    method, 100 * vol_max, 100 * deep_min, 100 * sup_min, self_max, rest_self.count, unforced_max,
+                    1e3 * sole_max, stance, frames.size()));
     if (!extra.empty()) say(fmt::format("{:>5}  {}", "", extra));
   }
   nlohmann::json joints = nlohmann::json::array(), rest_region_json = nlohmann::json::object();
   for (const auto& site : sites) {
-    joints.push_back({{"name", site.name}, {"joint", model.joints[static_cast<std::size_t>(site.joint)].name},
+    joints.push_back({{"name", site.name},
+                      {"joint", model.joints[static_cast<std::size_t>(site.joint)].name},
                       {"towards", model.joints[static_cast<std::size_t>(site.distal_joint)].name},
-                      {"window_offset_m", site.window}, {"rest_area_m2", site.rest_area},
+                      {"window_offset_m", site.window},
+                      {"rest_area_m2", site.rest_area},
                       {"rest_offset_m", site.rest_offset}});
   }
-  for (int r : regions) rest_region_json[model.bodies[static_cast<std::size_t>(r)].name] = rest_regions[static_cast<std::size_t>(r)];
+  for (int r : regions)
+    rest_region_json[model.bodies[static_cast<std::size_t>(r)].name] = rest_regions[static_cast<std::size_t>(r)];
   QualityReport report;
-  report.result = {{"model", model.name}, {"template", body.template_name},
-                              {"vertices", body.vertex_count()}, {"triangles", body.triangle_count()},
-                              {"bone_vertices", bones.local.rows()}, {"joints", joints},
-                              {"self_intersections_rest", rest_self.count}, {"self_intersections_rest_by_regions", rest_self.by_regions},
-                              {"cross_section", {{"half_length_m", kJointHalfLength}, {"samples", kJointSamples},
-                                                 {"candy_samples", kCandySamples}, {"candy_margin", kCandyMargin}}},
-                              {"region_rest_volumes_m3", rest_region_json}, {"summary", summary}};
+  report.result = {{"model", model.name},
+                   {"template", body.template_name},
+                   {"vertices", body.vertex_count()},
+                   {"triangles", body.triangle_count()},
+                   {"bone_vertices", bones.local.rows()},
+                   {"joints", joints},
+                   {"self_intersections_rest", rest_self.count},
+                   {"self_intersections_rest_by_regions", rest_self.by_regions},
+                   {"cross_section",
+                    {{"half_length_m", kJointHalfLength},
+                     {"samples", kJointSamples},
+                     {"candy_samples", kCandySamples},
+                     {"candy_margin", kCandyMargin}}},
+                   {"region_rest_volumes_m3", rest_region_json},
+                   {"summary", summary}};
   report.per_frame = std::move(per_frame);
   return report;
 }

@@ -25,25 +25,26 @@ namespace osimskin::frames {
 
 // The model's visible bone-mesh vertices (ground's geometry left out), in their bodies' frames.
 struct QualityBones {
-  std::vector<int> body;                // per vertex
-  MatrixX3dR local;                // N x 3, m, in the body frame
-  std::vector<bool> superficial;        // per vertex: a bone close under the skin (shin, skull, hands, feet)
-  std::vector<int> mesh;                // per vertex: index into mesh_names
+  std::vector<int> body;          // per vertex
+  MatrixX3dR local;               // N x 3, m, in the body frame
+  std::vector<bool> superficial;  // per vertex: a bone close under the skin (shin, skull, hands, feet)
+  std::vector<int> mesh;          // per vertex: index into mesh_names
   std::vector<std::string> mesh_names;
 };
 
 // Reads the bone meshes (io::find_geometry_file: beside the model, then geometry_dirs, then
 // data_dir); meshes not found are left out.
 QualityBones quality_bones(const osim::Model& model, const std::filesystem::path& model_dir,
-                           const std::vector<std::filesystem::path>& geometry_dirs, const std::filesystem::path& data_dir);
+                           const std::vector<std::filesystem::path>& geometry_dirs,
+                           const std::filesystem::path& data_dir);
 
 struct QualityOptions {
   std::vector<std::string> methods = {"lbs", "dqs", "scape"};  // deform::parse_method names, the summary's keys
   deform::VolumeMode volume = deform::VolumeMode::automatic;
   deform::ContactMode contact = deform::ContactMode::automatic;
-  std::size_t every = 10;       // measure every N-th motion row (>= 1)
-  std::string model_label;      // names the model in warnings
-  bool progress = false;        // a progress bar per method
+  std::size_t every = 10;                             // measure every N-th motion row (>= 1)
+  std::string model_label;                            // names the model in warnings
+  bool progress = false;                              // a progress bar per method
   std::function<void(const std::string&)> say, warn;  // the summary lines, per method; what was not measured
 };
 

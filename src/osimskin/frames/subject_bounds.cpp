@@ -18,7 +18,8 @@ SubjectBounds subject_bounds(const osim::Model& model, const fit::FittedBody& bo
   for (std::size_t i = 0; i < n; i += step) sampled.push_back(times.empty() ? motion.time.front() : times[i]);
   FrameOptions options;
   options.method = method == deform::Method::scape ? deform::Method::dqs : method;
-  options.parts = {.skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
+  options.parts = {
+      .skin = true, .normals = false, .colours = false, .paths = false, .points = false, .stage_skins = false};
   FrameSource source(model, body, motion, nullptr, std::move(sampled), options);
   Frame frame;
   float lowest = std::numeric_limits<float>::infinity();

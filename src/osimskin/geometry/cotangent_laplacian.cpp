@@ -32,7 +32,8 @@ Eigen::SparseMatrix<double> cotangent_laplacian(const MatrixX3dR& vertices, cons
 Eigen::VectorXd barycentric_vertex_areas(const MatrixX3dR& vertices, const MatrixX3iR& triangles) {
   Eigen::VectorXd m = Eigen::VectorXd::Zero(vertices.rows());
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
-    const Eigen::Vector3d a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)), c = vertices.row(triangles(f, 2));
+    const Eigen::Vector3d a = vertices.row(triangles(f, 0)), b = vertices.row(triangles(f, 1)),
+                          c = vertices.row(triangles(f, 2));
     const double third = (b - a).cross(c - a).norm() / 6.0;
     for (int k = 0; k < 3; ++k) m[triangles(f, k)] += third;
   }

@@ -20,7 +20,6 @@
 
 namespace osimskin::geometry {
 
-
 Eigen::SparseMatrix<double> cotangent_laplacian(const MatrixX3dR& vertices, const MatrixX3iR& triangles);
 
 // The diagonal of M (length V).

@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 namespace osimskin::geometry {
 
@@ -49,7 +49,8 @@ std::vector<std::vector<Eigen::Vector3d>> plane_section_loops(Eigen::Ref<const M
                                                               const Eigen::Vector3d& unit_normal) {
   const Eigen::Index nv = vertices.rows();
   std::vector<double> d(static_cast<std::size_t>(nv));
-  for (Eigen::Index v = 0; v < nv; ++v) d[static_cast<std::size_t>(v)] = (vertices.row(v).transpose() - point).dot(unit_normal);
+  for (Eigen::Index v = 0; v < nv; ++v)
+    d[static_cast<std::size_t>(v)] = (vertices.row(v).transpose() - point).dot(unit_normal);
   auto above = [&](int v) { return d[static_cast<std::size_t>(v)] >= 0.0; };
 
   // One crossing point per cut edge; each cut triangle links its two crossings.
@@ -175,10 +176,11 @@ CandyWrapper candy_wrapper(Eigen::Ref<const MatrixX3dR> rest_vertices, Eigen::Re
                            const Eigen::Vector3d& posed_end, int samples, double margin, bool enclosing_only) {
   if (samples < 1) throw std::invalid_argument("candy_wrapper: samples must be at least 1");
   if (rest_vertices.rows() != posed_vertices.rows())
-    throw std::invalid_argument(fmt::format("candy_wrapper: {} rest and {} posed vertices", rest_vertices.rows(),
-                                            posed_vertices.rows()));
+    throw std::invalid_argument(
+        fmt::format("candy_wrapper: {} rest and {} posed vertices", rest_vertices.rows(), posed_vertices.rows()));
   const Eigen::Vector3d rest_axis = rest_end - rest_start, posed_axis = posed_end - posed_start;
-  if (!(rest_axis.norm() > 0.0) || !(posed_axis.norm() > 0.0)) throw std::invalid_argument("candy_wrapper: zero-length bone");
+  if (!(rest_axis.norm() > 0.0) || !(posed_axis.norm() > 0.0))
+    throw std::invalid_argument("candy_wrapper: zero-length bone");
   const Eigen::Vector3d rn = rest_axis.normalized(), pn = posed_axis.normalized();
   CandyWrapper out;
   out.min_ratio = std::numeric_limits<double>::infinity();

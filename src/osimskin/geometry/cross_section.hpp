@@ -36,10 +36,10 @@ std::vector<std::vector<Eigen::Vector3d>> plane_section_loops(Eigen::Ref<const M
 double polygon_area(const std::vector<Eigen::Vector3d>& loop, const Eigen::Vector3d& unit_normal);
 
 struct CrossSection {
-  double area = 0.0;                   // of the limb loop (m^2)
-  double offset = 0.0;                 // along the axis from the centre (min_cross_section)
-  int loop_count = 0;                  // loops in that plane
-  bool encloses_axis = false;          // the chosen loop contains the axis point
+  double area = 0.0;                                   // of the limb loop (m^2)
+  double offset = 0.0;                                 // along the axis from the centre (min_cross_section)
+  int loop_count = 0;                                  // loops in that plane
+  bool encloses_axis = false;                          // the chosen loop contains the axis point
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // of the chosen loop's vertices
 };
 

@@ -25,8 +25,8 @@ void InsideMeshTester::build(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<c
   for (Eigen::Index f = 0; f < nf; ++f)
     for (int c = 0; c < 3; ++c)
       if (triangles(f, c) < 0 || triangles(f, c) >= nv)
-        throw std::invalid_argument(fmt::format("InsideMeshTester: triangle {} names vertex {}, but there are {} vertices",
-                                                f, triangles(f, c), nv));
+        throw std::invalid_argument(fmt::format(
+            "InsideMeshTester: triangle {} names vertex {}, but there are {} vertices", f, triangles(f, c), nv));
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (Eigen::Index v = 0; v < nv; ++v) {
     lo = lo.cwiseMin(vertices.row(v).transpose());
@@ -65,14 +65,16 @@ void InsideMeshTester::build(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<c
     const int w0 = cell_index(std::min({w_[sa], w_[sb], w_[sc]}), min_w_, inv_hw_, nw_);
     const int w1 = cell_index(std::max({w_[sa], w_[sb], w_[sc]}), min_w_, inv_hw_, nw_);
     for (int i = u0; i <= u1; ++i)
-      for (int j = w0; j <= w1; ++j) visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(nw_) + static_cast<std::size_t>(j));
+      for (int j = w0; j <= w1; ++j)
+        visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(nw_) + static_cast<std::size_t>(j));
   };
   for (Eigen::Index f = 0; f < nf; ++f) for_cells(f, [&](std::size_t cell) { ++cell_start_[cell + 1]; });
   for (std::size_t i = 1; i < cell_start_.size(); ++i) cell_start_[i] += cell_start_[i - 1];
   cell_triangles_.resize(static_cast<std::size_t>(cell_start_.back()));
   std::vector<int>& cursor = cell_start_;  // filled front to back, then shifted back
   for (Eigen::Index f = 0; f < nf; ++f)
-    for_cells(f, [&](std::size_t cell) { cell_triangles_[static_cast<std::size_t>(cursor[cell]++)] = static_cast<int>(f); });
+    for_cells(
+        f, [&](std::size_t cell) { cell_triangles_[static_cast<std::size_t>(cursor[cell]++)] = static_cast<int>(f); });
   for (std::size_t i = cell_start_.size() - 1; i > 0; --i) cell_start_[i] = cell_start_[i - 1];
   cell_start_[0] = 0;
 }
@@ -126,7 +128,8 @@ int InsideMeshTester::winding_number(const Eigen::Vector3d& p) const {
 
 std::size_t InsideMeshTester::classify(Eigen::Ref<const MatrixX3dR> points, std::span<std::uint8_t> out) const {
   if (out.size() != static_cast<std::size_t>(points.rows()))
-    throw std::invalid_argument(fmt::format("InsideMeshTester::classify: {} outputs for {} points", out.size(), points.rows()));
+    throw std::invalid_argument(
+        fmt::format("InsideMeshTester::classify: {} outputs for {} points", out.size(), points.rows()));
   std::size_t n = 0;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
     const bool in = inside(points.row(i).transpose());

@@ -51,12 +51,12 @@ class InsideMeshTester {
  private:
   int orientation(int i, int j, double pu, double pw) const;
 
-  int axis_ = 0;  // the ray direction (+axis); u = axis + 1, w = axis + 2 (mod 3)
+  int axis_ = 0;                   // the ray direction (+axis); u = axis + 1, w = axis + 2 (mod 3)
   std::vector<double> u_, w_, z_;  // per vertex
   MatrixX3iR triangles_;
   double min_u_ = 0, min_w_ = 0, inv_hu_ = 1, inv_hw_ = 1;
   int nu_ = 0, nw_ = 0;
-  std::vector<int> cell_start_;     // nu * nw + 1
+  std::vector<int> cell_start_;  // nu * nw + 1
   std::vector<int> cell_triangles_;
 };
 

@@ -2,8 +2,8 @@
 
 #include <stdexcept>
 
-#include <Eigen/SVD>
 #include <fmt/format.h>
+#include <Eigen/SVD>
 
 namespace osimskin::geometry {
 
@@ -72,8 +72,8 @@ RigidFit kabsch(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR
   return fit(source, target, AllRows{source.rows()}, weights);
 }
 
-RigidFit kabsch(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR> target,
-                std::span<const int> indices, std::span<const double> weights) {
+RigidFit kabsch(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR> target, std::span<const int> indices,
+                std::span<const double> weights) {
   return fit(source, target, SomeRows{indices, static_cast<Eigen::Index>(indices.size())}, weights);
 }
 

@@ -42,8 +42,8 @@ RigidFit kabsch(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR
 
 // Over the rows `indices` only; weights empty or one per row of source (indexed by row, not by
 // position in `indices`).
-RigidFit kabsch(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR> target,
-                std::span<const int> indices, std::span<const double> weights = {});
+RigidFit kabsch(Eigen::Ref<const MatrixX3dR> source, Eigen::Ref<const MatrixX3dR> target, std::span<const int> indices,
+                std::span<const double> weights = {});
 
 // The rotation R maximising trace(R H) for a cross-covariance H = sum w (s - s_bar)(t - t_bar)^T.
 Eigen::Matrix3d rotation_from_cross_covariance(const Eigen::Matrix3d& h);

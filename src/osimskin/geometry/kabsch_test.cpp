@@ -82,7 +82,8 @@ TEST(Kabsch, NeverReturnsAReflection) {
   auto residual = [&](const Eigen::Matrix3d& r) {
     double e = 0.0;
     for (Eigen::Index i = 0; i < s.rows(); ++i)
-      e += (r * (s.row(i).transpose() - fit.source_centroid) - (mirrored.row(i).transpose() - fit.target_centroid)).squaredNorm();
+      e += (r * (s.row(i).transpose() - fit.source_centroid) - (mirrored.row(i).transpose() - fit.target_centroid))
+               .squaredNorm();
     return e;
   };
   const double best = residual(fit.rotation);
@@ -180,7 +181,8 @@ TEST(Procrustes, FootWeightsPinTheFeet) {
   vertex_weights_from_bodies(bodies, weights, per_body(100.0), w);
   EXPECT_EQ(w[0], 1.0);
   EXPECT_EQ(w[45], 100.0);
-  const double unweighted = foot_error(1.0), heavy = foot_error(100.0), heavier = foot_error(1e4), pinned = foot_error(1e9);
+  const double unweighted = foot_error(1.0), heavy = foot_error(100.0), heavier = foot_error(1e4),
+               pinned = foot_error(1e9);
   EXPECT_GT(unweighted, 0.015) << "unweighted, the moved leg drags the soles along";
   EXPECT_LT(heavy, 0.75 * unweighted);
   EXPECT_LT(heavier, 0.1 * unweighted);

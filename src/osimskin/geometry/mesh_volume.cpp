@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 namespace osimskin::geometry {
 
@@ -24,8 +24,8 @@ double signed_volume(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const Mat
 std::vector<double> region_volumes(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
                                    const std::vector<int>& triangle_regions, int region_count) {
   if (triangle_regions.size() != static_cast<std::size_t>(triangles.rows()))
-    throw std::invalid_argument(fmt::format("region_volumes: {} labels for {} triangles", triangle_regions.size(),
-                                            triangles.rows()));
+    throw std::invalid_argument(
+        fmt::format("region_volumes: {} labels for {} triangles", triangle_regions.size(), triangles.rows()));
   const auto rc = static_cast<std::size_t>(std::max(region_count, 0));
   std::vector<Eigen::Vector3d> centroid(rc, Eigen::Vector3d::Zero());
   std::vector<double> area(rc, 0.0);

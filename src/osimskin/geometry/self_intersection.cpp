@@ -6,8 +6,8 @@
 #include <numeric>
 #include <stdexcept>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 namespace osimskin::geometry {
 
@@ -50,7 +50,7 @@ bool segments_intersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, cons
 bool point_in_triangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                        const Eigen::Vector2d& c) {
   const double d1 = orient2(a, b, p), d2 = orient2(b, c, p), d3 = orient2(c, a, p);
-  const bool neg = d1 < 0 || d2 < 0 || d3 < 0, pos = d1 > 0 || d2 > 0 || d3 > 0;
+  const bool neg = d1 < 0 || d2 < 0 || d3<0, pos = d1> 0 || d2 > 0 || d3 > 0;
   return !(neg && pos);
 }
 
@@ -109,8 +109,10 @@ void SelfIntersectionTree::build(Eigen::Ref<const MatrixX3dR> vertices, Eigen::R
   for (Eigen::Index f = 0; f < nf; ++f)
     for (int c = 0; c < 3; ++c)
       if (triangles(f, c) < 0 || triangles(f, c) >= nv)
-        throw std::invalid_argument(fmt::format("count_self_intersections: triangle {} names vertex {}, but there are "
-                                                "{} vertices", f, triangles(f, c), nv));
+        throw std::invalid_argument(
+            fmt::format("count_self_intersections: triangle {} names vertex {}, but there are "
+                        "{} vertices",
+                        f, triangles(f, c), nv));
   triangles_ = triangles;
   vertex_count_ = nv;
   boxes_.resize(static_cast<std::size_t>(nf));
@@ -126,7 +128,9 @@ void SelfIntersectionTree::build(Eigen::Ref<const MatrixX3dR> vertices, Eigen::R
   nodes_.clear();
   if (nf == 0) return;
   nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1) * 2);
-  struct Task { int node, begin, end; };
+  struct Task {
+    int node, begin, end;
+  };
   std::vector<Task> tasks;
   nodes_.push_back({});
   tasks.push_back({0, 0, static_cast<int>(nf)});
@@ -134,7 +138,8 @@ void SelfIntersectionTree::build(Eigen::Ref<const MatrixX3dR> vertices, Eigen::R
     const Task t = tasks.back();
     tasks.pop_back();
     Eigen::AlignedBox3d box;
-    for (int i = t.begin; i < t.end; ++i) box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
+    for (int i = t.begin; i < t.end; ++i)
+      box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
     Node& node = nodes_[static_cast<std::size_t>(t.node)];
     node.box = box;
     node.begin = t.begin;
@@ -163,7 +168,8 @@ void SelfIntersectionTree::build(Eigen::Ref<const MatrixX3dR> vertices, Eigen::R
       parent_[static_cast<std::size_t>(node.left)] = static_cast<int>(i);
       parent_[static_cast<std::size_t>(node.right)] = static_cast<int>(i);
     } else {
-      for (int k = node.begin; k < node.end; ++k) leaf_of_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])] = static_cast<int>(i);
+      for (int k = node.begin; k < node.end; ++k)
+        leaf_of_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])] = static_cast<int>(i);
     }
   }
 }
@@ -176,15 +182,18 @@ Eigen::AlignedBox3d SelfIntersectionTree::triangle_box(Eigen::Ref<const MatrixX3
 }
 
 void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dR> vertices) {
-  if (vertices.rows() != vertex_count_) throw std::invalid_argument("SelfIntersectionTree::refit: another vertex count than at build");
+  if (vertices.rows() != vertex_count_)
+    throw std::invalid_argument("SelfIntersectionTree::refit: another vertex count than at build");
   for (Eigen::Index f = 0; f < triangles_.rows(); ++f) boxes_[static_cast<std::size_t>(f)] = triangle_box(vertices, f);
   for (std::size_t i = nodes_.size(); i-- > 0;) {
     Node& node = nodes_[i];
     if (node.left < 0) {
       node.box.setEmpty();
-      for (int k = node.begin; k < node.end; ++k) node.box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])]);
+      for (int k = node.begin; k < node.end; ++k)
+        node.box.extend(boxes_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])]);
     } else {
-      node.box = nodes_[static_cast<std::size_t>(node.left)].box.merged(nodes_[static_cast<std::size_t>(node.right)].box);
+      node.box =
+          nodes_[static_cast<std::size_t>(node.left)].box.merged(nodes_[static_cast<std::size_t>(node.right)].box);
     }
   }
 }
@@ -196,7 +205,8 @@ void SelfIntersectionTree::check_groups(std::span<const int> groups) const {
 }
 
 void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dR> vertices, std::span<const int> moved) {
-  if (vertices.rows() != vertex_count_) throw std::invalid_argument("SelfIntersectionTree::refit: another vertex count than at build");
+  if (vertices.rows() != vertex_count_)
+    throw std::invalid_argument("SelfIntersectionTree::refit: another vertex count than at build");
   for (int f : moved) {
     const Eigen::AlignedBox3d box = triangle_box(vertices, f);
     boxes_[static_cast<std::size_t>(f)] = box;
@@ -208,8 +218,11 @@ void SelfIntersectionTree::refit(Eigen::Ref<const MatrixX3dR> vertices, std::spa
   }
 }
 
-void SelfIntersectionTree::test_pair(Eigen::Ref<const MatrixX3dR> vertices, int f, int g, std::span<const int> groups) const {
-  if (!groups.empty() && groups[static_cast<std::size_t>(f)] >= 0 && groups[static_cast<std::size_t>(f)] == groups[static_cast<std::size_t>(g)]) return;
+void SelfIntersectionTree::test_pair(Eigen::Ref<const MatrixX3dR> vertices, int f, int g,
+                                     std::span<const int> groups) const {
+  if (!groups.empty() && groups[static_cast<std::size_t>(f)] >= 0 &&
+      groups[static_cast<std::size_t>(f)] == groups[static_cast<std::size_t>(g)])
+    return;
   if (!boxes_[static_cast<std::size_t>(f)].intersects(boxes_[static_cast<std::size_t>(g)])) return;
   const int fa = triangles_(f, 0), fb = triangles_(f, 1), fc = triangles_(f, 2);
   const int ga = triangles_(g, 0), gb = triangles_(g, 1), gc = triangles_(g, 2);
@@ -259,7 +272,8 @@ void SelfIntersectionTree::traverse(Skip&& skip, Test&& test) const {
     if (a == b) {
       if (na.left < 0) {
         for (int i = na.begin; i < na.end; ++i)
-          for (int k = i + 1; k < na.end; ++k) test(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)]);
+          for (int k = i + 1; k < na.end; ++k)
+            test(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)]);
       } else {
         node_pairs_.push_back({na.left, na.left});
         node_pairs_.push_back({na.right, na.right});
@@ -270,7 +284,8 @@ void SelfIntersectionTree::traverse(Skip&& skip, Test&& test) const {
     if (!na.box.intersects(nb.box)) continue;
     if (na.left < 0 && nb.left < 0) {
       for (int i = na.begin; i < na.end; ++i)
-        for (int k = nb.begin; k < nb.end; ++k) test(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)]);
+        for (int k = nb.begin; k < nb.end; ++k)
+          test(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(k)]);
     } else if (nb.left < 0 || (na.left >= 0 && na.end - na.begin >= nb.end - nb.begin)) {
       node_pairs_.push_back({na.left, b});
       node_pairs_.push_back({na.right, b});
@@ -281,19 +296,22 @@ void SelfIntersectionTree::traverse(Skip&& skip, Test&& test) const {
   }
 }
 
-std::size_t SelfIntersectionTree::all_pairs(Eigen::Ref<const MatrixX3dR> vertices, std::vector<std::pair<int, int>>* pairs,
+std::size_t SelfIntersectionTree::all_pairs(Eigen::Ref<const MatrixX3dR> vertices,
+                                            std::vector<std::pair<int, int>>* pairs,
                                             std::span<const int> groups) const {
   check_groups(groups);
   found_.clear();
   mark_node_groups(groups);
-  traverse([&](int a, int b) { return within_one_group(a, b); }, [&](int f, int g) { test_pair(vertices, f, g, groups); });
+  traverse([&](int a, int b) { return within_one_group(a, b); },
+           [&](int f, int g) { test_pair(vertices, f, g, groups); });
   std::sort(found_.begin(), found_.end());
   if (pairs) *pairs = found_;
   return found_.size();
 }
 
 std::size_t SelfIntersectionTree::pairs_with(Eigen::Ref<const MatrixX3dR> vertices, std::span<const int> query,
-                                             std::vector<std::pair<int, int>>& pairs, std::span<const int> groups) const {
+                                             std::vector<std::pair<int, int>>& pairs,
+                                             std::span<const int> groups) const {
   check_groups(groups);
   found_.clear();
   // The same traversal, through the nodes that hold a queried triangle only (marked from its leaf
@@ -302,15 +320,20 @@ std::size_t SelfIntersectionTree::pairs_with(Eigen::Ref<const MatrixX3dR> vertic
   dirty_.assign(nodes_.size(), 0);
   for (int f : query) {
     member_[static_cast<std::size_t>(f)] = 1;
-    for (int node = leaf_of_[static_cast<std::size_t>(f)]; node >= 0 && !dirty_[static_cast<std::size_t>(node)]; node = parent_[static_cast<std::size_t>(node)]) {
+    for (int node = leaf_of_[static_cast<std::size_t>(f)]; node >= 0 && !dirty_[static_cast<std::size_t>(node)];
+         node = parent_[static_cast<std::size_t>(node)]) {
       dirty_[static_cast<std::size_t>(node)] = 1;
     }
   }
   mark_node_groups(groups);
-  traverse([&](int a, int b) { return (!dirty_[static_cast<std::size_t>(a)] && !dirty_[static_cast<std::size_t>(b)]) || within_one_group(a, b); },
-           [&](int f, int g) {
-             if (member_[static_cast<std::size_t>(f)] || member_[static_cast<std::size_t>(g)]) test_pair(vertices, f, g, groups);
-           });
+  traverse(
+      [&](int a, int b) {
+        return (!dirty_[static_cast<std::size_t>(a)] && !dirty_[static_cast<std::size_t>(b)]) || within_one_group(a, b);
+      },
+      [&](int f, int g) {
+        if (member_[static_cast<std::size_t>(f)] || member_[static_cast<std::size_t>(g)])
+          test_pair(vertices, f, g, groups);
+      });
   for (int f : query) member_[static_cast<std::size_t>(f)] = 0;
   std::sort(found_.begin(), found_.end());
   pairs = found_;

@@ -22,13 +22,11 @@
 
 #include "osimskin/geometry/mesh_arrays.hpp"
 
-
 namespace osimskin::geometry {
 
 // Whether two triangles (given by their corners) intersect.
 bool triangles_intersect(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
                          const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3d& q2);
-
 
 // The number of intersecting non-adjacent pairs; with `pairs`, also the pairs (f < g), sorted.
 std::size_t count_self_intersections(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,

@@ -17,8 +17,8 @@ LoopSubdivision loop_subdivide(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref
   for (Eigen::Index f = 0; f < nf; ++f) {
     for (int c = 0; c < 3; ++c)
       if (triangles(f, c) < 0 || triangles(f, c) >= nv)
-        throw std::invalid_argument(fmt::format("loop_subdivide: triangle {} names vertex {}, but there are {} vertices",
-                                                f, triangles(f, c), nv));
+        throw std::invalid_argument(fmt::format(
+            "loop_subdivide: triangle {} names vertex {}, but there are {} vertices", f, triangles(f, c), nv));
     if (triangles(f, 0) == triangles(f, 1) || triangles(f, 1) == triangles(f, 2) || triangles(f, 0) == triangles(f, 2))
       throw std::invalid_argument(fmt::format("loop_subdivide: triangle {} repeats a vertex", f));
   }
@@ -32,7 +32,8 @@ LoopSubdivision loop_subdivide(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref
   std::vector<HalfEdge> half(static_cast<std::size_t>(nf) * 3);
   for (Eigen::Index f = 0; f < nf; ++f)
     for (int c = 0; c < 3; ++c) {
-      const auto a = static_cast<std::uint64_t>(triangles(f, c)), b = static_cast<std::uint64_t>(triangles(f, (c + 1) % 3));
+      const auto a = static_cast<std::uint64_t>(triangles(f, c)),
+                 b = static_cast<std::uint64_t>(triangles(f, (c + 1) % 3));
       half[static_cast<std::size_t>(f * 3 + c)] = {std::min(a, b) << 32 | std::max(a, b), static_cast<int>(f), c};
     }
   std::sort(half.begin(), half.end(), [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
@@ -57,7 +58,8 @@ LoopSubdivision loop_subdivide(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref
       odd.push_back(0.5 * (pa + pb));
       crease.push_back(1);
     }
-    for (std::size_t k = i; k < j; ++k) face_edge[static_cast<std::size_t>(half[k].face) * 3 + static_cast<std::size_t>(half[k].corner)] = e;
+    for (std::size_t k = i; k < j; ++k)
+      face_edge[static_cast<std::size_t>(half[k].face) * 3 + static_cast<std::size_t>(half[k].corner)] = e;
     i = j;
   }
   const Eigen::Index ne = static_cast<Eigen::Index>(edges.size());

@@ -19,8 +19,8 @@
 namespace osimskin::geometry {
 
 struct LoopSubdivision {
-  MatrixX3dR vertices;     // (V + E) x 3: the old vertices moved, then one per edge
-  MatrixX3iR triangles;    // 4F x 3
+  MatrixX3dR vertices;       // (V + E) x 3: the old vertices moved, then one per edge
+  MatrixX3iR triangles;      // 4F x 3
   MatrixX2iR edge_vertices;  // E x 2: the endpoints of new vertex V + e
 };
 

@@ -56,8 +56,8 @@ void flat(std::span<const P> vertices, std::span<const I> triangles, std::span<S
   if (vertices.size() % 3 != 0 || triangles.size() % 3 != 0 || out.size() != vertices.size()) {
     throw std::invalid_argument("vertex_normals: wants 3V vertex values, 3F indices and 3V outputs");
   }
-  accumulate(Rows<const P>{vertices.data(), 3}, vertices.size() / 3, Rows<const I>{triangles.data(), 3}, triangles.size() / 3,
-             Rows<S>{out.data(), 3}, true);
+  accumulate(Rows<const P>{vertices.data(), 3}, vertices.size() / 3, Rows<const I>{triangles.data(), 3},
+             triangles.size() / 3, Rows<S>{out.data(), 3}, true);
 }
 
 template <typename T>
@@ -69,20 +69,26 @@ Rows<const T> rows_of(const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 3,
 
 void area_weighted_normal_sums(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
                                Eigen::Ref<MatrixX3dR> out) {
-  if (out.rows() != vertices.rows()) throw std::invalid_argument("area_weighted_normal_sums: out needs one row per vertex");
+  if (out.rows() != vertices.rows())
+    throw std::invalid_argument("area_weighted_normal_sums: out needs one row per vertex");
   accumulate(rows_of<double>(vertices), static_cast<std::size_t>(vertices.rows()), rows_of<int>(triangles),
-             static_cast<std::size_t>(triangles.rows()), Rows<double>{out.data(), static_cast<std::size_t>(out.outerStride())}, false);
+             static_cast<std::size_t>(triangles.rows()),
+             Rows<double>{out.data(), static_cast<std::size_t>(out.outerStride())}, false);
 }
 
 void unit_area_weighted_normals(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
                                 Eigen::Ref<MatrixX3dR> out) {
-  if (out.rows() != vertices.rows()) throw std::invalid_argument("unit_area_weighted_normals: out needs one row per vertex");
+  if (out.rows() != vertices.rows())
+    throw std::invalid_argument("unit_area_weighted_normals: out needs one row per vertex");
   accumulate(rows_of<double>(vertices), static_cast<std::size_t>(vertices.rows()), rows_of<int>(triangles),
-             static_cast<std::size_t>(triangles.rows()), Rows<double>{out.data(), static_cast<std::size_t>(out.outerStride())}, true);
+             static_cast<std::size_t>(triangles.rows()),
+             Rows<double>{out.data(), static_cast<std::size_t>(out.outerStride())}, true);
 }
 
-void vertex_normals(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles, std::span<float> out) {
-  if (out.size() != static_cast<std::size_t>(vertices.rows()) * 3) throw std::invalid_argument("vertex_normals: out must hold V x 3 floats");
+void vertex_normals(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
+                    std::span<float> out) {
+  if (out.size() != static_cast<std::size_t>(vertices.rows()) * 3)
+    throw std::invalid_argument("vertex_normals: out must hold V x 3 floats");
   accumulate(rows_of<double>(vertices), static_cast<std::size_t>(vertices.rows()), rows_of<int>(triangles),
              static_cast<std::size_t>(triangles.rows()), Rows<float>{out.data(), 3}, true);
 }

@@ -28,7 +28,8 @@ void area_weighted_normal_sums(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref
 void unit_area_weighted_normals(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
                                 Eigen::Ref<MatrixX3dR> out);
 // Unit normals as floats (what a renderer uploads): double vertices, V x 3 floats out.
-void vertex_normals(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles, std::span<float> out);
+void vertex_normals(Eigen::Ref<const MatrixX3dR> vertices, Eigen::Ref<const MatrixX3iR> triangles,
+                    std::span<float> out);
 // Unit normals of float vertices (3V floats) and flat triangle indices (3F), 3V floats out.
 void vertex_normals(std::span<const float> vertices, std::span<const std::uint32_t> triangles, std::span<float> out);
 void vertex_normals(std::span<const float> vertices, std::span<const int> triangles, std::span<float> out);

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace osimskin::geometry {
 namespace {
@@ -116,7 +116,6 @@ TEST(AreaWeightedNormals, LooseAndDegenerateVerticesGetZero) {
   EXPECT_THROW(area_weighted_normal_sums(vertices, triangles, wrong), std::invalid_argument);
 }
 
-
 // The float kernels over flat arrays (the renderer's and the glTF export's inputs) agree with
 // the double one to float precision, and all check their indices.
 TEST(VertexNormals, FlatFloatArraysMatchTheDoubleKernel) {
@@ -147,7 +146,8 @@ TEST(VertexNormals, ReadsAStridedBlockOfAWiderArray) {
   MatrixX3dR v;
   MatrixX3iR t;
   cube(v, t);
-  Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor> wide = Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor>::Constant(8, 5, 99.0);
+  Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor> wide =
+      Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor>::Constant(8, 5, 99.0);
   wide.leftCols(3) = v;
   MatrixX3dR from_block(8, 3), from_copy(8, 3);
   area_weighted_normal_sums(wide.leftCols(3), t, from_block);

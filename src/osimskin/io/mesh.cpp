@@ -31,7 +31,8 @@ TriangleMesh read_mesh(const std::filesystem::path& file) {
   if (ext == ".vtp") return read_vtp(file);
   if (ext == ".stl") return read_stl(file);
   if (ext == ".obj") return to_triangle_mesh(read_obj(file));
-  throw_in_file(file, "unsupported mesh format \"" + (ext.empty() ? std::string("(no extension)") : file.extension().string()) +
+  throw_in_file(file, "unsupported mesh format \"" +
+                          (ext.empty() ? std::string("(no extension)") : file.extension().string()) +
                           "\": expected .vtp (VTK XML PolyData), .stl or .obj");
 }
 

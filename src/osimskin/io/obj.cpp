@@ -72,7 +72,8 @@ struct Parser {
     const auto [ptr, ec] = std::from_chars(word.data(), word.data() + word.size(), v);
     if (ec != std::errc() || ptr != word.data() + word.size()) {
       const auto parsed = parse_double(word);  // '+1', nan/inf spellings, out-of-range values
-      if (!parsed) fail(std::string("expected a number (") + what + "), got \"" + std::string(word.substr(0, 40)) + "\"");
+      if (!parsed)
+        fail(std::string("expected a number (") + what + "), got \"" + std::string(word.substr(0, 40)) + "\"");
       v = *parsed;
     }
     if (!std::isfinite(v)) fail(std::string("the ") + what + " is not finite");
@@ -153,7 +154,8 @@ struct Parser {
       }
     }
     if (out.face_vertices.size() == first) fail("a face needs at least one vertex");
-    if (out.face_vertices.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) fail("too many face corners");
+    if (out.face_vertices.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+      fail("too many face corners");
     out.face_offsets.push_back(static_cast<int>(out.face_vertices.size()));
     if (group < 0) group = intern(group_index, out.group_names, "default");
     out.face_groups.push_back(group);

@@ -13,11 +13,11 @@
 #include <string>
 #include <utility>
 
+#include "osimskin/core/error.hpp"
+#include "osimskin/io/mesh.hpp"
 #include "support/fuzz_corpus.hpp"
 #include "support/input_error.hpp"
 #include "support/test_data.hpp"
-#include "osimskin/core/error.hpp"
-#include "osimskin/io/mesh.hpp"
 
 namespace osimskin::io {
 namespace {
@@ -151,23 +151,23 @@ const std::string kSmall =
     "# a comment line\r\n"
     "mtllib none.mtl\r\n"
     "v 0 0 0\r\n"
-    "v 1 0 0 1.0\r\n"             // optional w
-    "v 1 1 0 0.5 0.5 0.5\r\n"     // vertex colours
+    "v 1 0 0 1.0\r\n"          // optional w
+    "v 1 1 0 0.5 0.5 0.5\r\n"  // vertex colours
     "v 0 1 0   # trailing comment\r\n"
     "vt 0 0\r\nvt 1 0\r\nvt 1 1 0\r\nvt 0.5\r\n"
     "vn 0 0 1\r\n"
-    "f 1 2 3\r\n"                 // before any g: group "default", before any o: object -1
+    "f 1 2 3\r\n"  // before any g: group "default", before any o: object -1
     "o first thing\r\n"
-    "g left arm\r\n"               // two names: one group "left arm"
+    "g left arm\r\n"  // two names: one group "left arm"
     "usemtl skin\r\ns 1\r\n"
     "f -4/-4/-1 -3/-3/-1 -2/-2/-1 -1/-1/-1\r\n"  // relative indices, a quad
     "g other\r\n"
     "f 1//1 3//1 4//1\r\n"
-    "g left arm\r\n"               // continues the group
+    "g left arm\r\n"  // continues the group
     "o second\r\n"
     "fo 4/4 1/1 2/2\r\n"
     "l 1 2\r\np 3\r\n"
-    "f 5 1 2\r\n"                  // forward reference to the vertex on the next line
+    "f 5 1 2\r\n"  // forward reference to the vertex on the next line
     "v 2 2 2\r\n";
 
 TEST(Obj, SmallFileWrittenHere) {
@@ -202,7 +202,9 @@ TEST(Obj, NormalsPerVertexWhenConsistent) {
   ASSERT_EQ(mesh.normals.rows(), 3);
   EXPECT_EQ(mesh.normals.row(0), Eigen::RowVector3d(0, 0, 1));
   // A vertex used by no face: no per-vertex normals.
-  EXPECT_EQ(to_triangle_mesh(parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nvn 0 0 1\nf 1//1 2//1 3//1\n", "n.obj")).normals.rows(), 0);
+  EXPECT_EQ(to_triangle_mesh(parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nvn 0 0 1\nf 1//1 2//1 3//1\n", "n.obj"))
+                .normals.rows(),
+            0);
 }
 
 TEST(Obj, ReadMeshDispatch) {
@@ -213,7 +215,8 @@ TEST(Obj, ReadMeshDispatch) {
     std::ofstream(dir / "noext") << "v 0 0 0\n";
   }
   EXPECT_EQ(read_mesh(dir / "tri.OBJ").triangles.rows(), 1);
-  expect_input_error([&] { read_mesh(dir / "tri.ply"); }, "unsupported mesh format \".ply\": expected .vtp (VTK XML PolyData), .stl or .obj");
+  expect_input_error([&] { read_mesh(dir / "tri.ply"); },
+                     "unsupported mesh format \".ply\": expected .vtp (VTK XML PolyData), .stl or .obj");
   expect_input_error([&] { read_mesh(dir / "noext"); }, "(no extension)");
   expect_input_error([&] { read_mesh(dir / "missing.obj"); }, "cannot open");
 }
@@ -222,10 +225,13 @@ TEST(ObjMalformed, Inputs) {
   const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
   ASSERT_NO_THROW(parse_obj(tri + "f 1 2 3\n", "x.obj"));
   expect_input_error([&] { parse_obj(tri + "f 1 2 0\n", "x.obj"); }, "x.obj:4: vertex index 0");
-  expect_input_error([&] { parse_obj(tri + "f 1 2 3\nf 1 2 4\nf 1 2 3\n", "x.obj"); }, "x.obj:5: vertex index 4 is out of range: the file has 3 vertices");
+  expect_input_error([&] { parse_obj(tri + "f 1 2 3\nf 1 2 4\nf 1 2 3\n", "x.obj"); },
+                     "x.obj:5: vertex index 4 is out of range: the file has 3 vertices");
   expect_input_error([&] { parse_obj(tri + "f 1 2 -4\n", "x.obj"); }, "x.obj:4: relative vertex index -4");
-  expect_input_error([&] { parse_obj(tri + "f 1/1 2/1 3/1\n", "x.obj"); }, "texture coordinate index 1 is out of range");
-  expect_input_error([&] { parse_obj(tri + "vn 0 0 1\nf 1//2 2//1 3//1\n", "x.obj"); }, "normal index 2 is out of range");
+  expect_input_error([&] { parse_obj(tri + "f 1/1 2/1 3/1\n", "x.obj"); },
+                     "texture coordinate index 1 is out of range");
+  expect_input_error([&] { parse_obj(tri + "vn 0 0 1\nf 1//2 2//1 3//1\n", "x.obj"); },
+                     "normal index 2 is out of range");
   expect_input_error([&] { parse_obj(tri + "f 1 2 99999999999\n", "x.obj"); }, "too large");
   expect_input_error([&] { parse_obj(tri + "f 1 2 x\n", "x.obj"); }, "expected a vertex index");
   expect_input_error([&] { parse_obj(tri + "f 1/1/1/1 2 3\n", "x.obj"); }, "expected a face corner");

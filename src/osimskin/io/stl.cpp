@@ -157,7 +157,9 @@ TriangleMesh parse_ascii(std::string_view text, const std::filesystem::path& nam
       in.skip_line();
       token = in.next();
       if (token.empty()) break;
-      if (!keyword_is(token, "solid")) throw_at_line(name, in.line(), "expected \"solid\" or the end of the file after \"endsolid\", got " + shown(token));
+      if (!keyword_is(token, "solid"))
+        throw_at_line(name, in.line(),
+                      "expected \"solid\" or the end of the file after \"endsolid\", got " + shown(token));
       in.skip_line();
       continue;
     }
@@ -172,14 +174,16 @@ TriangleMesh parse_ascii(std::string_view text, const std::filesystem::path& nam
     for (;;) {
       token = in.next();
       if (keyword_is(token, "endloop")) break;
-      if (!keyword_is(token, "vertex")) throw_at_line(name, in.line(), "expected \"vertex\" or \"endloop\", got " + shown(token));
+      if (!keyword_is(token, "vertex"))
+        throw_at_line(name, in.line(), "expected \"vertex\" or \"endloop\", got " + shown(token));
       const double x = number("vertex x"), y = number("vertex y"), z = number("vertex z");
       if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
         throw_at_line(name, in.line(), "vertex coordinate is not finite");
       }
       loop.push_back(welder.add(x, y, z));
     }
-    if (loop.size() < 3) throw_at_line(name, in.line(), "a facet needs at least 3 vertices, got " + std::to_string(loop.size()));
+    if (loop.size() < 3)
+      throw_at_line(name, in.line(), "a facet needs at least 3 vertices, got " + std::to_string(loop.size()));
     for (std::size_t k = 2; k < loop.size(); ++k) triangles.insert(triangles.end(), {loop[0], loop[k - 1], loop[k]});
     expect("endfacet", "after \"endloop\"");
   }

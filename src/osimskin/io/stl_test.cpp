@@ -12,10 +12,10 @@
 #include <string>
 #include <utility>
 
-#include "support/input_error.hpp"
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/mesh.hpp"
+#include "support/input_error.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::io {
 namespace {
@@ -81,9 +81,7 @@ TEST(Stl, AsciiPolygonLoopIsFanTriangulated) {
 
 TEST(Stl, ReadMeshDispatchesOnUpperCaseExtension) {
   const auto dir = test::scratch_dir("stl_dispatch");
-  {
-    std::ofstream(dir / "SQUARE.STL", std::ios::binary) << binary_stl("x");
-  }
+  { std::ofstream(dir / "SQUARE.STL", std::ios::binary) << binary_stl("x"); }
   expect_square(read_mesh(dir / "SQUARE.STL"));
 }
 
@@ -127,10 +125,13 @@ TEST(StlMalformed, Inputs) {
     s.replace(s.find(from), from.size(), to);
     return s;
   };
-  expect_input_error([&] { parse_stl(edit(kAscii, "vertex 1 0 0", "vertex 1 zero 0"), "x.stl"); }, "x.stl:5: expected a number (vertex y)");
-  expect_input_error([&] { parse_stl(edit(kAscii, "vertex 1 0 0", "vertex 1 0 inf"), "x.stl"); }, "x.stl:5: vertex coordinate is not finite");
+  expect_input_error([&] { parse_stl(edit(kAscii, "vertex 1 0 0", "vertex 1 zero 0"), "x.stl"); },
+                     "x.stl:5: expected a number (vertex y)");
+  expect_input_error([&] { parse_stl(edit(kAscii, "vertex 1 0 0", "vertex 1 0 inf"), "x.stl"); },
+                     "x.stl:5: vertex coordinate is not finite");
   expect_input_error([&] { parse_stl(edit(kAscii, "      vertex 0 1 0\r\n", ""), "x.stl"); }, "at least 3 vertices");
-  expect_input_error([&] { parse_stl(edit(kAscii, "endfacet", "endfact"), "x.stl"); }, "x.stl:8: expected \"endfacet\"");
+  expect_input_error([&] { parse_stl(edit(kAscii, "endfacet", "endfact"), "x.stl"); },
+                     "x.stl:8: expected \"endfacet\"");
   expect_input_error([&] { parse_stl(edit(kAscii, "outer loop", "outer"), "x.stl"); }, "expected \"loop\"");
   expect_input_error([&] { parse_stl(edit(kAscii, "ENDSOLID\n", ""), "x.stl"); }, "got the end of the file");
   expect_input_error([&] { parse_stl(kAscii + "garbage", "x.stl"); }, "expected \"solid\" or the end of the file");

@@ -26,8 +26,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-
-
 bool is_blank(char c) { return c == ' ' || c == '\t'; }
 
 // Trimmed, and without one pair of surrounding double quotes (some exporters quote every
@@ -101,8 +99,7 @@ struct HeaderState {
   std::size_t data_type_line = 0;
 };
 
-void read_key_value(Table& table, HeaderState& state, std::string_view key, std::string_view value,
-                    std::size_t line) {
+void read_key_value(Table& table, HeaderState& state, std::string_view key, std::string_view value, std::size_t line) {
   table.header.emplace_back(std::string(key), std::string(value));
   const auto warn = [&](std::string_view what) {
     table.warnings.push_back(fmt::format("line {}: {} '{}' is not {}; ignored", line, key, shown(value), what));
@@ -201,7 +198,8 @@ std::vector<std::string_view> split_on_tabs(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t tab = line.find('\t', start);
-    const std::string_view cell = trim(line.substr(start, tab == std::string_view::npos ? std::string_view::npos : tab - start));
+    const std::string_view cell =
+        trim(line.substr(start, tab == std::string_view::npos ? std::string_view::npos : tab - start));
     if (!cell.empty()) cells.push_back(unquote(cell));
     if (tab == std::string_view::npos) break;
     start = tab + 1;
@@ -259,25 +257,26 @@ void warn_about_duplicates(Table& table, const std::vector<std::string_view>& la
     list += shown(repeated[i]);
   }
   if (repeated.size() > 5) list += fmt::format(" and {} more", repeated.size() - 5);
-  table.warnings.push_back(
-      fmt::format("duplicate column labels: {} (column() finds the first of each)", list));
+  table.warnings.push_back(fmt::format("duplicate column labels: {} (column() finds the first of each)", list));
 }
 
-[[noreturn]] void throw_bad_cell(const fs::path& file, std::size_t line, std::size_t cell_number,
-                                std::string_view cell, std::string_view label, const std::string& what) {
-  throw_at_line(file, line, fmt::format("cell {} ('{}', column '{}') {}", cell_number, shown(cell), shown(label), what));
+[[noreturn]] void throw_bad_cell(const fs::path& file, std::size_t line, std::size_t cell_number, std::string_view cell,
+                                 std::string_view label, const std::string& what) {
+  throw_at_line(file, line,
+                fmt::format("cell {} ('{}', column '{}') {}", cell_number, shown(cell), shown(label), what));
 }
 
 double parse_time(std::string_view token, const fs::path& file, std::size_t line, double previous, bool has_previous) {
   const auto time = parse_double(token);
-  if (!time) throw_at_line(file, line, fmt::format("time '{}' is not a number (expected the time in seconds)", shown(token)));
+  if (!time)
+    throw_at_line(file, line, fmt::format("time '{}' is not a number (expected the time in seconds)", shown(token)));
   if (!std::isfinite(*time)) {
     throw_at_line(file, line, fmt::format("time is '{}' (expected a finite time in seconds)", shown(token)));
   }
   if (has_previous && *time < previous) {
-    throw_at_line(file, line,
-                  fmt::format("time {} is before the previous row's {} (expected times that never decrease)",
-                              *time, previous));
+    throw_at_line(
+        file, line,
+        fmt::format("time {} is before the previous row's {} (expected times that never decrease)", *time, previous));
   }
   return *time;
 }
@@ -351,7 +350,7 @@ Table parse_storage(std::string_view text, const fs::path& name_for_errors) {
   table.time.reserve(std::min(lines_left, value_cap));
 
   const std::size_t cells_per_row = cells.size();
-  std::size_t blank_run_start = 0;   // first line of the blank run before the current line
+  std::size_t blank_run_start = 0;    // first line of the blank run before the current line
   std::size_t first_inner_blank = 0;  // first blank line with data after it
   while (lines.next(line)) {
     const std::string_view row = trim(line);
@@ -366,12 +365,12 @@ Table parse_storage(std::string_view text, const fs::path& name_for_errors) {
     const std::size_t found = count_tokens(row);
     if (found != cells_per_row) {
       throw_at_line(file, n,
-                    fmt::format("row has {} cells, expected {} (time and the {} columns labelled on line {})",
-                                found, cells_per_row, cells_per_row - 1, label_line));
+                    fmt::format("row has {} cells, expected {} (time and the {} columns labelled on line {})", found,
+                                cells_per_row, cells_per_row - 1, label_line));
     }
     std::size_t pos = 0;
-    table.time.push_back(parse_time(next_token(row, pos), file, n, table.time.empty() ? 0.0 : table.time.back(),
-                                    !table.time.empty()));
+    table.time.push_back(
+        parse_time(next_token(row, pos), file, n, table.time.empty() ? 0.0 : table.time.back(), !table.time.empty()));
     for (std::size_t c = 1; c < cells_per_row; ++c) {
       const std::string_view cell = next_token(row, pos);
       if (components == 1) {
@@ -385,9 +384,9 @@ Table parse_storage(std::string_view text, const fs::path& name_for_errors) {
         const std::size_t comma = cell.find(',', start);
         const bool last = k + 1 == components;
         if (last != (comma == std::string_view::npos)) {
-          throw_bad_cell(file, n, c + 1, cell, column_labels[c - 1],
-                         fmt::format("does not have {} comma-separated components (DataType {})", components,
-                                     table.data_type));
+          throw_bad_cell(
+              file, n, c + 1, cell, column_labels[c - 1],
+              fmt::format("does not have {} comma-separated components (DataType {})", components, table.data_type));
         }
         const std::string_view part = cell.substr(start, last ? std::string_view::npos : comma - start);
         const auto value = parse_double(part);
@@ -408,14 +407,15 @@ Table parse_storage(std::string_view text, const fs::path& name_for_errors) {
   for (const auto& declared : header.row_counts) {
     if (declared.value != rows) {
       table.warnings.push_back(fmt::format("line {}: header says {}{}{} but the file has {} data rows; using {}",
-                                           declared.line, declared.key, declared.separator, declared.value, rows, rows));
+                                           declared.line, declared.key, declared.separator, declared.value, rows,
+                                           rows));
     }
   }
   for (const auto& declared : header.column_counts) {
     if (declared.value != cells_per_row) {
-      table.warnings.push_back(fmt::format("line {}: header says {}{}{} but line {} labels {} columns (with time); using {}",
-                                           declared.line, declared.key, declared.separator, declared.value, label_line,
-                                           cells_per_row, cells_per_row));
+      table.warnings.push_back(
+          fmt::format("line {}: header says {}{}{} but line {} labels {} columns (with time); using {}", declared.line,
+                      declared.key, declared.separator, declared.value, label_line, cells_per_row, cells_per_row));
     }
   }
   if (first_inner_blank != 0) {
@@ -512,8 +512,8 @@ Eigen::MatrixXd resample_linear(const Table& table, const std::vector<double>& t
   const std::size_t n = table.rows();
   if (n == 0) throw_in_file(table.file, "has no data rows, so it cannot be resampled by time");
   if (static_cast<std::size_t>(table.values.rows()) != n) {
-    throw std::invalid_argument(fmt::format("resample_linear({}): {} value rows for {} times", table.file.string(),
-                                            table.values.rows(), n));
+    throw std::invalid_argument(
+        fmt::format("resample_linear({}): {} value rows for {} times", table.file.string(), table.values.rows(), n));
   }
   Eigen::MatrixXd out(static_cast<Eigen::Index>(times.size()), table.values.cols());
   // A table of times only: nothing to interpolate (and no row to take a block of).

@@ -46,8 +46,8 @@ struct Table {
   // component, labelled <label>_1 .. <label>_n in component order (a Quaternion's are w,x,y,z;
   // a SpatialVec's are the angular then the linear vector, as SimTK stores them).
   std::vector<std::string> labels;
-  std::vector<double> time;  // seconds, one per row, non-decreasing (equal neighbours allowed)
-  Eigen::MatrixXd values;    // rows() x labels.size(), NaN where the file says NaN
+  std::vector<double> time;           // seconds, one per row, non-decreasing (equal neighbours allowed)
+  Eigen::MatrixXd values;             // rows() x labels.size(), NaN where the file says NaN
   std::vector<std::string> warnings;  // e.g. nRows disagrees with the data, duplicate labels
 
   std::size_t rows() const { return time.size(); }

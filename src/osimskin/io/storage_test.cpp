@@ -13,10 +13,10 @@
 
 #include <gtest/gtest.h>
 
-#include "support/fuzz_corpus.hpp"
-#include "support/test_data.hpp"
 #include "osimskin/core/atomic_file.hpp"
 #include "osimskin/core/error.hpp"
+#include "support/fuzz_corpus.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::io {
 namespace {
@@ -81,7 +81,9 @@ bool mentions(const std::vector<std::string>& warnings, std::string_view word) {
   return false;
 }
 
-fs::path kinematics_1khz() { return test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto"); }
+fs::path kinematics_1khz() {
+  return test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto");
+}
 
 // Every table in the shared data either reads into a consistent Table or is refused with an
 // InputError that names the file; nothing else (no crash, no other exception type).
@@ -132,8 +134,8 @@ TEST(Storage, ReadsVersion1KinematicsAt1kHz) {
 // The header says inDegrees=no, yet the angles are degrees: the reader reports the claim and
 // returns the numbers as written.
 TEST(Storage, ReportsInDegreesNoAndKeepsTheValuesAsWritten) {
-  const Table t = read_storage(
-      test::data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/ResultsForward/subject01_walk1_Kinematics_q.sto"));
+  const Table t = read_storage(test::data(
+      "opensim-models/Pipelines/Gait2392_Simbody/OutputReference/ResultsForward/subject01_walk1_Kinematics_q.sto"));
   EXPECT_EQ(t.header_in_degrees, std::optional<bool>(false));
   ASSERT_EQ(t.rows(), 175u);
   EXPECT_EQ(t.labels.front(), "pelvis_tx");
@@ -143,13 +145,14 @@ TEST(Storage, ReportsInDegreesNoAndKeepsTheValuesAsWritten) {
 }
 
 TEST(Storage, ReadsSimmHeaderWithoutVersionLine) {
-  const Table t = read_storage(test::data("opensim-core/Applications/Analyze/tests/resources/arm26_InverseKinematics.mot"));
+  const Table t =
+      read_storage(test::data("opensim-core/Applications/Analyze/tests/resources/arm26_InverseKinematics.mot"));
   EXPECT_EQ(t.name, "inverse kinematics");
   EXPECT_EQ(t.version, 0);
   EXPECT_FALSE(t.header_in_degrees.has_value());
   const std::vector<std::pair<std::string, std::string>> header = {
-      {"nRows", "121"},       {"nColumns", "12"}, {"name", "inverse kinematics"}, {"datacolumns", "12"},
-      {"datarows", "121"},    {"otherdata", "1"}, {"range", "0.000000 1.000000"}};
+      {"nRows", "121"},    {"nColumns", "12"}, {"name", "inverse kinematics"}, {"datacolumns", "12"},
+      {"datarows", "121"}, {"otherdata", "1"}, {"range", "0.000000 1.000000"}};
   EXPECT_EQ(t.header, header);
   ASSERT_EQ(t.rows(), 121u);
   ASSERT_EQ(t.labels.size(), 11u);
@@ -158,7 +161,8 @@ TEST(Storage, ReadsSimmHeaderWithoutVersionLine) {
   EXPECT_DOUBLE_EQ(t.values(0, 0), -0.36571172);
   EXPECT_TRUE(t.warnings.empty()) << ::testing::PrintToString(t.warnings);
 
-  const Table ik = read_storage(test::data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/subject01_walk1_ik.mot"));
+  const Table ik =
+      read_storage(test::data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/subject01_walk1_ik.mot"));
   EXPECT_EQ(ik.name, "first trial");
   EXPECT_EQ(ik.labels.size(), 164u);
   EXPECT_EQ(ik.rows(), 211u);
@@ -184,7 +188,8 @@ TEST(Storage, ReadsOpenSim4LabelsWithSlashesAndBars) {
 }
 
 TEST(Storage, ReadsMocoHeaderWithKeysInAnyOrderAndNoNameLine) {
-  const Table t = read_storage(test::data("opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto"));
+  const Table t =
+      read_storage(test::data("opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto"));
   EXPECT_TRUE(t.name.empty());
   EXPECT_EQ(t.version, 3);
   EXPECT_EQ(t.header_in_degrees, std::optional<bool>(false));
@@ -196,9 +201,9 @@ TEST(Storage, ReadsMocoHeaderWithKeysInAnyOrderAndNoNameLine) {
 }
 
 TEST(Storage, ReadsStaticOptimizationActivationsWithReserveColumns) {
-  const Table t = read_storage(test::data(
-      "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
-      "subject01_StaticOptimization_activation.sto"));
+  const Table t = read_storage(
+      test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+                 "subject01_StaticOptimization_activation.sto"));
   EXPECT_EQ(t.name, "Static Optimization");
   EXPECT_EQ(t.header_in_degrees, std::optional<bool>(false));
   ASSERT_EQ(t.labels.size(), 98u);
@@ -215,10 +220,9 @@ TEST(Storage, ReadsVec3ColumnsAsSuffixedComponents) {
   const Table t = read_storage(test::data("opensim-core/OpenSim/Common/Test/sampleOutputsVec3.sto"));
   EXPECT_EQ(t.data_type, "Vec3");
   EXPECT_EQ(t.version, 2);
-  const std::vector<std::string> labels = {
-      "/model/ball|linear_velocity_1",        "/model/ball|linear_velocity_2",
-      "/model/ball|linear_velocity_3",        "/model/ball|angular_acceleration_1",
-      "/model/ball|angular_acceleration_2",   "/model/ball|angular_acceleration_3"};
+  const std::vector<std::string> labels = {"/model/ball|linear_velocity_1",      "/model/ball|linear_velocity_2",
+                                           "/model/ball|linear_velocity_3",      "/model/ball|angular_acceleration_1",
+                                           "/model/ball|angular_acceleration_2", "/model/ball|angular_acceleration_3"};
   EXPECT_EQ(t.labels, labels);
   ASSERT_GE(t.rows(), 2u);
   EXPECT_DOUBLE_EQ(t.values(1, 0), -0.02576128568566367);
@@ -228,7 +232,8 @@ TEST(Storage, ReadsVec3ColumnsAsSuffixedComponents) {
 }
 
 TEST(Storage, ReadsQuotedHeaderLinesPaddedWithTabs) {
-  const Table t = read_storage(test::data("opensim-core/Applications/Analyze/tests/resources/DoublePendulum_controls.sto"));
+  const Table t =
+      read_storage(test::data("opensim-core/Applications/Analyze/tests/resources/DoublePendulum_controls.sto"));
   EXPECT_EQ(t.name, "arm26_controls");
   ASSERT_EQ(t.labels.size(), 6u);
   EXPECT_EQ(t.labels.front(), "TRIlong.excitation");
@@ -294,8 +299,9 @@ TEST(Storage, SplitsLabelsOnSpacesWhenTheLineHasNoTabs) {
 // header, whitespace lines after endheader, a label line mixing a tab and a space, rows mixing
 // them too. Storage splits labels on spaces and tabs alike: time, v1, v2.
 TEST(Storage, SplitsAVersion1LabelLineOnTabsAndSpacesAsOpenSimsStorageDoes) {
-  const Table t = parse_storage("testStorage\nnRows=2\nnColumns=3\nendheader\n\t\t\n\t\t  \n \ntime\tv1 v2\n1.\t10\t20.\n2. 20\t\t40\n",
-                                "testDiff.sto");
+  const Table t = parse_storage(
+      "testStorage\nnRows=2\nnColumns=3\nendheader\n\t\t\n\t\t  \n \ntime\tv1 v2\n1.\t10\t20.\n2. 20\t\t40\n",
+      "testDiff.sto");
   EXPECT_EQ(t.labels, (std::vector<std::string>{"v1", "v2"}));
   EXPECT_EQ(t.time, (std::vector<double>{1.0, 2.0}));
   EXPECT_EQ(t.values(0, 0), 10.0);
@@ -351,7 +357,8 @@ TEST(Storage, ReadsAPureSimmHeader) {
 }
 
 TEST(Storage, WarnsAboutWrongCountsDuplicateLabelsAndInnerBlankLines) {
-  const Table t = parse_storage("x\nnRows=5\nnColumns=9\nendheader\ntime\ta\tb\ta\n0\t1\t2\t3\n\n1\t4\t5\t6\n", "w.sto");
+  const Table t =
+      parse_storage("x\nnRows=5\nnColumns=9\nendheader\ntime\ta\tb\ta\n0\t1\t2\t3\n\n1\t4\t5\t6\n", "w.sto");
   EXPECT_EQ(t.rows(), 2u);
   EXPECT_EQ(t.labels.size(), 3u);  // duplicates kept
   EXPECT_EQ(t.column("a"), 0);     // the first of them
@@ -468,15 +475,14 @@ TEST(Storage, WriteThenReadGivesTheSameTable) {
   odd.labels = {"a", "b.c", "/forceset/m|length"};
   odd.time = {0.0, 1.0 / 3.0, 1.0 / 3.0, 2.5};
   odd.values.resize(4, 3);
-  odd.values << kNaN, kInf, -kInf,            //
-      -0.0, 1e-300, 4.9e-324,                 //
-      0.1, 123456789.123456789, -2.5e17,      //
+  odd.values << kNaN, kInf, -kInf,        //
+      -0.0, 1e-300, 4.9e-324,             //
+      0.1, 123456789.123456789, -2.5e17,  //
       std::numeric_limits<double>::max(), 1.0 / 7.0, 0.0;
   const fs::path odd_file = scratch / "odd.sto";
   write_storage(odd_file, odd);
   const std::string text = read_bytes(odd_file);
-  EXPECT_EQ(text.substr(0, text.find("time")),
-            "osimskin\nversion=1\nnRows=4\nnColumns=4\ninDegrees=no\nendheader\n");
+  EXPECT_EQ(text.substr(0, text.find("time")), "osimskin\nversion=1\nnRows=4\nnColumns=4\ninDegrees=no\nendheader\n");
   EXPECT_NE(text.find("time\ta\tb.c\t/forceset/m|length\n"), std::string::npos);
   EXPECT_NE(text.find("\n0\tNaN\tInf\t-Inf\n"), std::string::npos);
   const Table odd_back = read_storage(odd_file);
@@ -591,17 +597,17 @@ TEST(Storage, ResamplesLinearlyClampsAndStepsAtRepeatedTimes) {
   const Eigen::MatrixXd r = resample_linear(t, {-1.0, 0.0, 0.25, 1.0, 1.5, 2.0, 3.0, kNaN});
   ASSERT_EQ(r.rows(), 8);
   ASSERT_EQ(r.cols(), 2);
-  EXPECT_EQ(r(0, 0), 0.0);    // clamped before the start
+  EXPECT_EQ(r(0, 0), 0.0);  // clamped before the start
   EXPECT_EQ(r(0, 1), 5.0);
-  EXPECT_EQ(r(1, 0), 0.0);    // a sample time gives that row exactly
-  EXPECT_EQ(r(2, 0), 2.5);    // toward the first row stamped 1
+  EXPECT_EQ(r(1, 0), 0.0);           // a sample time gives that row exactly
+  EXPECT_EQ(r(2, 0), 2.5);           // toward the first row stamped 1
   EXPECT_TRUE(std::isnan(r(2, 1)));  // which holds NaN in b
-  EXPECT_EQ(r(3, 0), 20.0);   // at the repeated stamp: the last of the repeats
-  EXPECT_EQ(r(3, 1), 7.0);    // so the NaN before it does not leak in
+  EXPECT_EQ(r(3, 0), 20.0);          // at the repeated stamp: the last of the repeats
+  EXPECT_EQ(r(3, 1), 7.0);           // so the NaN before it does not leak in
   EXPECT_EQ(r(4, 0), 30.0);
   EXPECT_EQ(r(4, 1), 8.0);
   EXPECT_EQ(r(5, 0), 40.0);
-  EXPECT_EQ(r(6, 0), 40.0);   // clamped after the end
+  EXPECT_EQ(r(6, 0), 40.0);  // clamped after the end
   EXPECT_TRUE(std::isnan(r(7, 0)));
   EXPECT_TRUE(std::isnan(r(7, 1)));
   EXPECT_EQ(resample_linear(t, {}).rows(), 0);
@@ -621,9 +627,9 @@ TEST(Storage, ResamplesLinearlyClampsAndStepsAtRepeatedTimes) {
 // The demo's pairing: 100 Hz activations onto the 1 kHz motion's time stamps.
 TEST(Storage, ResamplesActivationsOntoTheMotionTimes) {
   const Table motion = read_storage(kinematics_1khz());
-  const Table activation = read_storage(test::data(
-      "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
-      "subject01_StaticOptimization_activation.sto"));
+  const Table activation = read_storage(
+      test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/"
+                 "subject01_StaticOptimization_activation.sto"));
   const Eigen::MatrixXd r = resample_linear(activation, motion.time);
   ASSERT_EQ(r.rows(), static_cast<Eigen::Index>(motion.rows()));
   ASSERT_EQ(r.cols(), static_cast<Eigen::Index>(activation.labels.size()));

@@ -23,9 +23,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-
 char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
-
 
 bool istarts_with(std::string_view s, std::string_view prefix) {
   return s.size() >= prefix.size() && iequals(s.substr(0, prefix.size()), prefix);
@@ -85,10 +83,22 @@ struct Unit {
   double metres;
 };
 constexpr Unit kUnits[] = {
-    {"mm", 0.001},         {"millimeter", 0.001}, {"millimeters", 0.001}, {"millimetre", 0.001},
-    {"millimetres", 0.001}, {"cm", 0.01},          {"centimeter", 0.01},   {"centimeters", 0.01},
-    {"centimetre", 0.01},   {"centimetres", 0.01}, {"dm", 0.1},            {"m", 1.0},
-    {"meter", 1.0},         {"meters", 1.0},       {"metre", 1.0},         {"metres", 1.0},
+    {"mm", 0.001},
+    {"millimeter", 0.001},
+    {"millimeters", 0.001},
+    {"millimetre", 0.001},
+    {"millimetres", 0.001},
+    {"cm", 0.01},
+    {"centimeter", 0.01},
+    {"centimeters", 0.01},
+    {"centimetre", 0.01},
+    {"centimetres", 0.01},
+    {"dm", 0.1},
+    {"m", 1.0},
+    {"meter", 1.0},
+    {"meters", 1.0},
+    {"metre", 1.0},
+    {"metres", 1.0},
 };
 
 std::optional<double> metres_per(std::string_view unit) {
@@ -108,7 +118,8 @@ std::optional<std::size_t> parse_count(std::string_view text) {
 double positive_rate(std::string_view key, std::string_view text, const fs::path& file, std::size_t line) {
   const auto rate = parse_double(text);
   if (!rate || !std::isfinite(*rate) || *rate <= 0) {
-    throw_at_line(file, line, fmt::format("{} '{}' is not a positive number (expected frames per second)", key, shown(text)));
+    throw_at_line(file, line,
+                  fmt::format("{} '{}' is not a positive number (expected frames per second)", key, shown(text)));
   }
   return *rate;
 }
@@ -250,7 +261,8 @@ void read_marker_names(LineCursor& lines, MarkerTable& table, Header& header) {
     throw_at_line(file, have_line ? ahead.number() : ahead.number() + 1,
                   fmt::format("expected the coordinate line (X1 Y1 Z1 X2 ...) under the marker names of line {}, "
                               "found {}",
-                              header.names_line, have_line ? fmt::format("'{}'", shown(trim(line))) : std::string("the end of the file")));
+                              header.names_line,
+                              have_line ? fmt::format("'{}'", shown(trim(line))) : std::string("the end of the file")));
   }
 }
 
@@ -323,21 +335,23 @@ MarkerTable parse_trc(std::string_view text, const fs::path& name_for_errors) {
     cells.next(cell);
     const auto frame = parse_double(cell);
     if (!frame || !(std::fabs(*frame) <= std::numeric_limits<int>::max()) || std::floor(*frame) != *frame) {
-      throw_at_line(file, n, fmt::format("frame number '{}' is not a whole number (expected Frame#, Time, then "
-                                         "x y z per marker)",
-                                         shown(cell)));
+      throw_at_line(file, n,
+                    fmt::format("frame number '{}' is not a whole number (expected Frame#, Time, then "
+                                "x y z per marker)",
+                                shown(cell)));
     }
     if (!cells.next(cell)) {
       throw_at_line(file, n, "row ends after the frame number (expected Frame#, Time, then x y z per marker)");
     }
     const auto time = parse_double(cell);
     if (!time || !std::isfinite(*time)) {
-      throw_at_line(file, n, fmt::format("time '{}' is not a finite number (expected the time in seconds)", shown(cell)));
+      throw_at_line(file, n,
+                    fmt::format("time '{}' is not a finite number (expected the time in seconds)", shown(cell)));
     }
     if (!table.time.empty() && *time < table.time.back()) {
       throw_at_line(file, n,
-                    fmt::format("time {} is before the previous frame's {} (expected times that never decrease)",
-                                *time, table.time.back()));
+                    fmt::format("time {} is before the previous frame's {} (expected times that never decrease)", *time,
+                                table.time.back()));
     }
     table.frame_numbers.push_back(static_cast<int>(*frame));
     table.time.push_back(*time);

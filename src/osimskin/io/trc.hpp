@@ -25,11 +25,11 @@
 namespace osimskin::io {
 
 struct MarkerTable {
-  std::filesystem::path file;  // where it was read from (names it in errors)
-  double data_rate_hz = 0;     // DataRate
-  double camera_rate_hz = 0;   // CameraRate; DataRate when the header has none
-  std::string units;           // Units as written ("mm", "m", "MM"...)
-  double metres_per_unit = 1;  // 0.001 for mm, 0.01 for cm, 0.1 for dm, 1 for m
+  std::filesystem::path file;        // where it was read from (names it in errors)
+  double data_rate_hz = 0;           // DataRate
+  double camera_rate_hz = 0;         // CameraRate; DataRate when the header has none
+  std::string units;                 // Units as written ("mm", "m", "MM"...)
+  double metres_per_unit = 1;        // 0.001 for mm, 0.01 for cm, 0.1 for dm, 1 for m
   std::vector<std::string> markers;  // names in column order, duplicates kept
   std::vector<double> time;          // seconds, one per frame, non-decreasing
   std::vector<int> frame_numbers;    // the Frame# column, as written

@@ -9,9 +9,9 @@
 
 #include <gtest/gtest.h>
 
+#include "osimskin/core/error.hpp"
 #include "support/fuzz_corpus.hpp"
 #include "support/test_data.hpp"
-#include "osimskin/core/error.hpp"
 
 namespace osimskin::io {
 namespace {
@@ -43,10 +43,13 @@ bool mentions(const std::vector<std::string>& warnings, std::string_view word) {
 std::string small_trc(const std::string& units, const std::string& rows, const std::string& num_frames = "2") {
   return "PathFileType\t4\t(X/Y/Z)\tsmall.trc\n"
          "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n"
-         "100\t100\t" + num_frames + "\t2\t" + units + "\t100\t1\t" + num_frames + "\n"
+         "100\t100\t" +
+         num_frames + "\t2\t" + units + "\t100\t1\t" + num_frames +
+         "\n"
          "Frame#\tTime\tA\t\t\tB\t\t\n"
          "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n"
-         "\n" + rows;
+         "\n" +
+         rows;
 }
 
 std::string error_of(std::string_view text) {
@@ -173,9 +176,15 @@ TEST(Trc, ReadsACrlfCopyLikeTheOriginal) {
 }
 
 TEST(Trc, ConvertsEveryUnitSpelling) {
-  for (const auto& [units, metres] : std::vector<std::pair<std::string, double>>{
-           {"mm", 0.001}, {"MM", 0.001}, {"Mm", 0.001}, {"cm", 0.01}, {"CM", 0.01}, {"m", 1.0}, {"M", 1.0},
-           {"meters", 1.0}, {"millimetres", 0.001}}) {
+  for (const auto& [units, metres] : std::vector<std::pair<std::string, double>>{{"mm", 0.001},
+                                                                                 {"MM", 0.001},
+                                                                                 {"Mm", 0.001},
+                                                                                 {"cm", 0.01},
+                                                                                 {"CM", 0.01},
+                                                                                 {"m", 1.0},
+                                                                                 {"M", 1.0},
+                                                                                 {"meters", 1.0},
+                                                                                 {"millimetres", 0.001}}) {
     const MarkerTable t = parse_trc(small_trc(units, "1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n"), "u.trc");
     EXPECT_EQ(t.units, units);
     EXPECT_EQ(t.metres_per_unit, metres) << units;
@@ -300,7 +309,8 @@ TEST(Trc, RefusesMalformedFilesNamingTheLine) {
 }
 
 TEST(Trc, AcceptsAHeaderWithNoMarkersOrNoFrames) {
-  const MarkerTable none = parse_trc("PathFileType\t4\nDataRate\tUnits\n30\tm\nFrame#\tTime\n1\t0\n2\t0.5\n", "none.trc");
+  const MarkerTable none =
+      parse_trc("PathFileType\t4\nDataRate\tUnits\n30\tm\nFrame#\tTime\n1\t0\n2\t0.5\n", "none.trc");
   EXPECT_TRUE(none.markers.empty());
   EXPECT_EQ(none.frames(), 2u);
   EXPECT_EQ(none.xyz.cols(), 0);

@@ -34,8 +34,8 @@ struct Scalar {
 };
 
 constexpr Scalar kScalars[] = {
-    {"Int8", 1, Kind::Signed},    {"UInt8", 1, Kind::Unsigned},  {"Int16", 2, Kind::Signed},
-    {"UInt16", 2, Kind::Unsigned}, {"Int32", 4, Kind::Signed},   {"UInt32", 4, Kind::Unsigned},
+    {"Int8", 1, Kind::Signed},     {"UInt8", 1, Kind::Unsigned},  {"Int16", 2, Kind::Signed},
+    {"UInt16", 2, Kind::Unsigned}, {"Int32", 4, Kind::Signed},    {"UInt32", 4, Kind::Unsigned},
     {"Int64", 8, Kind::Signed},    {"UInt64", 8, Kind::Unsigned}, {"Float32", 4, Kind::Float},
     {"Float64", 8, Kind::Float},
 };
@@ -50,12 +50,12 @@ struct Context {
   explicit Context(const xml::Document& d) : doc(d) {}
   const xml::Document& doc;
   bool big_endian = false;
-  std::size_t header_size = 4;     // bytes of one header integer (UInt32 or UInt64)
-  std::string compressor;          // "" or the compressor= attribute
+  std::size_t header_size = 4;  // bytes of one header integer (UInt32 or UInt64)
+  std::string compressor;       // "" or the compressor= attribute
   bool has_appended = false;
   bool appended_base64 = false;
   pugi::xml_node appended_node;
-  std::string_view appended;       // bytes after the '_' marker
+  std::string_view appended;  // bytes after the '_' marker
   // Binary bytes all arrays together may still decode to. Every array's data is stored once
   // in a file, so the total cannot exceed the input times zlib's ratio; arrays pointing at
   // the same appended bytes cannot multiply a small file into gigabytes.
@@ -68,8 +68,9 @@ struct Context {
 
 void spend(Context& ctx, pugi::xml_node node, std::uint64_t bytes) {
   if (bytes > ctx.budget) {
-    fail(ctx, node, "the binary arrays decode to more bytes than a file of this size can hold (" +
-                        std::to_string(bytes) + " more, " + std::to_string(ctx.budget) + " left)");
+    fail(ctx, node,
+         "the binary arrays decode to more bytes than a file of this size can hold (" + std::to_string(bytes) +
+             " more, " + std::to_string(ctx.budget) + " left)");
   }
   ctx.budget -= bytes;
 }
@@ -246,13 +247,15 @@ void inflate_block(const Context& ctx, pugi::xml_node node, const unsigned char*
       if (zs.avail_out == 0) break;  // more output than declared: reported below
       fail(ctx, node, "compressed block " + std::to_string(block) + " is truncated (the zlib stream does not end)");
     }
-    fail(ctx, node, "compressed block " + std::to_string(block) + " is not valid zlib data" +
-                        (zs.msg ? std::string(" (") + zs.msg + ")" : std::string()));
+    fail(ctx, node,
+         "compressed block " + std::to_string(block) + " is not valid zlib data" +
+             (zs.msg ? std::string(" (") + zs.msg + ")" : std::string()));
   }
   if (produced != out_size) {
-    fail(ctx, node, "compressed block " + std::to_string(block) + " inflates to " +
-                        (produced > out_size ? "more than " + std::to_string(out_size) : std::to_string(produced)) +
-                        " bytes, but the header says " + std::to_string(out_size));
+    fail(ctx, node,
+         "compressed block " + std::to_string(block) + " inflates to " +
+             (produced > out_size ? "more than " + std::to_string(out_size) : std::to_string(produced)) +
+             " bytes, but the header says " + std::to_string(out_size));
   }
   out.resize(base + produced);
 }
@@ -263,12 +266,14 @@ std::vector<unsigned char> read_payload(Reader& in, Context& ctx, pugi::xml_node
   if (ctx.compressor.empty()) {
     const std::uint64_t n = read_header_uint(in, ctx, node, "header");
     if (n > in.max_remaining()) {
-      fail(ctx, node, "the header claims " + std::to_string(n) + " bytes of data, but at most " +
-                          std::to_string(in.max_remaining()) + " remain");
+      fail(ctx, node,
+           "the header claims " + std::to_string(n) + " bytes of data, but at most " +
+               std::to_string(in.max_remaining()) + " remain");
     }
     spend(ctx, node, n);
     bytes.resize(static_cast<std::size_t>(n));
-    if (!in.read(bytes.size(), bytes.data())) fail(ctx, node, std::string("binary data truncated (") + in.error() + ")");
+    if (!in.read(bytes.size(), bytes.data()))
+      fail(ctx, node, std::string("binary data truncated (") + in.error() + ")");
     return bytes;
   }
   if (ctx.compressor != "vtkZLibDataCompressor") {
@@ -278,12 +283,14 @@ std::vector<unsigned char> read_payload(Reader& in, Context& ctx, pugi::xml_node
   const std::uint64_t block_size = read_header_uint(in, ctx, node, "compression header");
   const std::uint64_t last_size = read_header_uint(in, ctx, node, "compression header");
   if (nblocks > in.max_remaining() / ctx.header_size) {
-    fail(ctx, node, "the compression header claims " + std::to_string(nblocks) + " blocks, more than the data can hold");
+    fail(ctx, node,
+         "the compression header claims " + std::to_string(nblocks) + " blocks, more than the data can hold");
   }
   if (nblocks > 0 && block_size == 0) fail(ctx, node, "the compression header gives a block size of 0");
   if (last_size > block_size) {
-    fail(ctx, node, "the compression header's last block size (" + std::to_string(last_size) +
-                        ") exceeds its block size (" + std::to_string(block_size) + ")");
+    fail(ctx, node,
+         "the compression header's last block size (" + std::to_string(last_size) + ") exceeds its block size (" +
+             std::to_string(block_size) + ")");
   }
   std::vector<std::uint64_t> compressed(static_cast<std::size_t>(nblocks));
   std::uint64_t total_in = 0, total_out = 0;
@@ -294,9 +301,9 @@ std::vector<unsigned char> read_payload(Reader& in, Context& ctx, pugi::xml_node
       fail(ctx, node, "the compression header claims more compressed bytes than the data holds");
     }
     if (out_size > (compressed[b] + 1) * kMaxInflateRatio) {
-      fail(ctx, node, "the compression header claims block " + std::to_string(b) + " inflates " +
-                          std::to_string(compressed[b]) + " bytes to " + std::to_string(out_size) +
-                          ", more than zlib can");
+      fail(ctx, node,
+           "the compression header claims block " + std::to_string(b) + " inflates " + std::to_string(compressed[b]) +
+               " bytes to " + std::to_string(out_size) + ", more than zlib can");
     }
     total_out += out_size;
   }
@@ -322,8 +329,9 @@ const Scalar& scalar_of(const Context& ctx, pugi::xml_node array) {
   for (const auto& s : kScalars) {
     if (s.name == type) return s;
   }
-  fail(ctx, array, "unsupported DataArray type \"" + std::string(type) +
-                       "\": expected Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32 or Float64");
+  fail(ctx, array,
+       "unsupported DataArray type \"" + std::string(type) +
+           "\": expected Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32 or Float64");
 }
 
 // One element of a binary array, as double or as int64 (with a range flag for UInt64).
@@ -384,12 +392,14 @@ std::vector<unsigned char> binary_bytes(Context& ctx, pugi::xml_node array, std:
   std::uint64_t offset = 0;
   const auto [ptr, ec] = std::from_chars(offset_text.data(), offset_text.data() + offset_text.size(), offset);
   if (offset_text.empty() || ec != std::errc() || ptr != offset_text.data() + offset_text.size()) {
-    fail(ctx, array, "format=\"appended\" needs an offset=\"N\" attribute (a byte count), got \"" +
-                         std::string(offset_text) + "\"");
+    fail(
+        ctx, array,
+        "format=\"appended\" needs an offset=\"N\" attribute (a byte count), got \"" + std::string(offset_text) + "\"");
   }
   if (offset > ctx.appended.size()) {
-    fail(ctx, array, "offset " + std::to_string(offset) + " is past the end of <AppendedData> (" +
-                         std::to_string(ctx.appended.size()) + (ctx.appended_base64 ? " characters)" : " bytes)"));
+    fail(ctx, array,
+         "offset " + std::to_string(offset) + " is past the end of <AppendedData> (" +
+             std::to_string(ctx.appended.size()) + (ctx.appended_base64 ? " characters)" : " bytes)"));
   }
   const std::string_view tail = ctx.appended.substr(static_cast<std::size_t>(offset));
   if (ctx.appended_base64) {
@@ -415,7 +425,8 @@ int components_of(const Context& ctx, pugi::xml_node array) {
 std::string_view format_of(const Context& ctx, pugi::xml_node array) {
   const std::string_view format = array.attribute("format") ? array.attribute("format").value() : "ascii";
   if (format != "ascii" && format != "binary" && format != "appended") {
-    fail(ctx, array, "unsupported DataArray format \"" + std::string(format) + "\": expected ascii, binary or appended");
+    fail(ctx, array,
+         "unsupported DataArray format \"" + std::string(format) + "\": expected ascii, binary or appended");
   }
   return format;
 }
@@ -446,11 +457,13 @@ std::vector<double> read_reals(Context& ctx, pugi::xml_node array) {
   }
   const auto bytes = binary_bytes(ctx, array, format);
   if (bytes.size() % s.size != 0) {
-    fail(ctx, array, "binary data of " + std::to_string(bytes.size()) + " bytes is not a whole number of " +
-                         std::string(s.name) + " values");
+    fail(ctx, array,
+         "binary data of " + std::to_string(bytes.size()) + " bytes is not a whole number of " + std::string(s.name) +
+             " values");
   }
   values.resize(bytes.size() / s.size);
-  for (std::size_t i = 0; i < values.size(); ++i) values[i] = element_at(bytes.data() + i * s.size, s, ctx.big_endian).real;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    values[i] = element_at(bytes.data() + i * s.size, s, ctx.big_endian).real;
   return values;
 }
 
@@ -477,13 +490,15 @@ std::vector<std::int64_t> read_integers(Context& ctx, pugi::xml_node array) {
   }
   const auto bytes = binary_bytes(ctx, array, format);
   if (bytes.size() % s.size != 0) {
-    fail(ctx, array, "binary data of " + std::to_string(bytes.size()) + " bytes is not a whole number of " +
-                         std::string(s.name) + " values");
+    fail(ctx, array,
+         "binary data of " + std::to_string(bytes.size()) + " bytes is not a whole number of " + std::string(s.name) +
+             " values");
   }
   values.resize(bytes.size() / s.size);
   for (std::size_t i = 0; i < values.size(); ++i) {
     const Element e = element_at(bytes.data() + i * s.size, s, ctx.big_endian);
-    if (!e.integer_ok) fail(ctx, array, "value " + std::to_string(static_cast<std::uint64_t>(e.integer)) + " is too large");
+    if (!e.integer_ok)
+      fail(ctx, array, "value " + std::to_string(static_cast<std::uint64_t>(e.integer)) + " is too large");
     values[i] = e.integer;
   }
   return values;
@@ -517,7 +532,8 @@ void read_cells(Context& ctx, pugi::xml_node piece, const char* element, const c
   const std::uint64_t count = count_attribute(ctx, piece, count_name);
   const auto cells = piece.child(element);
   if (!cells) {
-    if (count > 0) fail(ctx, piece, std::string(count_name) + "=" + std::to_string(count) + " but there is no <" + element + ">");
+    if (count > 0)
+      fail(ctx, piece, std::string(count_name) + "=" + std::to_string(count) + " but there is no <" + element + ">");
     return;
   }
   const auto conn_node = named_array(cells, "connectivity");
@@ -534,13 +550,14 @@ void read_cells(Context& ctx, pugi::xml_node piece, const char* element, const c
   if (offsets.size() == count + 1 && !offsets.empty() && offsets[0] == 0) {
     first = 1;
   } else if (offsets.size() != count) {
-    fail(ctx, offs_node, "expected " + std::to_string(count) + " offsets (" + count_name + "), got " +
-                             std::to_string(offsets.size()));
+    fail(ctx, offs_node,
+         "expected " + std::to_string(count) + " offsets (" + count_name + "), got " + std::to_string(offsets.size()));
   }
   for (std::size_t i = 0; i < conn.size(); ++i) {
     if (conn[i] < 0 || conn[i] >= num_points) {
-      fail(ctx, conn_node, "point index " + std::to_string(conn[i]) + " (entry " + std::to_string(i) +
-                               ") is out of range: the piece has " + std::to_string(num_points) + " points");
+      fail(ctx, conn_node,
+           "point index " + std::to_string(conn[i]) + " (entry " + std::to_string(i) +
+               ") is out of range: the piece has " + std::to_string(num_points) + " points");
     }
   }
   std::int64_t begin = 0;
@@ -548,9 +565,10 @@ void read_cells(Context& ctx, pugi::xml_node piece, const char* element, const c
   for (std::size_t c = first; c < offsets.size(); ++c) {
     const std::int64_t end = offsets[c];
     if (end < begin || end > static_cast<std::int64_t>(conn.size())) {
-      fail(ctx, offs_node, "offset " + std::to_string(end) + " (entry " + std::to_string(c) +
-                               ") must be at least the previous offset (" + std::to_string(begin) +
-                               ") and at most the connectivity's length (" + std::to_string(conn.size()) + ")");
+      fail(ctx, offs_node,
+           "offset " + std::to_string(end) + " (entry " + std::to_string(c) +
+               ") must be at least the previous offset (" + std::to_string(begin) +
+               ") and at most the connectivity's length (" + std::to_string(conn.size()) + ")");
     }
     if (end - begin >= 3) needed += static_cast<std::size_t>(end - begin - 2);
     begin = end;
@@ -669,8 +687,9 @@ TriangleMesh parse_vtp(std::string_view bytes, const std::filesystem::path& name
       if (components_of(ctx, points) != 3) fail(ctx, points, "points need NumberOfComponents=\"3\"");
       const auto values = read_reals(ctx, points);
       if (values.size() != 3 * num_points) {
-        fail(ctx, points, "expected 3 x NumberOfPoints = " + std::to_string(3 * num_points) + " values, got " +
-                              std::to_string(values.size()));
+        fail(ctx, points,
+             "expected 3 x NumberOfPoints = " + std::to_string(3 * num_points) + " values, got " +
+                 std::to_string(values.size()));
       }
       for (std::size_t i = 0; i < values.size(); ++i) {
         if (!std::isfinite(values[i])) {
@@ -684,8 +703,9 @@ TriangleMesh parse_vtp(std::string_view bytes, const std::filesystem::path& name
         if (components_of(ctx, normals_node) != 3) fail(ctx, normals_node, "normals need NumberOfComponents=\"3\"");
         const auto n = read_reals(ctx, normals_node);
         if (n.size() != 3 * num_points) {
-          fail(ctx, normals_node, "expected 3 x NumberOfPoints = " + std::to_string(3 * num_points) +
-                                      " normal components, got " + std::to_string(n.size()));
+          fail(ctx, normals_node,
+               "expected 3 x NumberOfPoints = " + std::to_string(3 * num_points) + " normal components, got " +
+                   std::to_string(n.size()));
         }
         // Normals are optional data: non-finite ones (degenerate faces) drop them, not the mesh.
         if (std::all_of(n.begin(), n.end(), [](double x) { return std::isfinite(x); })) {

@@ -26,11 +26,11 @@
 #include <string>
 #include <vector>
 
+#include "osimskin/core/error.hpp"
+#include "osimskin/io/mesh.hpp"
 #include "support/fuzz_corpus.hpp"
 #include "support/input_error.hpp"
 #include "support/test_data.hpp"
-#include "osimskin/core/error.hpp"
-#include "osimskin/io/mesh.hpp"
 
 namespace osimskin::io {
 namespace {
@@ -195,35 +195,83 @@ constexpr std::string_view kVtkStripsAppendedRawZlib64BigEndianHex =
     "000a20203c2f417070656e646564446174613e0a3c2f56544b46696c653e0a";
 
 const std::vector<double> kVtkCubePoints = {
-    -0.5, -0.5, -0.5, -0.5, -0.5, 0.5, -0.5, 0.5, -0.5, -0.5, 0.5, 0.5, 0.5, -0.5, -0.5, 0.5, -0.5,
-    0.5, 0.5, 0.5, -0.5, 0.5, 0.5, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5, 0.5, 0.5, -0.5, -0.5, 0.5,
-    -0.5, 0.5, -0.5, 0.5, -0.5, -0.5, 0.5, 0.5, 0.5, 0.5, -0.5, 0.5, 0.5, 0.5, -0.5, -0.5, -0.5,
-    0.5, -0.5, -0.5, -0.5, 0.5, -0.5, 0.5, 0.5, -0.5, -0.5, -0.5, 0.5, 0.5, -0.5, 0.5, -0.5, 0.5,
-    0.5, 0.5, 0.5, 0.5};
+    -0.5, -0.5, -0.5, -0.5, -0.5, 0.5,  -0.5, 0.5,  -0.5, -0.5, 0.5,  0.5, 0.5,  -0.5, -0.5, 0.5, -0.5, 0.5,
+    0.5,  0.5,  -0.5, 0.5,  0.5,  0.5,  -0.5, -0.5, -0.5, -0.5, -0.5, 0.5, 0.5,  -0.5, -0.5, 0.5, -0.5, 0.5,
+    -0.5, 0.5,  -0.5, -0.5, 0.5,  0.5,  0.5,  0.5,  -0.5, 0.5,  0.5,  0.5, -0.5, -0.5, -0.5, 0.5, -0.5, -0.5,
+    -0.5, 0.5,  -0.5, 0.5,  0.5,  -0.5, -0.5, -0.5, 0.5,  0.5,  -0.5, 0.5, -0.5, 0.5,  0.5,  0.5, 0.5,  0.5};
 
-const std::vector<int> kVtkCubeTriangles = {
-    0, 1, 2, 3, 2, 1, 4, 6, 5, 7, 5, 6, 8, 10, 9, 11, 9, 10, 12, 13, 14, 15, 14, 13, 16, 18, 17,
-    19, 17, 18, 20, 21, 22, 23, 22, 21};
+const std::vector<int> kVtkCubeTriangles = {0,  1,  2,  3,  2,  1,  4,  6,  5,  7,  5,  6,  8,  10, 9,  11, 9,  10,
+                                            12, 13, 14, 15, 14, 13, 16, 18, 17, 19, 17, 18, 20, 21, 22, 23, 22, 21};
 
-const std::vector<double> kVtkCubeNormals = {
-    -1, 0, 0, -1, 0, 0, -1, 0, 0, -1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 0, -1, 0, 0, -1, 0,
-    0, -1, 0, 0, -1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 0, -1, 0, 0, -1, 0, 0, -1, 0, 0, -1,
-    0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+const std::vector<double> kVtkCubeNormals = {-1, 0, 0,  -1, 0, 0,  -1, 0,  0, -1, 0,  0, 1, 0,  0,  1, 0,  0,
+                                             1,  0, 0,  1,  0, 0,  0,  -1, 0, 0,  -1, 0, 0, -1, 0,  0, -1, 0,
+                                             0,  1, 0,  0,  1, 0,  0,  1,  0, 0,  1,  0, 0, 0,  -1, 0, 0,  -1,
+                                             0,  0, -1, 0,  0, -1, 0,  0,  1, 0,  0,  1, 0, 0,  1,  0, 0,  1};
 
-const std::vector<double> kVtkStripsPoints = {
-    0, 0, 0.5, 0, 0, -0.5, 0.433012694, 0, 0.25, 0.433012694, 0, -0.25, 2.65143812e-17,
-    0.433012694, 0.25, 2.65143812e-17, 0.433012694, -0.25, -0.433012694, 5.30287624e-17, 0.25,
-    -0.433012694, 5.30287624e-17, -0.25, -7.95431435e-17, -0.433012694, 0.25, -7.95431435e-17,
-    -0.433012694, -0.25};
+const std::vector<double> kVtkStripsPoints = {0,
+                                              0,
+                                              0.5,
+                                              0,
+                                              0,
+                                              -0.5,
+                                              0.433012694,
+                                              0,
+                                              0.25,
+                                              0.433012694,
+                                              0,
+                                              -0.25,
+                                              2.65143812e-17,
+                                              0.433012694,
+                                              0.25,
+                                              2.65143812e-17,
+                                              0.433012694,
+                                              -0.25,
+                                              -0.433012694,
+                                              5.30287624e-17,
+                                              0.25,
+                                              -0.433012694,
+                                              5.30287624e-17,
+                                              -0.25,
+                                              -7.95431435e-17,
+                                              -0.433012694,
+                                              0.25,
+                                              -7.95431435e-17,
+                                              -0.433012694,
+                                              -0.25};
 
-const std::vector<int> kVtkStripsTriangles = {
-    0, 2, 4, 4, 2, 5, 4, 5, 7, 7, 5, 1, 7, 1, 9, 9, 1, 3, 9, 3, 8, 8, 3, 2, 8, 2, 0, 0, 4, 6, 6, 4,
-    7, 6, 7, 9, 0, 6, 8, 8, 6, 9, 1, 5, 3, 3, 5, 2};
+const std::vector<int> kVtkStripsTriangles = {0, 2, 4, 4, 2, 5, 4, 5, 7, 7, 5, 1, 7, 1, 9, 9, 1, 3, 9, 3, 8, 8, 3, 2,
+                                              8, 2, 0, 0, 4, 6, 6, 4, 7, 6, 7, 9, 0, 6, 8, 8, 6, 9, 1, 5, 3, 3, 5, 2};
 
-const std::vector<double> kVtkStripsNormals = {
-    0, 0, 1, 0, 0, -1, 0.866025388, 0, 0.5, 0.866025388, 0, -0.5, 5.30287624e-17, 0.866025388, 0.5,
-    5.30287624e-17, 0.866025388, -0.5, -0.866025388, 1.06057525e-16, 0.5, -0.866025388,
-    1.06057525e-16, -0.5, -1.59086287e-16, -0.866025388, 0.5, -1.59086287e-16, -0.866025388, -0.5};
+const std::vector<double> kVtkStripsNormals = {0,
+                                               0,
+                                               1,
+                                               0,
+                                               0,
+                                               -1,
+                                               0.866025388,
+                                               0,
+                                               0.5,
+                                               0.866025388,
+                                               0,
+                                               -0.5,
+                                               5.30287624e-17,
+                                               0.866025388,
+                                               0.5,
+                                               5.30287624e-17,
+                                               0.866025388,
+                                               -0.5,
+                                               -0.866025388,
+                                               1.06057525e-16,
+                                               0.5,
+                                               -0.866025388,
+                                               1.06057525e-16,
+                                               -0.5,
+                                               -1.59086287e-16,
+                                               -0.866025388,
+                                               0.5,
+                                               -1.59086287e-16,
+                                               -0.866025388,
+                                               -0.5};
 
 // ------------------------------------------------------------------------------------------
 // A test-side VTK XML writer, for the layouts the shared data lacks.
@@ -276,8 +324,10 @@ std::string pack(const std::vector<double>& values, const std::string& type, boo
       bits = std::bit_cast<std::uint64_t>(x), size = 8;
     } else {
       const auto i = static_cast<std::int64_t>(x);
-      size = type.find("8") != std::string::npos ? 1 : type.find("16") != std::string::npos ? 2
-           : type.find("32") != std::string::npos ? 4 : 8;
+      size = type.find("8") != std::string::npos    ? 1
+             : type.find("16") != std::string::npos ? 2
+             : type.find("32") != std::string::npos ? 4
+                                                    : 8;
       bits = static_cast<std::uint64_t>(i);
       if (size < 8) bits &= (std::uint64_t{1} << (8 * size)) - 1;
     }
@@ -345,7 +395,8 @@ class Writer {
     if (e_.begin_offsets) offsets.insert(offsets.begin(), 0.0);
     std::string body;
     if (!normals.empty()) {
-      body += "<PointData Normals=\"Normals\">" + array(normals, e_.point_type, "Name=\"Normals\" NumberOfComponents=\"3\"") + "</PointData>\n";
+      body += "<PointData Normals=\"Normals\">" +
+              array(normals, e_.point_type, "Name=\"Normals\" NumberOfComponents=\"3\"") + "</PointData>\n";
     }
     body += "<Points>" + array(points, e_.point_type, "Name=\"Points\" NumberOfComponents=\"3\"") + "</Points>\n";
     body += "<Polys>" + array(connectivity, e_.index_type, "Name=\"connectivity\"") +
@@ -353,11 +404,12 @@ class Writer {
     std::string out = "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"" +
                       std::string(e_.big_endian ? "BigEndian" : "LittleEndian") + "\" header_type=\"" +
                       (e_.header64 ? "UInt64" : "UInt32") + "\"" +
-                      (e_.compressed ? " compressor=\"vtkZLibDataCompressor\"" : "") + ">\n<PolyData>\n<Piece NumberOfPoints=\"" +
-                      std::to_string(points.size() / 3) + "\" NumberOfPolys=\"" + std::to_string(count) + "\">\n" + body +
-                      "</Piece>\n</PolyData>\n";
+                      (e_.compressed ? " compressor=\"vtkZLibDataCompressor\"" : "") +
+                      ">\n<PolyData>\n<Piece NumberOfPoints=\"" + std::to_string(points.size() / 3) +
+                      "\" NumberOfPolys=\"" + std::to_string(count) + "\">\n" + body + "</Piece>\n</PolyData>\n";
     if (e_.format == "appended") {
-      out += std::string("<AppendedData encoding=\"") + (e_.raw ? "raw" : "base64") + "\">\n   _" + appended_ + "\n</AppendedData>\n";
+      out += std::string("<AppendedData encoding=\"") + (e_.raw ? "raw" : "base64") + "\">\n   _" + appended_ +
+             "\n</AppendedData>\n";
     }
     return out + "</VTKFile>\n";
   }
@@ -409,10 +461,10 @@ std::uint64_t attribute_sum(const std::string& text, const std::string& name) {
 
 TEST(Vtp, EveryVtpInTheSharedDataReads) {
   // Primitive shapes (unit size) and floors, not bones: allowed up to 3 m.
-  const std::set<std::string> primitives = {"Cube.vtp",     "treadmill.vtp", "checkered_floor.vtp", "arrow.vtp",
-                                            "axes.vtp",     "box.vtp",       "com.vtp",             "cone.vtp",
-                                            "cylinder.vtp", "line.vtp",      "outline.vtp",         "plane.vtp",
-                                            "sphere.vtp"};
+  const std::set<std::string> primitives = {
+      "Cube.vtp",  "treadmill.vtp", "checkered_floor.vtp", "arrow.vtp", "axes.vtp",    "box.vtp",
+      "com.vtp",   "cone.vtp",      "cylinder.vtp",        "line.vtp",  "outline.vtp", "plane.vtp",
+      "sphere.vtp"};
   // Only line segments (<Lines>), no surface.
   const std::set<std::string> lines_only = {"axes.vtp", "line.vtp", "outline.vtp"};
   std::vector<fs::path> files;
@@ -437,7 +489,8 @@ TEST(Vtp, EveryVtpInTheSharedDataReads) {
       EXPECT_EQ(mesh.triangles.rows(), 0);
     } else {
       // Each polygon gives at least one triangle.
-      EXPECT_GE(static_cast<std::uint64_t>(mesh.triangles.rows()), attribute_sum(text, "NumberOfPolys") + attribute_sum(text, "NumberOfStrips"));
+      EXPECT_GE(static_cast<std::uint64_t>(mesh.triangles.rows()),
+                attribute_sum(text, "NumberOfPolys") + attribute_sum(text, "NumberOfStrips"));
       EXPECT_GT(mesh.triangles.rows(), 0);
     }
     if (mesh.triangles.size()) {
@@ -572,30 +625,40 @@ INSTANTIATE_TEST_SUITE_P(
         Variant{"binary", with([](Encoding&) {})},
         Variant{"binary_zlib", with([](Encoding& e) { e.compressed = true; })},
         Variant{"binary_zlib_one_base64_run", with([](Encoding& e) { e.compressed = true, e.joint_base64 = true; })},
-        Variant{"binary_zlib_blocks_uint64_bigendian",
-                with([](Encoding& e) { e.compressed = true, e.block_size = 1000, e.header64 = true, e.big_endian = true; })},
+        Variant{"binary_zlib_blocks_uint64_bigendian", with([](Encoding& e) {
+                  e.compressed = true, e.block_size = 1000, e.header64 = true, e.big_endian = true;
+                })},
         // 456 x 3 x 4 = 5472 bytes = 8 x 684: the last block is full (lastblocksize 0).
         Variant{"binary_zlib_full_last_block", with([](Encoding& e) { e.compressed = true, e.block_size = 684; })},
-        Variant{"binary_uint64_bigendian_float64_int64",
-                with([](Encoding& e) { e.header64 = true, e.big_endian = true, e.point_type = "Float64", e.index_type = "Int64"; })},
-        Variant{"binary_wrapped_lines", with([](Encoding& e) { e.wrap_base64 = true, e.compressed = true, e.block_size = 2000; })},
+        Variant{"binary_uint64_bigendian_float64_int64", with([](Encoding& e) {
+                  e.header64 = true, e.big_endian = true, e.point_type = "Float64", e.index_type = "Int64";
+                })},
+        Variant{"binary_wrapped_lines",
+                with([](Encoding& e) { e.wrap_base64 = true, e.compressed = true, e.block_size = 2000; })},
         Variant{"binary_uint16_indices", with([](Encoding& e) { e.index_type = "UInt16"; })},
-        Variant{"binary_int16_indices_bigendian", with([](Encoding& e) { e.index_type = "Int16", e.big_endian = true; })},
+        Variant{"binary_int16_indices_bigendian",
+                with([](Encoding& e) { e.index_type = "Int16", e.big_endian = true; })},
         Variant{"binary_uint32_indices", with([](Encoding& e) { e.index_type = "UInt32"; })},
         Variant{"binary_uint64_indices", with([](Encoding& e) { e.index_type = "UInt64", e.header64 = true; })},
         Variant{"appended_raw", with([](Encoding& e) { e.format = "appended", e.raw = true; })},
-        Variant{"appended_raw_zlib_blocks",
-                with([](Encoding& e) { e.format = "appended", e.raw = true, e.compressed = true, e.block_size = 777; })},
-        Variant{"appended_raw_uint64_bigendian_normals",
-                with([](Encoding& e) { e.format = "appended", e.raw = true, e.header64 = true, e.big_endian = true, e.normals = true; })},
+        Variant{"appended_raw_zlib_blocks", with([](Encoding& e) {
+                  e.format = "appended", e.raw = true, e.compressed = true, e.block_size = 777;
+                })},
+        Variant{"appended_raw_uint64_bigendian_normals", with([](Encoding& e) {
+                  e.format = "appended", e.raw = true, e.header64 = true, e.big_endian = true, e.normals = true;
+                })},
         Variant{"appended_base64", with([](Encoding& e) { e.format = "appended"; })},
-        Variant{"appended_base64_zlib_uint64_bigendian",
-                with([](Encoding& e) { e.format = "appended", e.compressed = true, e.header64 = true, e.big_endian = true, e.block_size = 4096; })},
-        Variant{"appended_base64_zlib_normals_float64",
-                with([](Encoding& e) { e.format = "appended", e.compressed = true, e.normals = true, e.point_type = "Float64"; })},
+        Variant{"appended_base64_zlib_uint64_bigendian", with([](Encoding& e) {
+                  e.format = "appended", e.compressed = true, e.header64 = true, e.big_endian = true,
+                  e.block_size = 4096;
+                })},
+        Variant{"appended_base64_zlib_normals_float64", with([](Encoding& e) {
+                  e.format = "appended", e.compressed = true, e.normals = true, e.point_type = "Float64";
+                })},
         Variant{"binary_zlib_normals", with([](Encoding& e) { e.compressed = true, e.normals = true; })},
-        Variant{"ascii_float64_int64_begin_offsets",
-                with([](Encoding& e) { e.format = "ascii", e.point_type = "Float64", e.index_type = "Int64", e.begin_offsets = true; })},
+        Variant{"ascii_float64_int64_begin_offsets", with([](Encoding& e) {
+                  e.format = "ascii", e.point_type = "Float64", e.index_type = "Int64", e.begin_offsets = true;
+                })},
         Variant{"ascii_normals", with([](Encoding& e) { e.format = "ascii", e.normals = true; })}),
     [](const ::testing::TestParamInfo<Variant>& param_info) { return std::string(param_info.param.name); });
 
@@ -604,7 +667,8 @@ TEST(Vtp, EightBitIndicesOnASmallMesh) {
   for (const char* type : {"Int8", "UInt8"}) {
     for (const bool compressed : {false, true}) {
       SCOPED_TRACE(std::string(type) + (compressed ? " zlib" : ""));
-      const auto mesh = parse_vtp(encode(block, with([&](Encoding& e) { e.index_type = type, e.compressed = compressed; })), "small.vtp");
+      const auto mesh = parse_vtp(
+          encode(block, with([&](Encoding& e) { e.index_type = type, e.compressed = compressed; })), "small.vtp");
       EXPECT_EQ(mesh.vertices, block.vertices);
       EXPECT_EQ(mesh.triangles, block.triangles);
     }
@@ -614,15 +678,17 @@ TEST(Vtp, EightBitIndicesOnASmallMesh) {
 // A handwritten ASCII file: points p0..p5 and the given cells.
 std::string ascii_file(const std::string& cells, int num_polys, int num_strips, const std::string& extra = "") {
   return "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\"><PolyData>"
-         "<Piece NumberOfPoints=\"6\" NumberOfPolys=\"" + std::to_string(num_polys) + "\" NumberOfStrips=\"" +
-         std::to_string(num_strips) + "\">" + extra +
+         "<Piece NumberOfPoints=\"6\" NumberOfPolys=\"" +
+         std::to_string(num_polys) + "\" NumberOfStrips=\"" + std::to_string(num_strips) + "\">" + extra +
          "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">"
-         "0 0 0  1 0 0  1 1 0  0 1 0  2 0 0  2 1 0</DataArray></Points>" + cells + "</Piece></PolyData></VTKFile>";
+         "0 0 0  1 0 0  1 1 0  0 1 0  2 0 0  2 1 0</DataArray></Points>" +
+         cells + "</Piece></PolyData></VTKFile>";
 }
 
-std::string cells(const char* element, const std::string& conn, const std::string& offsets, const char* type = "Int32") {
-  return std::string("<") + element + "><DataArray type=\"" + type + "\" Name=\"connectivity\" format=\"ascii\">" + conn +
-         "</DataArray><DataArray type=\"" + type + "\" Name=\"offsets\" format=\"ascii\">" + offsets +
+std::string cells(const char* element, const std::string& conn, const std::string& offsets,
+                  const char* type = "Int32") {
+  return std::string("<") + element + "><DataArray type=\"" + type + "\" Name=\"connectivity\" format=\"ascii\">" +
+         conn + "</DataArray><DataArray type=\"" + type + "\" Name=\"offsets\" format=\"ascii\">" + offsets +
          "</DataArray></" + element + ">";
 }
 
@@ -638,8 +704,8 @@ TEST(Vtp, PolygonsAreFanTriangulatedAndShortOnesDropped) {
 
 TEST(Vtp, StripsAlternateWindingAndVertsLinesAreIgnored) {
   const std::string extra_cells = cells("Verts", "0 1", "1 2") + cells("Lines", "0 1 2", "3");
-  const auto mesh = parse_vtp(ascii_file(extra_cells + cells("Strips", "0 1 3 2 4", "5") + cells("Polys", "1 4 5", "3"), 1, 1),
-                              "strip.vtp");
+  const auto mesh = parse_vtp(
+      ascii_file(extra_cells + cells("Strips", "0 1 3 2 4", "5") + cells("Polys", "1 4 5", "3"), 1, 1), "strip.vtp");
   ASSERT_EQ(mesh.triangles.rows(), 4);
   EXPECT_EQ(mesh.triangles.row(0), Eigen::RowVector3i(1, 4, 5));  // Polys come first
   EXPECT_EQ(mesh.triangles.row(1), Eigen::RowVector3i(0, 1, 3));
@@ -652,19 +718,22 @@ TEST(Vtp, SeveralPiecesAreConcatenated) {
       "<Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\"><Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" "
       "format=\"ascii\">0 0 0 1 0 0 0 1 0</DataArray></Points>" +
       cells("Polys", "0 1 2", "3") + "</Piece>";
-  const auto mesh = parse_vtp("<VTKFile type=\"PolyData\"><PolyData>" + piece + piece + "</PolyData></VTKFile>", "two.vtp");
+  const auto mesh =
+      parse_vtp("<VTKFile type=\"PolyData\"><PolyData>" + piece + piece + "</PolyData></VTKFile>", "two.vtp");
   ASSERT_EQ(mesh.vertices.rows(), 6);
   ASSERT_EQ(mesh.triangles.rows(), 2);
   EXPECT_EQ(mesh.triangles.row(1), Eigen::RowVector3i(3, 4, 5));
 }
 
 TEST(Vtp, NormalsByAttributeOrByName) {
-  const std::string normals = "<DataArray type=\"Float32\" Name=\"%\" NumberOfComponents=\"3\" format=\"ascii\">"
-                              "0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 -1</DataArray>";
+  const std::string normals =
+      "<DataArray type=\"Float32\" Name=\"%\" NumberOfComponents=\"3\" format=\"ascii\">"
+      "0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 -1</DataArray>";
   const auto named = [&](const std::string& n) { return std::regex_replace(normals, std::regex("%"), n); };
   const std::string polys = cells("Polys", "0 1 2", "3");
   // The Normals attribute names the array.
-  auto mesh = parse_vtp(ascii_file(polys, 1, 0, "<PointData Normals=\"nrm\">" + named("other") + named("nrm") + "</PointData>"), "a.vtp");
+  auto mesh = parse_vtp(
+      ascii_file(polys, 1, 0, "<PointData Normals=\"nrm\">" + named("other") + named("nrm") + "</PointData>"), "a.vtp");
   ASSERT_EQ(mesh.normals.rows(), 6);
   EXPECT_EQ(mesh.normals(5, 2), -1.0);
   // No attribute: an array named Normals.
@@ -674,12 +743,21 @@ TEST(Vtp, NormalsByAttributeOrByName) {
   mesh = parse_vtp(ascii_file(polys, 1, 0, "<PointData TCoords=\"t\">" + named("t") + "</PointData>"), "c.vtp");
   EXPECT_EQ(mesh.normals.rows(), 0);
   // Non-finite normals are dropped, the mesh is kept.
-  mesh = parse_vtp(ascii_file(polys, 1, 0, "<PointData>" + std::regex_replace(named("Normals"), std::regex("-1"), "nan") + "</PointData>"), "d.vtp");
+  mesh = parse_vtp(
+      ascii_file(polys, 1, 0,
+                 "<PointData>" + std::regex_replace(named("Normals"), std::regex("-1"), "nan") + "</PointData>"),
+      "d.vtp");
   EXPECT_EQ(mesh.normals.rows(), 0);
   EXPECT_EQ(mesh.triangles.rows(), 1);
   // A normals array of the wrong size is an error.
-  expect_input_error([&] { parse_vtp(ascii_file(polys, 1, 0, "<PointData>" + std::regex_replace(named("Normals"), std::regex("0 0 -1"), "") + "</PointData>"), "e.vtp"); },
-                     "normal components");
+  expect_input_error(
+      [&] {
+        parse_vtp(
+            ascii_file(polys, 1, 0,
+                       "<PointData>" + std::regex_replace(named("Normals"), std::regex("0 0 -1"), "") + "</PointData>"),
+            "e.vtp");
+      },
+      "normal components");
 }
 
 // ------------------------------------------------------------------------------------------
@@ -712,33 +790,55 @@ TEST(VtpMalformed, HandcraftedAppendedPayloadsAreValidWhenHonest) {
   // The baselines the lying variants below start from.
   EXPECT_EQ(parse_vtp(appended_points(u32(36) + nine_floats(), false), "ok.vtp").vertices(1, 0), 1.0);
   const std::string z = zlib(nine_floats());
-  EXPECT_EQ(parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(static_cast<std::uint32_t>(z.size())) + z, true), "ok.vtp").vertices(2, 1), 1.0);
+  EXPECT_EQ(parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(static_cast<std::uint32_t>(z.size())) + z, true),
+                      "ok.vtp")
+                .vertices(2, 1),
+            1.0);
 }
 
 TEST(VtpMalformed, LyingSizes) {
   const std::string z = zlib(nine_floats());
   const auto zs = static_cast<std::uint32_t>(z.size());
-  expect_input_error([&] { parse_vtp(appended_points(u32(0xFFFFFFF0u) + nine_floats(), false), "x.vtp"); }, "claims 4294967280 bytes");
-  expect_input_error([&] { parse_vtp(appended_points(u32(24) + nine_floats(), false), "x.vtp"); }, "expected 3 x NumberOfPoints = 9 values, got 6");
-  expect_input_error([&] { parse_vtp(appended_points(u32(35) + nine_floats(), false), "x.vtp"); }, "not a whole number");
+  expect_input_error([&] { parse_vtp(appended_points(u32(0xFFFFFFF0u) + nine_floats(), false), "x.vtp"); },
+                     "claims 4294967280 bytes");
+  expect_input_error([&] { parse_vtp(appended_points(u32(24) + nine_floats(), false), "x.vtp"); },
+                     "expected 3 x NumberOfPoints = 9 values, got 6");
+  expect_input_error([&] { parse_vtp(appended_points(u32(35) + nine_floats(), false), "x.vtp"); },
+                     "not a whole number");
   // Compressed: absurd block count, absurd ratio, compressed sizes beyond the data, a size
   // that does not match what the stream inflates to, last block larger than a block.
-  expect_input_error([&] { parse_vtp(appended_points(u32(0x7FFFFFFF) + u32(36) + u32(36) + u32(zs) + z, true), "x.vtp"); }, "blocks, more than");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(0xFFFFFFF0u) + u32(0) + u32(zs) + z, true), "x.vtp"); }, "more than zlib can");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(zs + 1000) + z, true), "x.vtp"); }, "more compressed bytes");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(40) + u32(40) + u32(zs) + z, true), "x.vtp"); }, "inflates to 36 bytes, but the header says 40");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(30) + u32(30) + u32(zs) + z, true), "x.vtp"); }, "inflates to more than 30");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(37) + u32(zs) + z, true), "x.vtp"); }, "last block size");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(0) + u32(0) + u32(zs) + z, true), "x.vtp"); }, "block size of 0");
+  expect_input_error(
+      [&] { parse_vtp(appended_points(u32(0x7FFFFFFF) + u32(36) + u32(36) + u32(zs) + z, true), "x.vtp"); },
+      "blocks, more than");
+  expect_input_error(
+      [&] { parse_vtp(appended_points(u32(1) + u32(0xFFFFFFF0u) + u32(0) + u32(zs) + z, true), "x.vtp"); },
+      "more than zlib can");
+  expect_input_error(
+      [&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(zs + 1000) + z, true), "x.vtp"); },
+      "more compressed bytes");
+  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(40) + u32(40) + u32(zs) + z, true), "x.vtp"); },
+                     "inflates to 36 bytes, but the header says 40");
+  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(30) + u32(30) + u32(zs) + z, true), "x.vtp"); },
+                     "inflates to more than 30");
+  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(37) + u32(zs) + z, true), "x.vtp"); },
+                     "last block size");
+  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(0) + u32(0) + u32(zs) + z, true), "x.vtp"); },
+                     "block size of 0");
   // Corrupt and truncated zlib streams.
   std::string bad = z;
   bad[0] = static_cast<char>(bad[0] ^ 0xFF);  // the zlib header byte: "incorrect header check"
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(zs) + bad, true), "x.vtp"); }, "compressed block 0");
-  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(zs - 4) + z.substr(0, zs - 4), true), "x.vtp"); }, "truncated");
+  expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(zs) + bad, true), "x.vtp"); },
+                     "compressed block 0");
+  expect_input_error(
+      [&] {
+        parse_vtp(appended_points(u32(1) + u32(36) + u32(36) + u32(zs - 4) + z.substr(0, zs - 4), true), "x.vtp");
+      },
+      "truncated");
   // Truncated headers.
   expect_input_error([&] { parse_vtp(appended_points("\x01\x00", false), "x.vtp"); }, "truncated in the header");
   expect_input_error([&] { parse_vtp(appended_points(u32(1) + u32(36), true), "x.vtp"); }, "compression header");
-  expect_input_error([&] { parse_vtp(appended_points(pack_uint(36, 8, false).substr(0, 7), false, "UInt64"), "x.vtp"); }, "truncated");
+  expect_input_error(
+      [&] { parse_vtp(appended_points(pack_uint(36, 8, false).substr(0, 7), false, "UInt64"), "x.vtp"); }, "truncated");
 }
 
 TEST(VtpMalformed, ArraysSharingAppendedBytesCannotMultiplyTheOutput) {
@@ -747,12 +847,14 @@ TEST(VtpMalformed, ArraysSharingAppendedBytesCannotMultiplyTheOutput) {
   const std::string zeros(83334 * 12, '\0');
   const std::string z = zlib(zeros);
   const std::string payload = u32(1) + u32(static_cast<std::uint32_t>(zeros.size())) +
-                              u32(static_cast<std::uint32_t>(zeros.size())) + u32(static_cast<std::uint32_t>(z.size())) + z;
+                              u32(static_cast<std::uint32_t>(zeros.size())) +
+                              u32(static_cast<std::uint32_t>(z.size())) + z;
   const auto file = [&](int pieces) {
     std::string body;
     for (int i = 0; i < pieces; ++i) {
-      body += "<Piece NumberOfPoints=\"83334\"><Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" "
-              "format=\"appended\" offset=\"0\"/></Points></Piece>";
+      body +=
+          "<Piece NumberOfPoints=\"83334\"><Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+          "format=\"appended\" offset=\"0\"/></Points></Piece>";
     }
     return "<VTKFile type=\"PolyData\" compressor=\"vtkZLibDataCompressor\"><PolyData>" + body +
            "</PolyData><AppendedData encoding=\"raw\">_" + payload + "</AppendedData></VTKFile>";
@@ -764,21 +866,29 @@ TEST(VtpMalformed, ArraysSharingAppendedBytesCannotMultiplyTheOutput) {
 TEST(VtpMalformed, AppendedOffsetsAndMarkers) {
   const std::string good = encode(femur(), with([](Encoding& e) { e.format = "appended", e.raw = true; }));
   ASSERT_NO_THROW(parse_vtp(good, "good.vtp"));
-  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"99999999\""), "x.vtp"); },
-                     "past the end of <AppendedData>");
+  expect_input_error(
+      [&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"99999999\""), "x.vtp"); },
+      "past the end of <AppendedData>");
   // An offset inside another array: the header read there does not fit.
-  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"5\""), "x.vtp"); }, "x.vtp");
-  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"-4\""), "x.vtp"); }, "offset=\"N\"");
-  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"\""), "x.vtp"); }, "offset=\"N\"");
+  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"5\""), "x.vtp"); },
+                     "x.vtp");
+  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"-4\""), "x.vtp"); },
+                     "offset=\"N\"");
+  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("offset=\"0\""), "offset=\"\""), "x.vtp"); },
+                     "offset=\"N\"");
   std::string no_marker = good;
   no_marker.erase(no_marker.find("   _"), 4);
   expect_input_error([&] { parse_vtp(no_marker, "x.vtp"); }, "expected '_'");
   expect_input_error([&] { parse_vtp(good.substr(0, good.find("</AppendedData>")), "x.vtp"); }, "no </AppendedData>");
-  expect_input_error([&] { parse_vtp(std::regex_replace(good, std::regex("encoding=\"raw\""), "encoding=\"hex\""), "x.vtp"); },
-                     "encoding must be raw or base64");
+  expect_input_error(
+      [&] { parse_vtp(std::regex_replace(good, std::regex("encoding=\"raw\""), "encoding=\"hex\""), "x.vtp"); },
+      "encoding must be raw or base64");
   const std::string no_appended = encode(femur(), with([](Encoding& e) { e.format = "ascii"; }));
-  expect_input_error([&] { parse_vtp(std::regex_replace(no_appended, std::regex("format=\"ascii\""), "format=\"appended\""), "x.vtp"); },
-                     "no <AppendedData>");
+  expect_input_error(
+      [&] {
+        parse_vtp(std::regex_replace(no_appended, std::regex("format=\"ascii\""), "format=\"appended\""), "x.vtp");
+      },
+      "no <AppendedData>");
 }
 
 TEST(VtpMalformed, Base64) {
@@ -806,7 +916,8 @@ TEST(VtpMalformed, BadIndicesAndOffsets) {
     return ascii_file(cells("Polys", conn, offs), n, 0);
   };
   ASSERT_NO_THROW(parse_vtp(polys("0 1 2 2 3 0", "3 6"), "ok.vtp"));
-  expect_input_error([&] { parse_vtp(polys("0 1 2 2 3 6", "3 6"), "x.vtp"); }, "point index 6 (entry 5) is out of range");
+  expect_input_error([&] { parse_vtp(polys("0 1 2 2 3 6", "3 6"), "x.vtp"); },
+                     "point index 6 (entry 5) is out of range");
   expect_input_error([&] { parse_vtp(polys("0 1 2 2 -1 0", "3 6"), "x.vtp"); }, "point index -1");
   expect_input_error([&] { parse_vtp(polys("0 1 2 2 3 0", "3 7"), "x.vtp"); }, "at most the connectivity's length (6)");
   expect_input_error([&] { parse_vtp(polys("0 1 2 2 3 0", "4 3"), "x.vtp"); }, "at least the previous offset");
@@ -814,34 +925,47 @@ TEST(VtpMalformed, BadIndicesAndOffsets) {
   expect_input_error([&] { parse_vtp(polys("0 1 2 2 3 0", "3 6", 3), "x.vtp"); }, "expected 3 offsets");
   expect_input_error([&] { parse_vtp(polys("0 1 2 2 3 0", "1 3 6"), "x.vtp"); }, "expected 2 offsets");
   expect_input_error([&] { parse_vtp(polys("0 1 2.5 2 3 0", "3 6"), "x.vtp"); }, "expected an integer");
-  expect_input_error([&] { parse_vtp(polys("0 1 99999999999999999999 2 3 0", "3 6"), "x.vtp"); }, "expected an integer");
-  expect_input_error([&] { parse_vtp(ascii_file(cells("Polys", "0 1 2", "3", "Float32"), 1, 0), "x.vtp"); }, "integer type");
+  expect_input_error([&] { parse_vtp(polys("0 1 99999999999999999999 2 3 0", "3 6"), "x.vtp"); },
+                     "expected an integer");
+  expect_input_error([&] { parse_vtp(ascii_file(cells("Polys", "0 1 2", "3", "Float32"), 1, 0), "x.vtp"); },
+                     "integer type");
   expect_input_error([&] { parse_vtp(ascii_file("", 1, 0), "x.vtp"); }, "no <Polys>");
   expect_input_error([&] { parse_vtp(ascii_file("<Polys></Polys>", 1, 0), "x.vtp"); }, "connectivity");
   // UInt64 beyond int64.
   const std::string big = encode(femur(), with([](Encoding& e) { e.index_type = "UInt64"; }));
   auto mesh = femur();
   mesh.triangles(0, 0) = -1;  // packs as 2^64 - 1
-  expect_input_error([&] { parse_vtp(encode(mesh, with([](Encoding& e) { e.index_type = "UInt64"; })), "x.vtp"); }, "too large");
+  expect_input_error([&] { parse_vtp(encode(mesh, with([](Encoding& e) { e.index_type = "UInt64"; })), "x.vtp"); },
+                     "too large");
   ASSERT_NO_THROW(parse_vtp(big, "ok.vtp"));
 }
 
 TEST(VtpMalformed, Structure) {
   const std::string good = ascii_file(cells("Polys", "0 1 2", "3"), 1, 0);
   ASSERT_NO_THROW(parse_vtp(good, "ok.vtp"));
-  const auto replaced = [&](const char* from, const char* to) { return std::regex_replace(good, std::regex(from), to); };
+  const auto replaced = [&](const char* from, const char* to) {
+    return std::regex_replace(good, std::regex(from), to);
+  };
   expect_input_error([&] { parse_vtp("not xml at all <", "x.vtp"); }, "x.vtp");
   expect_input_error([&] { parse_vtp("<Other/>", "x.vtp"); }, "<VTKFile>");
   expect_input_error([&] { parse_vtp(replaced("PolyData\"", "UnstructuredGrid\""), "x.vtp"); }, "type=\"PolyData\"");
   expect_input_error([&] { parse_vtp(replaced("LittleEndian", "MiddleEndian"), "x.vtp"); }, "byte_order");
-  expect_input_error([&] { parse_vtp(replaced("byte_order", "header_type=\"UInt16\" byte_order"), "x.vtp"); }, "header_type");
-  expect_input_error([&] { parse_vtp(replaced("NumberOfPoints=\"6\"", "NumberOfPoints=\"7\""), "x.vtp"); }, "expected 3 x NumberOfPoints = 21");
-  expect_input_error([&] { parse_vtp(replaced("NumberOfPoints=\"6\"", "NumberOfPoints=\"-6\""), "x.vtp"); }, "non-negative integer");
-  expect_input_error([&] { parse_vtp(replaced("NumberOfPoints=\"6\"", "NumberOfPoints=\"99999999999\""), "x.vtp"); }, "too many points");
-  expect_input_error([&] { parse_vtp(replaced("NumberOfComponents=\"3\"", "NumberOfComponents=\"2\""), "x.vtp"); }, "NumberOfComponents=\"3\"");
-  expect_input_error([&] { parse_vtp(replaced("Float32", "Float16"), "x.vtp"); }, "unsupported DataArray type \"Float16\"");
-  expect_input_error([&] { parse_vtp(replaced("format=\"ascii\">0 0 0", "format=\"hex\">0 0 0"), "x.vtp"); }, "unsupported DataArray format");
-  expect_input_error([&] { parse_vtp(replaced("1 1 0  0 1 0", "1 1 0  0 one 0"), "x.vtp"); }, "expected a number, got \"one\"");
+  expect_input_error([&] { parse_vtp(replaced("byte_order", "header_type=\"UInt16\" byte_order"), "x.vtp"); },
+                     "header_type");
+  expect_input_error([&] { parse_vtp(replaced("NumberOfPoints=\"6\"", "NumberOfPoints=\"7\""), "x.vtp"); },
+                     "expected 3 x NumberOfPoints = 21");
+  expect_input_error([&] { parse_vtp(replaced("NumberOfPoints=\"6\"", "NumberOfPoints=\"-6\""), "x.vtp"); },
+                     "non-negative integer");
+  expect_input_error([&] { parse_vtp(replaced("NumberOfPoints=\"6\"", "NumberOfPoints=\"99999999999\""), "x.vtp"); },
+                     "too many points");
+  expect_input_error([&] { parse_vtp(replaced("NumberOfComponents=\"3\"", "NumberOfComponents=\"2\""), "x.vtp"); },
+                     "NumberOfComponents=\"3\"");
+  expect_input_error([&] { parse_vtp(replaced("Float32", "Float16"), "x.vtp"); },
+                     "unsupported DataArray type \"Float16\"");
+  expect_input_error([&] { parse_vtp(replaced("format=\"ascii\">0 0 0", "format=\"hex\">0 0 0"), "x.vtp"); },
+                     "unsupported DataArray format");
+  expect_input_error([&] { parse_vtp(replaced("1 1 0  0 1 0", "1 1 0  0 one 0"), "x.vtp"); },
+                     "expected a number, got \"one\"");
   expect_input_error([&] { parse_vtp(replaced("1 1 0  0 1 0", "1 1 0  0 nan 0"), "x.vtp"); }, "not finite");
   expect_input_error([&] { parse_vtp(replaced("1 1 0  0 1 0", "1 1 0  0 1e39 0"), "x.vtp"); }, "not finite");
   expect_input_error([&] { parse_vtp(replaced("<Points>.*</Points>", ""), "x.vtp"); }, "no <Points><DataArray>");
@@ -859,8 +983,9 @@ TEST(VtpMalformed, Structure) {
 TEST(VtpMalformed, EveryTruncationOfACompressedFileIsAnInputError) {
   // Cheap exhaustive robustness check on a small file: every prefix either parses or throws
   // InputError (a crash or another exception fails the test).
-  const std::string file = encode(read_vtp(test::data("opensim-models/Geometry/big_block_centered.vtp")),
-                                  with([](Encoding& e) { e.format = "appended", e.raw = true, e.compressed = true, e.block_size = 64; }));
+  const std::string file =
+      encode(read_vtp(test::data("opensim-models/Geometry/big_block_centered.vtp")),
+             with([](Encoding& e) { e.format = "appended", e.raw = true, e.compressed = true, e.block_size = 64; }));
   for (std::size_t n = 0; n < file.size(); ++n) {
     try {
       parse_vtp(std::string_view(file).substr(0, n), "prefix.vtp");

@@ -37,8 +37,9 @@ pugi::xml_encoding declared_encoding(const std::string& source, const std::files
     return pugi::encoding_latin1;  // windows-1252's 0x80-0x9f extras read as control characters
   }
   if (name.rfind("utf-16", 0) == 0 || name.rfind("utf-32", 0) == 0) return pugi::encoding_auto;  // by the BOM
-  throw_at_line(file, 1, "the XML declaration names the encoding \"" + head.substr(open + 1, close - open - 1) +
-                             "\" (expected UTF-8 or ISO-8859-1)");
+  throw_at_line(file, 1,
+                "the XML declaration names the encoding \"" + head.substr(open + 1, close - open - 1) +
+                    "\" (expected UTF-8 or ISO-8859-1)");
 }
 
 }  // namespace
@@ -95,7 +96,8 @@ std::optional<std::string> child_text(pugi::xml_node node, const char* child) {
 
 std::vector<double> doubles_of(const Document& doc, pugi::xml_node node) {
   const auto values = parse_doubles(node.text().get());
-  if (!values) fail(doc, node, "expected numbers separated by spaces, got \"" + std::string(trim(node.text().get())) + "\"");
+  if (!values)
+    fail(doc, node, "expected numbers separated by spaces, got \"" + std::string(trim(node.text().get())) + "\"");
   return *values;
 }
 
@@ -171,15 +173,16 @@ pugi::xml_node root_data_element(const Document& doc, std::string_view expected,
   }
   // Documents of these kinds are never a misspelling of one another.
   static constexpr std::string_view kKinds[] = {
-      "Model",      "InverseKinematicsTool", "ScaleTool", "AnalyzeTool", "InverseDynamicsTool", "CMCTool", "RRATool",
-      "ForwardTool", "ExternalLoads",        "MarkerSet", "ScaleSet",    "IKTaskSet",           "MocoStudy"};
+      "Model",       "InverseKinematicsTool", "ScaleTool", "AnalyzeTool", "InverseDynamicsTool", "CMCTool",  "RRATool",
+      "ForwardTool", "ExternalLoads",         "MarkerSet", "ScaleSet",    "IKTaskSet",           "MocoStudy"};
   const std::string_view found = element.name();
   if (found != expected && std::find(std::begin(kKinds), std::end(kKinds), found) != std::end(kKinds)) {
     fail(doc, element, "expected an OpenSim <" + wanted + "> document, found a <" + std::string(found) + "> one");
   }
   if (found != expected) {
-    warnings.push_back(doc.file.string() + ": " + where(doc, element) + ": the element is <" + element.name() + ">, not <" +
-                       wanted + ">; read as <" + wanted + ">, as OpenSim does, because it is the document's first element");
+    warnings.push_back(doc.file.string() + ": " + where(doc, element) + ": the element is <" + element.name() +
+                       ">, not <" + wanted + ">; read as <" + wanted +
+                       ">, as OpenSim does, because it is the document's first element");
   }
   return element;
 }

@@ -71,7 +71,8 @@ Activations activations_from_table(const osim::Model& model, const io::Table& ta
   const bool controls = title.find("control") != std::string::npos || title.find("excitation") != std::string::npos;
   std::vector<Column> columns;
   for (const auto& label : table.labels) columns.push_back(classify(model, label, controls));
-  const bool any_activation = std::any_of(columns.begin(), columns.end(), [](const Column& c) { return c.kind == Kind::activation; });
+  const bool any_activation =
+      std::any_of(columns.begin(), columns.end(), [](const Column& c) { return c.kind == Kind::activation; });
   const Kind wanted = any_activation ? Kind::activation : Kind::excitation;
 
   Activations out;
@@ -100,13 +101,15 @@ Activations activations_from_table(const osim::Model& model, const io::Table& ta
   if (out.matched_muscles.empty()) {
     throw InputError(table.file.string(), "",
                      fmt::format("no column names an activation of a muscle of model \"{}\" (its muscles: {}, ...); "
-                                 "is this file for another model?", model.name, model.muscles[0].name));
+                                 "is this file for another model?",
+                                 model.name, model.muscles[0].name));
   }
   if (out.excitations) {
     out.warnings.push_back("the file holds excitations (controls), not activations: they are shown as activations");
   }
   const auto rows = static_cast<Eigen::Index>(table.rows());
-  out.values.setConstant(rows, static_cast<Eigen::Index>(model.muscles.size()), std::numeric_limits<double>::quiet_NaN());
+  out.values.setConstant(rows, static_cast<Eigen::Index>(model.muscles.size()),
+                         std::numeric_limits<double>::quiet_NaN());
   for (std::size_t m = 0; m < model.muscles.size(); ++m) {
     if (out.column_of[m] >= 0) out.values.col(static_cast<Eigen::Index>(m)) = table.values.col(out.column_of[m]);
   }
@@ -154,16 +157,19 @@ ResampledActivations resample_activations(const Activations& act, const std::vec
   const double motion_t0 = times.empty() ? 0.0 : *std::min_element(times.begin(), times.end());
   const double motion_t1 = times.empty() ? 0.0 : *std::max_element(times.begin(), times.end());
   if (!times.empty() && out.frames_outside == times.size()) {
-    out.warnings.push_back(fmt::format("the activations ({:.3f} .. {:.3f} s) do not overlap the motion's frames ({:.3f} .. {:.3f} s) at all: no "
-                                       "muscle activity will show",
-                                       t0, t1, motion_t0, motion_t1));
+    out.warnings.push_back(fmt::format(
+        "the activations ({:.3f} .. {:.3f} s) do not overlap the motion's frames ({:.3f} .. {:.3f} s) at all: no "
+        "muscle activity will show",
+        t0, t1, motion_t0, motion_t1));
   } else if (out.frames_outside > 0) {
-    out.warnings.push_back(fmt::format("{} of {} motion frame(s) ({:.3f} .. {:.3f} s) lie outside the activations' time range ({:.3f} .. {:.3f} s): "
-                                       "activity zero there",
-                                       out.frames_outside, times.size(), motion_t0, motion_t1, t0, t1));
+    out.warnings.push_back(fmt::format(
+        "{} of {} motion frame(s) ({:.3f} .. {:.3f} s) lie outside the activations' time range ({:.3f} .. {:.3f} s): "
+        "activity zero there",
+        out.frames_outside, times.size(), motion_t0, motion_t1, t0, t1));
   }
   if (out.nan_values) out.warnings.push_back(fmt::format("{} NaN activation value(s) set to zero", out.nan_values));
-  if (out.clamped_values) out.warnings.push_back(fmt::format("{} activation value(s) outside [0, 1] clamped", out.clamped_values));
+  if (out.clamped_values)
+    out.warnings.push_back(fmt::format("{} activation value(s) outside [0, 1] clamped", out.clamped_values));
   return out;
 }
 

@@ -21,14 +21,14 @@ namespace osimskin::muscle {
 
 struct Activations {
   std::filesystem::path file;
-  bool excitations = false;      // the values are excitations, shown as activations
-  std::string source;            // the naming style recognised, in words
-  std::vector<double> time;      // the file's times, s
-  Eigen::MatrixXd values;        // rows x model.muscles.size(): the file's values, NaN where a muscle has no column
-  std::vector<int> column_of;    // per muscle: the table column used, -1 if none
+  bool excitations = false;    // the values are excitations, shown as activations
+  std::string source;          // the naming style recognised, in words
+  std::vector<double> time;    // the file's times, s
+  Eigen::MatrixXd values;      // rows x model.muscles.size(): the file's values, NaN where a muscle has no column
+  std::vector<int> column_of;  // per muscle: the table column used, -1 if none
   std::vector<std::string> matched_muscles;
-  std::vector<std::string> missing_muscles;   // muscles of the model with no column
-  std::vector<std::string> unmatched_columns; // columns that name no muscle (reserve actuators...)
+  std::vector<std::string> missing_muscles;    // muscles of the model with no column
+  std::vector<std::string> unmatched_columns;  // columns that name no muscle (reserve actuators...)
   std::vector<std::string> warnings;
 };
 

@@ -2,15 +2,15 @@
 // resampling onto a motion's frames.
 #include <cmath>
 #include <filesystem>
-#include <set>
 #include <iostream>
 #include <limits>
+#include <set>
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/muscle/activations.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::muscle {
 namespace {
@@ -29,8 +29,9 @@ TEST_P(EveryActivationFile, IsReadWithItsMusclesMatched) {
   const ActivationCase& c = GetParam();
   const osim::Model model = osim::read_model(test::data(c.model));
   const Activations a = read_activations(model, test::data(c.file));
-  std::cout << c.name << ": " << a.source << ", " << a.matched_muscles.size() << " matched, " << a.missing_muscles.size()
-            << " missing, " << a.unmatched_columns.size() << " unmatched columns" << (a.excitations ? " (excitations)" : "") << "\n";
+  std::cout << c.name << ": " << a.source << ", " << a.matched_muscles.size() << " matched, "
+            << a.missing_muscles.size() << " missing, " << a.unmatched_columns.size() << " unmatched columns"
+            << (a.excitations ? " (excitations)" : "") << "\n";
   EXPECT_EQ(a.matched_muscles.size(), c.muscles_matched);
   EXPECT_EQ(a.excitations, c.excitations);
   EXPECT_EQ(a.matched_muscles.size() + a.missing_muscles.size(), model.muscles.size());
@@ -44,8 +45,10 @@ TEST_P(EveryActivationFile, IsReadWithItsMusclesMatched) {
   }
 }
 
-const char* const kSO = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto";
-const char* const kGait2392 = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
+const char* const kSO =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto";
+const char* const kGait2392 =
+    "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim";
 
 // Every activation file in the shared data (EveryActivationFileIsPaired checks the list is
 // complete), with its model: the pairings of ../shared/data/README.md, and by content for the
@@ -53,26 +56,41 @@ const char* const kGait2392 = "opensim-models/Tutorials/Estimating_Joint_Reactio
 // leg6dof9musc CMC states belong to the RRA-adjusted model CMC ran on).
 const ActivationCase kCases[] = {
     ActivationCase{"gait2392_static_optimization", kGait2392, kSO, 92, false},
-    ActivationCase{"gait2354_forward_states", "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody_adjusted.osim",
-                   "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/ResultsForward/subject01_walk1_states.sto", 54, false},
-    ActivationCase{"gait10dof18musc_cmc_states", "opensim-models/Tutorials/Working_with_Static_Optimization/subject01.osim",
-                   "opensim-models/Tutorials/Design_to_Reduce_Metabolic_Cost/CMC/ResultsCMC/walk_subject_states.sto", 18, false},
-    ActivationCase{"gait10dof18musc_4x_states", "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_subject01.osim",
-                   "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_std_walk_subject_states_unix.sto", 18, false},
-    ActivationCase{"arm26_static_optimization", "opensim-models/Models/Arm26/arm26.osim",
-                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_activation.sto", 6, false},
-    ActivationCase{"arm26_cmc_states", "opensim-models/Models/Arm26/arm26.osim",
-                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_states.sto", 6, false},
-    ActivationCase{"arm26_controls", "opensim-models/Models/Arm26/arm26.osim",
-                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_controls.sto", 6, true},
+    ActivationCase{
+        "gait2354_forward_states",
+        "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/subject01_simbody_adjusted.osim",
+        "opensim-models/Pipelines/Gait2354_Simbody/OutputReference/ResultsForward/subject01_walk1_states.sto", 54,
+        false},
+    ActivationCase{
+        "gait10dof18musc_cmc_states", "opensim-models/Tutorials/Working_with_Static_Optimization/subject01.osim",
+        "opensim-models/Tutorials/Design_to_Reduce_Metabolic_Cost/CMC/ResultsCMC/walk_subject_states.sto", 18, false},
+    ActivationCase{
+        "gait10dof18musc_4x_states", "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_subject01.osim",
+        "opensim-core/Applications/CMC/tests/resources/gait10dof18musc_std_walk_subject_states_unix.sto", 18, false},
+    ActivationCase{
+        "arm26_static_optimization", "opensim-models/Models/Arm26/arm26.osim",
+        "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/StaticOptimization/PhysiologicalResults/arm26_StaticOptimization_activation.sto",
+        6, false},
+    ActivationCase{
+        "arm26_cmc_states", "opensim-models/Models/Arm26/arm26.osim",
+        "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_states.sto",
+        6, false},
+    ActivationCase{
+        "arm26_controls", "opensim-models/Models/Arm26/arm26.osim",
+        "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ComputedMuscleControl/Results/arm26_controls.sto",
+        6, true},
     ActivationCase{"moco_solution", "opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim",
                    "opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto", 18, false},
-    ActivationCase{"arm26_forward_states", "opensim-models/Models/Arm26/arm26.osim",
-                   "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ForwardDynamics/PhysiologicalResults/arm26_states.sto", 6, false},
+    ActivationCase{
+        "arm26_forward_states", "opensim-models/Models/Arm26/arm26.osim",
+        "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/ForwardDynamics/PhysiologicalResults/arm26_states.sto",
+        6, false},
     ActivationCase{"arm26_controls_double_pendulum_name", "opensim-models/Models/Arm26/arm26.osim",
                    "opensim-core/Applications/Analyze/tests/resources/DoublePendulum_controls.sto", 6, true},
-    ActivationCase{"leg6dof9musc_cmc_states", "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/RRA/leg6dof9musc_RRA_adjusted.osim",
-                   "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false}};
+    ActivationCase{
+        "leg6dof9musc_cmc_states",
+        "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/RRA/leg6dof9musc_RRA_adjusted.osim",
+        "opensim-models/Tutorials/Strength_of_Simulation/Stance/Reference/CMC/leg6dof9musc_CMC_states.sto", 9, false}};
 
 // Activation files whose model in the shared data has no muscles: Moco's running test adds its
 // 18 muscles in code, so subject_20dof18musc_running.osim carries no ForceSet. Reading them is
@@ -81,9 +99,8 @@ const char* const kWithoutMuscleModel[][2] = {
     {"field-models/opensim-core-moco-test-running/running_solution_full_stride.sto",
      "field-models/opensim-core-moco-test-running/subject_20dof18musc_running.osim"}};
 
-INSTANTIATE_TEST_SUITE_P(
-    SharedData, EveryActivationFile, ::testing::ValuesIn(kCases),
-    [](const ::testing::TestParamInfo<ActivationCase>& p) { return std::string(p.param.name); });
+INSTANTIATE_TEST_SUITE_P(SharedData, EveryActivationFile, ::testing::ValuesIn(kCases),
+                         [](const ::testing::TestParamInfo<ActivationCase>& p) { return std::string(p.param.name); });
 
 TEST(Activations, StaticOptimizationListsTheReserveActuatorsAsUnmatched) {
   const osim::Model model = osim::read_model(test::data(kGait2392));
@@ -109,7 +126,7 @@ TEST(Activations, ResampledByTimeZeroOutsideClampedAndNaNZeroed) {
   const int soleus = model.muscle_index("soleus_r");
   const int col = t.column("soleus_r");
   ASSERT_GE(col, 0);
-  t.values(0, col) = 1.7;                                        // out of range: clamped
+  t.values(0, col) = 1.7;                                       // out of range: clamped
   t.values(1, col) = std::numeric_limits<double>::quiet_NaN();  // NaN: zeroed
   const Activations a = activations_from_table(model, t);
   const double t0 = a.time.front(), t1 = a.time.back();
@@ -191,7 +208,8 @@ TEST(Activations, TimesOutsideTheMotionAreReportedWithBothRanges) {
   const ResampledActivations some = resample_activations(a, {0.0, 1.0, 2.5});
   ASSERT_FALSE(some.warnings.empty());
   std::cout << some.warnings.front() << "\n";
-  EXPECT_NE(some.warnings.front().find("2 of 3 motion frame(s) (0.000 .. 2.500 s)"), std::string::npos) << some.warnings.front();
+  EXPECT_NE(some.warnings.front().find("2 of 3 motion frame(s) (0.000 .. 2.500 s)"), std::string::npos)
+      << some.warnings.front();
 }
 
 }  // namespace

@@ -52,7 +52,8 @@ std::vector<int> spanned_bodies(const osim::Model& model, const osim::Muscle& mu
   return {out.begin(), out.end()};
 }
 
-std::vector<MuscleArea> muscle_areas(const osim::Model& model, const fit::FittedBody& body, const AreaOptions& options) {
+std::vector<MuscleArea> muscle_areas(const osim::Model& model, const fit::FittedBody& body,
+                                     const AreaOptions& options) {
   const auto x = osim::body_transforms(model, body.q0);
   const std::vector<int> dominant = fit::dominant_body(body);
   // Each body's bone axis at q0: from its joint centre to the centre of its (first) child joint.

@@ -32,7 +32,8 @@ struct MuscleArea {
 };
 
 // One area per model muscle (Model::muscles order).
-std::vector<MuscleArea> muscle_areas(const osim::Model& model, const fit::FittedBody& body, const AreaOptions& options = {});
+std::vector<MuscleArea> muscle_areas(const osim::Model& model, const fit::FittedBody& body,
+                                     const AreaOptions& options = {});
 
 // The bodies a muscle's path spans: those its points are fixed in and those between them.
 std::vector<int> spanned_bodies(const osim::Model& model, const osim::Muscle& muscle);

@@ -4,10 +4,10 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/muscle/areas.hpp"
 #include "osimskin/osim/kinematics.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::muscle {
 namespace {
@@ -20,8 +20,8 @@ struct Fitted {
 const Fitted& gait2392() {
   static const Fitted f = [] {
     Fitted k;
-    k.model = osim::read_model(
-        test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim"));
+    k.model = osim::read_model(test::data(
+        "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim"));
     fit::FitOptions o;
     o.data_dir = test::data_dir();
     o.cache_dir = std::filesystem::temp_directory_path() / "osimskin-tests-cache";
@@ -47,7 +47,8 @@ TEST(MuscleAreas, ThighMusclesStayOffTheOtherLeg) {
       for (int k = 0; k < 4; ++k) {
         const int b = f.body.weight_bodies(v, k);
         if (b < 0 || f.body.weight_values(v, k) <= 0.0f) continue;
-        ASSERT_FALSE(on_left_leg(f.model.bodies[b].name)) << name << " vertex " << v << " is skinned to " << f.model.bodies[b].name;
+        ASSERT_FALSE(on_left_leg(f.model.bodies[b].name))
+            << name << " vertex " << v << " is skinned to " << f.model.bodies[b].name;
       }
     }
     ++checked;

@@ -49,7 +49,7 @@ inline constexpr std::size_t kColourMapSize = 256;
 struct ColourMap {
   std::string name;
   std::string description;
-  std::vector<Rgb> srgb;  // kColourMapSize entries, entry k at t = k / (kColourMapSize - 1)
+  std::vector<Rgb> srgb;                     // kColourMapSize entries, entry k at t = k / (kColourMapSize - 1)
   std::vector<std::array<double, 3>> oklab;  // the same entries in Oklab
 
   // sRGB at t (clamped to [0, 1]), linear between entries.

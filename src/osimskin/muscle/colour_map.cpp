@@ -71,7 +71,8 @@ ColourMap tabulate(std::string name, std::string description, const std::functio
     if (k > 0) {
       const Lab& a = pts[static_cast<std::size_t>(k - 1)];
       const Lab& b = pts[static_cast<std::size_t>(k)];
-      dist[static_cast<std::size_t>(k)] = dist[static_cast<std::size_t>(k - 1)] + std::hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+      dist[static_cast<std::size_t>(k)] =
+          dist[static_cast<std::size_t>(k - 1)] + std::hypot(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
     }
   }
   ColourMap map;
@@ -89,7 +90,8 @@ ColourMap tabulate(std::string name, std::string description, const std::functio
     for (std::size_t c = 0; c < 3; ++c) lab[c] = (1 - w) * pts[j][c] + w * pts[j + 1][c];
     const Colour lin = oklab_to_linear_srgb(lab);
     Rgb rgb;
-    for (std::size_t c = 0; c < 3; ++c) rgb[c] = static_cast<float>(std::clamp(srgb_encode(std::clamp(lin[c], 0.0, 1.0)), 0.0, 1.0));
+    for (std::size_t c = 0; c < 3; ++c)
+      rgb[c] = static_cast<float>(std::clamp(srgb_encode(std::clamp(lin[c], 0.0, 1.0)), 0.0, 1.0));
     map.srgb[k] = rgb;
     // Oklab of the stored (rounded) colour, so the blend starts from what is displayed.
     map.oklab[k] = srgb_to_oklab({rgb[0], rgb[1], rgb[2]});
@@ -100,8 +102,10 @@ ColourMap tabulate(std::string name, std::string description, const std::functio
 const std::vector<ColourMap>& maps() {
   static const std::vector<ColourMap> all = [] {
     std::vector<ColourMap> m;
-    m.push_back(tabulate("heat", "light skin-like peach to orange, red and dark red (the paper's red, perceptually uniform)", heat));
-    m.push_back(tabulate("yellow-blue", "light yellow through grey to dark blue (for colour-blind viewers)", yellow_blue));
+    m.push_back(tabulate(
+        "heat", "light skin-like peach to orange, red and dark red (the paper's red, perceptually uniform)", heat));
+    m.push_back(
+        tabulate("yellow-blue", "light yellow through grey to dark blue (for colour-blind viewers)", yellow_blue));
     return m;
   }();
   return all;

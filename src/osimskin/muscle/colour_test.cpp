@@ -56,15 +56,17 @@ std::vector<Rgb> sample_map(const ColourMap& map, int steps) {
 
 const char* name_of(const Dichromacy* kind) {
   if (!kind) return "normal";
-  return *kind == Dichromacy::protanopia ? "protanopia" : *kind == Dichromacy::deuteranopia ? "deuteranopia" : "tritanopia";
+  return *kind == Dichromacy::protanopia     ? "protanopia"
+         : *kind == Dichromacy::deuteranopia ? "deuteranopia"
+                                             : "tritanopia";
 }
 
 void expect_perceptual(const std::string& what, const std::vector<Rgb>& colours) {
   const Dichromacy kinds[] = {Dichromacy::protanopia, Dichromacy::deuteranopia, Dichromacy::tritanopia};
   for (const Dichromacy* kind : {static_cast<const Dichromacy*>(nullptr), &kinds[0], &kinds[1], &kinds[2]}) {
     const RampCheck r = check(colours, kind);
-    std::cout << what << ", " << name_of(kind) << ": min dL* " << r.min_lightness_step << ", CIE76 step " << r.min_delta_e << " .. "
-              << r.max_delta_e << "\n";
+    std::cout << what << ", " << name_of(kind) << ": min dL* " << r.min_lightness_step << ", CIE76 step "
+              << r.min_delta_e << " .. " << r.max_delta_e << "\n";
     EXPECT_GE(r.min_lightness_step, kMinLightnessStep) << what << ", " << name_of(kind);
     EXPECT_GE(r.min_delta_e, kMinDeltaE) << what << ", " << name_of(kind);
   }
@@ -101,8 +103,8 @@ TEST(MuscleColour, MapsAreStrictlyMonotoneInLightnessAndUniformInOklab) {
       lo = std::min(lo, d);
       hi = std::max(hi, d);
     }
-    std::cout << name << ": Oklab step " << lo << " .. " << hi << ", L* " << srgb_to_cielab(to_d(map.srgb.front()))[0] << " -> "
-              << srgb_to_cielab(to_d(map.srgb.back()))[0] << "\n";
+    std::cout << name << ": Oklab step " << lo << " .. " << hi << ", L* " << srgb_to_cielab(to_d(map.srgb.front()))[0]
+              << " -> " << srgb_to_cielab(to_d(map.srgb.back()))[0] << "\n";
     EXPECT_LE(hi / lo, 1.05) << name;
   }
 }
@@ -150,9 +152,10 @@ TEST(MuscleColour, MapModeEndsAtTheSkinAndTheMapsEnd) {
     const Rgb end = colour_map(name).srgb.back();
     for (int c = 0; c < 3; ++c) {
       EXPECT_EQ(rgb[static_cast<std::size_t>(c)], o.skin[static_cast<std::size_t>(c)]) << name;  // exactly the skin
-      EXPECT_EQ(rgb[3 + static_cast<std::size_t>(c)], end[static_cast<std::size_t>(c)]) << name;   // exactly the map's end
-      EXPECT_EQ(rgb[6 + static_cast<std::size_t>(c)], end[static_cast<std::size_t>(c)]) << name;   // beyond 1: clipped
-      EXPECT_EQ(rgb[9 + static_cast<std::size_t>(c)], o.skin[static_cast<std::size_t>(c)]) << name;  // negative: skin
+      EXPECT_EQ(rgb[3 + static_cast<std::size_t>(c)], end[static_cast<std::size_t>(c)])
+          << name;  // exactly the map's end
+      EXPECT_EQ(rgb[6 + static_cast<std::size_t>(c)], end[static_cast<std::size_t>(c)]) << name;  // beyond 1: clipped
+      EXPECT_EQ(rgb[9 + static_cast<std::size_t>(c)], o.skin[static_cast<std::size_t>(c)]) << name;   // negative: skin
       EXPECT_EQ(rgb[12 + static_cast<std::size_t>(c)], o.skin[static_cast<std::size_t>(c)]) << name;  // NaN: skin
     }
     // Half way: darker than the skin, lighter than the end.
@@ -193,7 +196,8 @@ TEST(MuscleColour, BadSkinAndShortOutputAreRefused) {
 TEST(MuscleColour, LegendTicksFollowTheScale) {
   const Legend f = legend({}, {});
   EXPECT_EQ(f.title, "muscle force, N");
-  const std::vector<std::pair<float, std::string>> force{{0.0f, "0"}, {0.25f, "3 500 N"}, {0.5f, "7 000 N"}, {0.75f, "10 500 N"}, {1.0f, "14 000 N"}};
+  const std::vector<std::pair<float, std::string>> force{
+      {0.0f, "0"}, {0.25f, "3 500 N"}, {0.5f, "7 000 N"}, {0.75f, "10 500 N"}, {1.0f, "14 000 N"}};
   EXPECT_EQ(f.ticks, force);
   IntensityOptions ten;
   ten.max_measure = 10000.0;
@@ -202,7 +206,8 @@ TEST(MuscleColour, LegendTicksFollowTheScale) {
   act.scale = IntensityScale::activation;
   const Legend a = legend({}, act);
   EXPECT_EQ(a.title, "activation");
-  const std::vector<std::pair<float, std::string>> activation{{0.0f, "0"}, {0.25f, "0.25"}, {0.5f, "0.5"}, {0.75f, "0.75"}, {1.0f, "1"}};
+  const std::vector<std::pair<float, std::string>> activation{
+      {0.0f, "0"}, {0.25f, "0.25"}, {0.5f, "0.5"}, {0.75f, "0.75"}, {1.0f, "1"}};
   EXPECT_EQ(a.ticks, activation);
   IntensityOptions zero;
   zero.max_measure = 0.0;

@@ -50,7 +50,7 @@ TEST(MuscleIntensity, Eq5SumsWeightedForcesOverC) {
   std::vector<float> i(3, -1.0f);
   skin_intensity(s, a, {}, i);
   // i = sum w a Fmax / 14 000 N; tolerance: float output, 1e-7 absolute.
-  EXPECT_NEAR(i[0], 0.5 * 2800.0 / 14000.0, 1e-7);                             // 0.1
+  EXPECT_NEAR(i[0], 0.5 * 2800.0 / 14000.0, 1e-7);                                // 0.1
   EXPECT_NEAR(i[1], (0.5 * 0.5 * 2800.0 + 1.0 * 0.25 * 1400.0) / 14000.0, 1e-7);  // 0.075
   EXPECT_EQ(i[2], 0.0f);
   IntensityOptions o;

@@ -62,8 +62,9 @@ std::string suggestions(const osim::Model& model, std::string_view name) {
   const std::size_t limit = std::max<std::size_t>(2, name.size() / 3);
   for (const auto& m : model.muscles) {
     const std::size_t d = edit_distance(name, m.name);
-    const bool prefix = name.size() >= 3 && m.name.size() > name.size() && std::equal(name.begin(), name.end(), m.name.begin(),
-                                                                                      [](char x, char y) { return lower(x) == lower(y); });
+    const bool prefix =
+        name.size() >= 3 && m.name.size() > name.size() &&
+        std::equal(name.begin(), name.end(), m.name.begin(), [](char x, char y) { return lower(x) == lower(y); });
     if (d <= limit || prefix) close.emplace_back(prefix ? 0 : d, m.name);
   }
   std::stable_sort(close.begin(), close.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
@@ -95,16 +96,22 @@ std::vector<bool> select_muscles(const osim::Model& model, std::string_view comm
         const std::string close = suggestions(model, item);
         const std::string first = model.muscles.empty() ? std::string() : model.muscles.front().name;
         if (!close.empty()) {
-          throw_input("", "muscle list", "no muscle of model '{}' is named '{}'; did you mean {}?", model.name, item, close);
+          throw_input("", "muscle list", "no muscle of model '{}' is named '{}'; did you mean {}?", model.name, item,
+                      close);
         }
-        throw_input("", "muscle list", "no muscle of model '{}' is named '{}' (expected names of its {} muscles, e.g. '{}', or a pattern such as '*_r')",
-                    model.name, item, model.muscles.size(), first);
+        throw_input(
+            "", "muscle list",
+            "no muscle of model '{}' is named '{}' (expected names of its {} muscles, e.g. '{}', or a pattern such as '*_r')",
+            model.name, item, model.muscles.size(), first);
       }
     }
     if (comma == std::string_view::npos) break;
     rest.remove_prefix(comma + 1);
   }
-  if (!any) throw_input("", "muscle list", "expected a comma-separated list of muscle names (e.g. 'soleus_r,gasmed_r' or 'gas*_r'), got '{}'", comma_list);
+  if (!any)
+    throw_input("", "muscle list",
+                "expected a comma-separated list of muscle names (e.g. 'soleus_r,gasmed_r' or 'gas*_r'), got '{}'",
+                comma_list);
   return shown;
 }
 

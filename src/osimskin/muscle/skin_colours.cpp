@@ -14,7 +14,8 @@ namespace osimskin::muscle {
 ColourRamp colour_ramp(const ColourOptions& options) {
   for (float c : options.skin) {
     if (!(c >= 0.0f && c <= 1.0f)) {
-      throw_input("", "skin colour", "expected sRGB components in [0, 1], got ({}, {}, {})", options.skin[0], options.skin[1], options.skin[2]);
+      throw_input("", "skin colour", "expected sRGB components in [0, 1], got ({}, {}, {})", options.skin[0],
+                  options.skin[1], options.skin[2]);
     }
   }
   ColourRamp ramp;
@@ -31,7 +32,8 @@ ColourRamp colour_ramp(const ColourOptions& options) {
     Colour lab;
     for (std::size_t c = 0; c < 3; ++c) lab[c] = map.oklab[k][c] + (1.0 - t) * (skin[c] - map.oklab[0][c]);
     const Colour lin = oklab_to_linear_srgb(lab);
-    for (std::size_t c = 0; c < 3; ++c) ramp.table[k][c] = static_cast<float>(std::clamp(srgb_encode(std::clamp(lin[c], 0.0, 1.0)), 0.0, 1.0));
+    for (std::size_t c = 0; c < 3; ++c)
+      ramp.table[k][c] = static_cast<float>(std::clamp(srgb_encode(std::clamp(lin[c], 0.0, 1.0)), 0.0, 1.0));
   }
   ramp.table.front() = options.skin;
   ramp.table.back() = map.srgb.back();
@@ -52,7 +54,8 @@ Rgb ColourRamp::operator()(float intensity) const {
 
 void skin_colours(std::span<const float> intensity, const ColourRamp& ramp, std::span<float> rgb) {
   if (rgb.size() < 3 * intensity.size()) {
-    throw std::invalid_argument(fmt::format("skin_colours: room for {} floats, {} vertices", rgb.size(), intensity.size()));
+    throw std::invalid_argument(
+        fmt::format("skin_colours: room for {} floats, {} vertices", rgb.size(), intensity.size()));
   }
   float* out = rgb.data();
   for (std::size_t v = 0; v < intensity.size(); ++v, out += 3) {

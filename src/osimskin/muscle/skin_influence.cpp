@@ -27,12 +27,13 @@ SkinInfluence skin_influence(const osim::Model& model, const std::vector<MuscleA
     if (!out.shown[m]) continue;
     const MuscleArea& area = areas[m];
     if (area.weights.size() != area.vertices.size()) {
-      throw std::invalid_argument(fmt::format("skin_influence: area of {} has {} weights for {} vertices", model.muscles[m].name,
-                                              area.weights.size(), area.vertices.size()));
+      throw std::invalid_argument(fmt::format("skin_influence: area of {} has {} weights for {} vertices",
+                                              model.muscles[m].name, area.weights.size(), area.vertices.size()));
     }
     for (int v : area.vertices) {
       if (v < 0 || static_cast<std::size_t>(v) >= vertex_count) {
-        throw std::invalid_argument(fmt::format("skin_influence: area of {} holds vertex {} of {}", model.muscles[m].name, v, vertex_count));
+        throw std::invalid_argument(
+            fmt::format("skin_influence: area of {} holds vertex {} of {}", model.muscles[m].name, v, vertex_count));
       }
       ++out.offsets[static_cast<std::size_t>(v) + 1];
     }

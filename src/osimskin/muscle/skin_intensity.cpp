@@ -14,10 +14,12 @@ void skin_intensity(const SkinInfluence& influence, std::span<const double> acti
                     std::span<float> intensity) {
   const std::size_t nv = influence.vertex_count();
   if (activation.size() < influence.muscle_count()) {
-    throw std::invalid_argument(fmt::format("skin_intensity: {} activations for {} muscles", activation.size(), influence.muscle_count()));
+    throw std::invalid_argument(
+        fmt::format("skin_intensity: {} activations for {} muscles", activation.size(), influence.muscle_count()));
   }
   if (intensity.size() < nv) {
-    throw std::invalid_argument(fmt::format("skin_intensity: room for {} intensities, {} vertices", intensity.size(), nv));
+    throw std::invalid_argument(
+        fmt::format("skin_intensity: room for {} intensities, {} vertices", intensity.size(), nv));
   }
   const int* off = influence.offsets.data();
   const int* mus = influence.muscles.data();

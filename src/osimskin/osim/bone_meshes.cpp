@@ -5,7 +5,8 @@
 namespace osimskin::osim {
 
 BoneMeshes load_bone_meshes(const Model& model, const std::filesystem::path& model_dir,
-                            const std::vector<std::filesystem::path>& extra_dirs, const std::filesystem::path& data_dir) {
+                            const std::vector<std::filesystem::path>& extra_dirs,
+                            const std::filesystem::path& data_dir) {
   BoneMeshes out;
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
     for (const MeshGeometry& geo : model.bodies[b].geometry) {

@@ -13,10 +13,10 @@
 namespace osimskin::osim {
 
 struct BoneMesh {
-  int body = 0;                 // index into Model::bodies
-  std::string mesh_file;        // as the model names it
-  std::filesystem::path file;   // where it was found
-  io::TriangleMesh mesh;        // in the body frame, metres
+  int body = 0;                // index into Model::bodies
+  std::string mesh_file;       // as the model names it
+  std::filesystem::path file;  // where it was found
+  io::TriangleMesh mesh;       // in the body frame, metres
 };
 
 struct BoneMeshes {
@@ -28,6 +28,7 @@ struct BoneMeshes {
 // Looks every visible mesh up with io::find_geometry_file (beside the model, its Geometry folder, the
 // extra folders, the shared data's OpenSim geometry); unreadable files throw InputError.
 BoneMeshes load_bone_meshes(const Model& model, const std::filesystem::path& model_dir,
-                            const std::vector<std::filesystem::path>& extra_dirs, const std::filesystem::path& data_dir);
+                            const std::vector<std::filesystem::path>& extra_dirs,
+                            const std::filesystem::path& data_dir);
 
 }  // namespace osimskin::osim

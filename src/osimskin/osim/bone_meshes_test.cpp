@@ -24,7 +24,8 @@ TEST(BoneMeshes, Gait2392BonesLoadAndSitOnTheirBodies) {
   for (const BoneMesh& b : bones.meshes) {
     ASSERT_GT(b.mesh.triangles.rows(), 0) << b.mesh_file;
     Eigen::AlignedBox3d box;
-    for (Eigen::Index v = 0; v < b.mesh.vertices.rows(); ++v) box.extend(x[b.body].apply(b.mesh.vertices.row(v).transpose()));
+    for (Eigen::Index v = 0; v < b.mesh.vertices.rows(); ++v)
+      box.extend(x[b.body].apply(b.mesh.vertices.row(v).transpose()));
     if (box.max().y() > highest) {
       highest = box.max().y();
       top = b.mesh_file;
@@ -45,7 +46,8 @@ TEST(BoneMeshes, Gait2392BonesLoadAndSitOnTheirBodies) {
 // (<Appearance><visible>false</visible>): the reader marks exactly those two invisible and
 // the bone meshes, which the fit, contact and the renderer use, leave them out.
 TEST(BoneMeshes, GeometryTheModelHidesIsNotLoaded) {
-  const auto file = test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim");
+  const auto file =
+      test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim");
   const Model model = read_model(file);
   std::vector<std::string> hidden;
   std::size_t visible = 0;
@@ -65,7 +67,8 @@ TEST(BoneMeshes, GeometryTheModelHidesIsNotLoaded) {
   EXPECT_EQ(bones.meshes.size() + bones.missing.size(), visible);
   for (const BoneMesh& b : bones.meshes) {
     EXPECT_NE(b.mesh_file, "block.vtp");
-    EXPECT_EQ(model.bodies[static_cast<std::size_t>(b.body)].name.find("scapulaPhantom"), std::string::npos) << b.mesh_file;
+    EXPECT_EQ(model.bodies[static_cast<std::size_t>(b.body)].name.find("scapulaPhantom"), std::string::npos)
+        << b.mesh_file;
   }
   for (const auto& m : bones.missing) EXPECT_NE(m, "block.vtp");
 }
@@ -86,7 +89,8 @@ TEST(BoneMeshes, A3xDisplayPreferenceOfZeroHidesTheMesh) {
 TEST(SampleMotion, InterpolatesLinearlyAndHoldsTheEnds) {
   const auto file = test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim");
   const Model model = read_model(file);
-  const Motion motion = read_motion(model, test::data("opensim-models/Tutorials/Intro_to_Musculoskeletal_Modeling/normal.mot"));
+  const Motion motion =
+      read_motion(model, test::data("opensim-models/Tutorials/Intro_to_Musculoskeletal_Modeling/normal.mot"));
   ASSERT_GT(motion.frames(), 3u);
   std::vector<double> q(model.dof());
   const double t0 = motion.time[1], t1 = motion.time[2];

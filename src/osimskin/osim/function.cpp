@@ -73,7 +73,7 @@ using function_checks::require_finite;
 
 namespace {
 
-constexpr double kTinyInterval = 0.0000001;       // OpenSim's TINY_NUMBER
+constexpr double kTinyInterval = 0.0000001;        // OpenSim's TINY_NUMBER
 constexpr double kKnotRoundoff = 0.0000000000002;  // OpenSim's ROUNDOFF_ERROR
 
 // OpenSim's bisection; requires n >= 3 and, for a meaningful answer, x[0] < t < x[n-1]
@@ -380,9 +380,9 @@ StepFunction::StepFunction(double start_time, double end_time, double start_valu
   require_finite("<start_value>", start_value);
   require_finite("<end_value>", end_value);
   if (start_time == end_time) {
-    throw std::invalid_argument(fmt::format(
-        "<transition_start_time> and <transition_end_time> are both {}: the transition must have a length",
-        start_time));
+    throw std::invalid_argument(
+        fmt::format("<transition_start_time> and <transition_end_time> are both {}: the transition must have a length",
+                    start_time));
   }
   inv_range_ = 1 / (x1_ - x0_);
   sign_ = inv_range_ > 0 ? 1.0 : -1.0;

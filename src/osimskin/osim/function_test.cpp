@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "support/test_data.hpp"
 #include "osimskin/io/xml.hpp"
 #include "osimskin/osim/function_xml.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -88,9 +88,9 @@ struct NaturalCubic {
   }
 };
 
-const std::vector<double> kKneeX = {-2.0944, -1.74533, -1.39626, -1.0472, -0.698132, -0.349066,
-                                    -0.174533, 0.197344, 0.337395, 0.490178, 1.52146, 2.0944};
-const std::vector<double> kKneeY = {-0.0032, 0.00179, 0.00411, 0.0041, 0.00212, -0.001,
+const std::vector<double> kKneeX = {-2.0944,   -1.74533, -1.39626, -1.0472,  -0.698132, -0.349066,
+                                    -0.174533, 0.197344, 0.337395, 0.490178, 1.52146,   2.0944};
+const std::vector<double> kKneeY = {-0.0032, 0.00179,   0.00411,   0.0041,    0.00212,   -0.001,
                                     -0.0031, -0.005227, -0.005435, -0.005574, -0.005435, -0.00525};
 
 // Irregular knots and values, for the generic spline properties.
@@ -147,7 +147,7 @@ TEST(Function, SineAndStep) {
   EXPECT_EQ(st.value(3.0), 5.0);
   EXPECT_EQ(st.value(7.0), 5.0);
   EXPECT_DOUBLE_EQ(st.value(2.0), 2.0);  // the quintic passes the midpoint at half height
-  const double u = 0.25;                  // x = 1.5
+  const double u = 0.25;                 // x = 1.5
   EXPECT_NEAR(st.value(1.5), -1.0 + 6.0 * (10 * u * u * u - 15 * u * u * u * u + 6 * u * u * u * u * u), 1e-14);
   EXPECT_NEAR(st.derivative(1.5, 1), 6.0 * (30 * u * u - 60 * u * u * u + 30 * u * u * u * u) / 2.0, 1e-13);
   EXPECT_NEAR(st.derivative(1.5, 2), 6.0 * (60 * u - 180 * u * u + 120 * u * u * u) / 4.0, 1e-13);
@@ -411,7 +411,9 @@ TEST(GCVSpline, MatchesSimbodysGcvsplOnNoisyData) {
     std::vector<Row> rows;
   };
   const Case cases[] = {
-      {2, -1.0, 0.00064488921566239425,
+      {2,
+       -1.0,
+       0.00064488921566239425,
        {{-0.2, -0.52824470013203106, 2.7646101936245331, 0},
         {0, 0.024677338592875617, 2.7646101936245331, 0},
         {0.05, 0.16275674549295532, 2.7555440267557181, -0.36264667475260193},
@@ -419,7 +421,9 @@ TEST(GCVSpline, MatchesSimbodysGcvsplOnNoisyData) {
         {0.93, 0.3524130353491754, -2.5855885155062142, -0.94982450827495724},
         {1, 0.16987045923355804, -2.6188323732958376, 0},
         {1.3, -0.6157792527551933, -2.6188323732958376, 0}}},
-      {3, -1.0, 1.026994621787823e-05,
+      {3,
+       -1.0,
+       1.026994621787823e-05,
        {{-0.2, -0.7017521334919703, 3.8765144336748754, -3.4557951509305624},
         {0, 0.0044348502243935078, 3.1853554034887628, -3.4557951509305624},
         {0.05, 0.15937892958027758, 3.0121709579531508, -3.4873701900572485},
@@ -427,7 +431,9 @@ TEST(GCVSpline, MatchesSimbodysGcvsplOnNoisyData) {
         {0.93, 0.35460855356595111, -2.8133785053179725, -4.6066545787086541},
         {1, 0.14650534064989745, -3.1315733910404209, -4.5253034399056569},
         {1.3, -0.99660533145798369, -4.4891644230121184, -4.5253034399056569}}},
-      {2, 1e-4, 2.1407813967555684e-06,
+      {2,
+       1e-4,
+       2.1407813967555684e-06,
        {{-0.2, -0.44816445515674996, 2.3393437043500218, 0},
         {0, 0.019704285713254402, 2.3393437043500218, 0},
         {0.05, 0.13954925860049949, 2.512010964534662, 6.9066904073856037},
@@ -559,7 +565,6 @@ TEST(Scaled, ReproducesTheScaleToolsKneeFunction) {
     for (double q = -2.5; q <= 2.5; q += 0.01) EXPECT_EQ(mine->value(q), theirs->value(q)) << axis << " " << q;
   }
 }
-
 
 }  // namespace
 }  // namespace osimskin::osim

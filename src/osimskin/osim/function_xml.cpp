@@ -18,14 +18,25 @@ namespace {
 
 // Every Function type OpenSim registers (opensim-core: Common/RegisterTypes_osimCommon.cpp with
 // the renamed NaturalCubicSpline/natCubicSpline, and Actuators' muscle curves).
-constexpr std::array<std::string_view, 19> kOpenSimFunctionTypes = {
-    "Constant",          "LinearFunction",          "PolynomialFunction",
-    "SimmSpline",        "NaturalCubicSpline",      "natCubicSpline",
-    "GCVSpline",         "PiecewiseLinearFunction", "PiecewiseConstantFunction",
-    "MultiplierFunction", "Sine",                   "StepFunction",
-    "MultivariatePolynomialFunction", "ExpressionBasedFunction", "ActiveForceLengthCurve",
-    "FiberForceLengthCurve", "ForceVelocityCurve",  "ForceVelocityInverseCurve",
-    "TendonForceLengthCurve"};
+constexpr std::array<std::string_view, 19> kOpenSimFunctionTypes = {"Constant",
+                                                                    "LinearFunction",
+                                                                    "PolynomialFunction",
+                                                                    "SimmSpline",
+                                                                    "NaturalCubicSpline",
+                                                                    "natCubicSpline",
+                                                                    "GCVSpline",
+                                                                    "PiecewiseLinearFunction",
+                                                                    "PiecewiseConstantFunction",
+                                                                    "MultiplierFunction",
+                                                                    "Sine",
+                                                                    "StepFunction",
+                                                                    "MultivariatePolynomialFunction",
+                                                                    "ExpressionBasedFunction",
+                                                                    "ActiveForceLengthCurve",
+                                                                    "FiberForceLengthCurve",
+                                                                    "ForceVelocityCurve",
+                                                                    "ForceVelocityInverseCurve",
+                                                                    "TendonForceLengthCurve"};
 
 std::string supported_list() {
   std::string out;
@@ -98,9 +109,10 @@ std::unique_ptr<Function> read_known(const xml::Document& doc, pugi::xml_node e,
                                   xml::child_double(doc, e, "phase", 0.0), xml::child_double(doc, e, "offset", 0.0));
   }
   if (type == "StepFunction") {
-    return std::make_unique<StepFunction>(
-        xml::child_double(doc, e, "transition_start_time", 0.99), xml::child_double(doc, e, "transition_end_time", 1.01),
-        xml::child_double(doc, e, "start_value", 0.0), xml::child_double(doc, e, "end_value", 1.0));
+    return std::make_unique<StepFunction>(xml::child_double(doc, e, "transition_start_time", 0.99),
+                                          xml::child_double(doc, e, "transition_end_time", 1.01),
+                                          xml::child_double(doc, e, "start_value", 0.0),
+                                          xml::child_double(doc, e, "end_value", 1.0));
   }
   return nullptr;
 }
@@ -112,10 +124,18 @@ bool is_function_type(std::string_view tag) {
 }
 
 const std::vector<std::string_view>& supported_function_types() {
-  static const std::vector<std::string_view> types = {
-      "Constant",      "LinearFunction", "PolynomialFunction", "SimmSpline",
-      "NaturalCubicSpline", "natCubicSpline", "PiecewiseLinearFunction", "PiecewiseConstantFunction",
-      "GCVSpline",     "MultiplierFunction", "Sine",           "StepFunction"};
+  static const std::vector<std::string_view> types = {"Constant",
+                                                      "LinearFunction",
+                                                      "PolynomialFunction",
+                                                      "SimmSpline",
+                                                      "NaturalCubicSpline",
+                                                      "natCubicSpline",
+                                                      "PiecewiseLinearFunction",
+                                                      "PiecewiseConstantFunction",
+                                                      "GCVSpline",
+                                                      "MultiplierFunction",
+                                                      "Sine",
+                                                      "StepFunction"};
   return types;
 }
 
@@ -171,8 +191,7 @@ pugi::xml_node find_function_element(const xml::Document& doc, pugi::xml_node ow
   return {};
 }
 
-std::unique_ptr<Function> read_function_property(const xml::Document& doc, pugi::xml_node owner,
-                                                 const char* property) {
+std::unique_ptr<Function> read_function_property(const xml::Document& doc, pugi::xml_node owner, const char* property) {
   const auto e = find_function_element(doc, owner, property);
   if (!e) return nullptr;
   return read_function(doc, e);

@@ -37,8 +37,7 @@ pugi::xml_node find_function_element(const xml::Document& doc, pugi::xml_node ow
 // TransformAxis's "function", a MovingPathPoint's "x_location"/"y_location"/"z_location", a
 // CoordinateCouplerConstraint's "coupled_coordinates_function" and a MultiplierFunction's
 // inner "function", in every layout.
-std::unique_ptr<Function> read_function_property(const xml::Document& doc, pugi::xml_node owner,
-                                                 const char* property);
+std::unique_ptr<Function> read_function_property(const xml::Document& doc, pugi::xml_node owner, const char* property);
 
 // Whether `tag` is the element name of an OpenSim function type (evaluated here or not).
 bool is_function_type(std::string_view tag);

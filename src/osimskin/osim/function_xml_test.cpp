@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/xml.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -50,16 +50,18 @@ InputError input_error_of(const std::function<void()>& f) {
 
 TEST(ReadFunctionProperty, WrappedNamedAndUnnamedLayouts) {
   // 3.x: the property element wraps the function.
-  auto f = prop("<TransformAxis name='r1'><coordinates>q</coordinates><function><LinearFunction>"
-                "<coefficients> 2 1</coefficients></LinearFunction></function></TransformAxis>",
-                "function");
+  auto f = prop(
+      "<TransformAxis name='r1'><coordinates>q</coordinates><function><LinearFunction>"
+      "<coefficients> 2 1</coefficients></LinearFunction></function></TransformAxis>",
+      "function");
   ASSERT_TRUE(f);
   EXPECT_EQ(f->type_name(), "LinearFunction");
   EXPECT_EQ(f->value(3.0), 7.0);
   // 4.x: the function element carries the property's name.
-  f = prop("<TransformAxis name='r1'><axis>1 0 0</axis><LinearFunction name='function'>"
-           "<coefficients>2 1</coefficients></LinearFunction></TransformAxis>",
-           "function");
+  f = prop(
+      "<TransformAxis name='r1'><axis>1 0 0</axis><LinearFunction name='function'>"
+      "<coefficients>2 1</coefficients></LinearFunction></TransformAxis>",
+      "function");
   ASSERT_TRUE(f);
   EXPECT_EQ(f->value(3.0), 7.0);
   // 2.x writes name="" inside the wrapper.
@@ -72,9 +74,10 @@ TEST(ReadFunctionProperty, WrappedNamedAndUnnamedLayouts) {
   ASSERT_TRUE(f);
   EXPECT_EQ(f->value(0.0), 4.0);
   // A wrapper wins over a named element, as in OpenSim.
-  f = prop("<TransformAxis><Constant name='function'><value>1</value></Constant>"
-           "<function><Constant><value>2</value></Constant></function></TransformAxis>",
-           "function");
+  f = prop(
+      "<TransformAxis><Constant name='function'><value>1</value></Constant>"
+      "<function><Constant><value>2</value></Constant></function></TransformAxis>",
+      "function");
   ASSERT_TRUE(f);
   EXPECT_EQ(f->value(0.0), 2.0);
   // Absent, or an empty wrapper: nothing.
@@ -116,9 +119,10 @@ TEST(ReadFunctionProperty, MultiplierFunctionNestsEitherWay) {
     for (double x : {-1.0, 0.5, 2.2, 4.0}) EXPECT_EQ(f->value(x), s.value(x) * 2.0) << text;
   }
   // A MultiplierFunction in a MultiplierFunction keeps OpenSim's order of multiplication.
-  const auto nested = fn("<MultiplierFunction><function><MultiplierFunction><function><Constant><value>3</value>"
-                         "</Constant></function><scale>0.1</scale></MultiplierFunction></function><scale>0.7</scale>"
-                         "</MultiplierFunction>");
+  const auto nested =
+      fn("<MultiplierFunction><function><MultiplierFunction><function><Constant><value>3</value>"
+         "</Constant></function><scale>0.1</scale></MultiplierFunction></function><scale>0.7</scale>"
+         "</MultiplierFunction>");
   EXPECT_EQ(nested->value(0.0), (3.0 * 0.1) * 0.7);
 }
 
@@ -151,10 +155,11 @@ TEST(ReadFunctionProperty, MovingPathPointAndCoupler) {
   EXPECT_EQ(y4->value(0.5), -1.0);
   EXPECT_EQ(read_function_property(*doc4, root4, "z_location"), nullptr);
 
-  const auto c = prop("<CoordinateCouplerConstraint name='c'><coupled_coordinates_function><LinearFunction>"
-                      "<coefficients> 1 0</coefficients></LinearFunction></coupled_coordinates_function>"
-                      "</CoordinateCouplerConstraint>",
-                      "coupled_coordinates_function");
+  const auto c = prop(
+      "<CoordinateCouplerConstraint name='c'><coupled_coordinates_function><LinearFunction>"
+      "<coefficients> 1 0</coefficients></LinearFunction></coupled_coordinates_function>"
+      "</CoordinateCouplerConstraint>",
+      "coupled_coordinates_function");
   ASSERT_TRUE(c);
   EXPECT_EQ(c->value(0.3), 0.3);
 }
@@ -162,7 +167,7 @@ TEST(ReadFunctionProperty, MovingPathPointAndCoupler) {
 TEST(ReadFunction, DefaultsAndAliases) {
   EXPECT_EQ(fn("<Constant/>")->value(5.0), 0.0);
   EXPECT_EQ(fn("<LinearFunction name='function'/>")->value(5.0), 5.0);  // coefficients 1 0
-  EXPECT_EQ(fn("<PolynomialFunction/>")->value(5.0), 1.0);             // coefficients 1
+  EXPECT_EQ(fn("<PolynomialFunction/>")->value(5.0), 1.0);              // coefficients 1
   EXPECT_EQ(fn("<MultiplierFunction><function><Constant><value>4</value></Constant></function></MultiplierFunction>")
                 ->value(0.0),
             4.0);  // scale 1
@@ -173,9 +178,10 @@ TEST(ReadFunction, DefaultsAndAliases) {
     EXPECT_EQ(f->type_name(), "SimmSpline") << alias;
     EXPECT_EQ(f->value(1.7), SimmSpline({0, 1, 2, 3}, {0, 1, 0, 2}).value(1.7)) << alias;
   }
-  const auto g = fn("<GCVSpline><half_order>2</half_order><error_variance>0</error_variance>"
-                    "<x>0 1 2 3 4</x><weights>1 1 1 1 1</weights><coefficients>9 9 9 9 9</coefficients>"
-                    "<y>0 1 0 1 0</y></GCVSpline>");
+  const auto g =
+      fn("<GCVSpline><half_order>2</half_order><error_variance>0</error_variance>"
+         "<x>0 1 2 3 4</x><weights>1 1 1 1 1</weights><coefficients>9 9 9 9 9</coefficients>"
+         "<y>0 1 0 1 0</y></GCVSpline>");
   EXPECT_EQ(g->type_name(), "GCVSpline");
   EXPECT_NEAR(g->value(1.0), 1.0, 1e-10);  // refitted: the file's coefficients are not used
   const auto pl = fn("<PiecewiseLinearFunction><x>0 2</x><y>0 4</y></PiecewiseLinearFunction>");
@@ -184,9 +190,10 @@ TEST(ReadFunction, DefaultsAndAliases) {
   EXPECT_EQ(pc->value(1.0), 3.0);
   const auto sine = fn("<Sine><amplitude>2</amplitude><omega>1</omega><phase>0</phase><offset>1</offset></Sine>");
   EXPECT_DOUBLE_EQ(sine->value(std::numbers::pi / 2), 3.0);
-  const auto step = fn("<StepFunction><transition_start_time>0</transition_start_time>"
-                       "<transition_end_time>1</transition_end_time><start_value>0</start_value>"
-                       "<end_value>2</end_value></StepFunction>");
+  const auto step =
+      fn("<StepFunction><transition_start_time>0</transition_start_time>"
+         "<transition_end_time>1</transition_end_time><start_value>0</start_value>"
+         "<end_value>2</end_value></StepFunction>");
   EXPECT_EQ(step->value(0.5), 1.0);
 }
 
@@ -232,23 +239,26 @@ TEST(ReadFunction, ErrorsNameTheElement) {
   e = input_error_of([] { fn("<GCVSpline><half_order>3</half_order><x>0 1 2</x><y>0 1 2</y></GCVSpline>"); });
   EXPECT_NE(e.message().find("at least 6 points"), std::string::npos) << e.message();
 
-  e = input_error_of([] { fn("<StepFunction><transition_start_time>1</transition_start_time>"
-                             "<transition_end_time>1</transition_end_time></StepFunction>"); });
+  e = input_error_of([] {
+    fn("<StepFunction><transition_start_time>1</transition_start_time>"
+       "<transition_end_time>1</transition_end_time></StepFunction>");
+  });
   EXPECT_NE(e.where().find("StepFunction"), std::string::npos);
 
   // Inside owners: a wrapped unknown type, a named element that is not a function.
-  e = input_error_of([] { prop("<TransformAxis name='t'><function><Splinee/></function></TransformAxis>", "function"); });
+  e = input_error_of(
+      [] { prop("<TransformAxis name='t'><function><Splinee/></function></TransformAxis>", "function"); });
   EXPECT_NE(e.where().find("TransformAxis[@name='t']/function/Splinee"), std::string::npos) << e.where();
   e = input_error_of([] { prop("<TransformAxis><axis name='function'>1 0 0</axis></TransformAxis>", "function"); });
   EXPECT_NE(e.message().find("not a function type"), std::string::npos) << e.message();
   // The inner function's own error names the inner element.
   e = input_error_of([] {
-    prop("<TransformAxis><MultiplierFunction name='function'><function><SimmSpline><x>1 0</x><y>0 1</y>"
-         "</SimmSpline></function></MultiplierFunction></TransformAxis>",
-         "function");
+    prop(
+        "<TransformAxis><MultiplierFunction name='function'><function><SimmSpline><x>1 0</x><y>0 1</y>"
+        "</SimmSpline></function></MultiplierFunction></TransformAxis>",
+        "function");
   });
-  EXPECT_NE(e.where().find("MultiplierFunction[@name='function']/function/SimmSpline"), std::string::npos)
-      << e.where();
+  EXPECT_NE(e.where().find("MultiplierFunction[@name='function']/function/SimmSpline"), std::string::npos) << e.where();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -304,8 +314,8 @@ TEST(SharedData, EveryFunctionInEveryModelReads) {
         // Readable on its own, nested ones included; and every outermost one belongs to an owner.
         EXPECT_NO_THROW(read_function(*doc, e)) << entry.path() << " " << xml::element_path(e);
         if (!has_function_ancestor(e)) {
-          EXPECT_TRUE(found.count(e.internal_object())) << "not reached from an owner: " << entry.path() << " "
-                                                        << xml::element_path(e);
+          EXPECT_TRUE(found.count(e.internal_object()))
+              << "not reached from an owner: " << entry.path() << " " << xml::element_path(e);
         }
       } else {
         // Muscle curves (Millard muscles) are OpenSim Functions that kinematics never evaluates.

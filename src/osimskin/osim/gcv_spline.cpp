@@ -355,8 +355,8 @@ GcvFit gcv_fit(int m, const std::vector<double>& xs, const std::vector<double>& 
 GCVSpline::GCVSpline(int half_order, double error_variance, std::vector<double> x, std::vector<double> y)
     : m_(half_order), error_variance_(error_variance), x_(std::move(x)), y_(std::move(y)) {
   if (half_order < 1 || half_order > max_half_order) {
-    throw std::invalid_argument(fmt::format("<half_order> must be 1..{} (degree 2*half_order-1), got {}",
-                                            max_half_order, half_order));
+    throw std::invalid_argument(
+        fmt::format("<half_order> must be 1..{} (degree 2*half_order-1), got {}", max_half_order, half_order));
   }
   require_finite("<error_variance>", error_variance);
   check_points(x_, y_, static_cast<std::size_t>(2 * half_order));

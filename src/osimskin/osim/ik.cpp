@@ -54,8 +54,8 @@ void read_tasks(const xml::Document& doc, pugi::xml_node task_set, IKSetup& setu
     if (!(weight >= 0.0)) xml::fail(doc, task.child("weight"), fmt::format("expected a weight >= 0, got {}", weight));
     if (type == "IKMarkerTask") {
       if (!marker_names.insert(name).second) {
-        setup.warnings.push_back(fmt::format("{}: marker {} has more than one IKMarkerTask; the first is used",
-                                             doc.file.string(), name));
+        setup.warnings.push_back(
+            fmt::format("{}: marker {} has more than one IKMarkerTask; the first is used", doc.file.string(), name));
       }
       setup.marker_tasks.push_back({name, apply, weight});
     } else {
@@ -180,7 +180,8 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
   for (std::size_t m = 0; m < trc.markers.size(); ++m) {
     const std::string& name = trc.markers[m];
     if (!in_trc.insert(name).second) {
-      warnings_.push_back(fmt::format("{}: marker {} appears more than once; the first column is used", trc.file.string(), name));
+      warnings_.push_back(
+          fmt::format("{}: marker {} appears more than once; the first column is used", trc.file.string(), name));
       continue;
     }
     double weight = 1.0;
@@ -207,14 +208,15 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
       warnings_.push_back(fmt::format("marker task {}: the model has this marker but {} has no data for it (ignored)",
                                       name, trc.file.string()));
     } else {
-      warnings_.push_back(fmt::format("marker task {}: neither the model nor {} has this marker (ignored)", name,
-                                      trc.file.string()));
+      warnings_.push_back(
+          fmt::format("marker task {}: neither the model nor {} has this marker (ignored)", name, trc.file.string()));
     }
   }
   if (markers_.empty()) {
-    throw InputError(trc.file.string(), "",
-                     fmt::format("no marker of this file is a marker of the model {}{}; IK needs at least one shared marker",
-                                 model.file.string(), filter ? " with an applied IKMarkerTask" : ""));
+    throw InputError(
+        trc.file.string(), "",
+        fmt::format("no marker of this file is a marker of the model {}{}; IK needs at least one shared marker",
+                    model.file.string(), filter ? " with an applied IKMarkerTask" : ""));
   }
   if (markers_.size() < 4) {
     warnings_.push_back(fmt::format("only {} marker(s) to track", markers_.size()));
@@ -228,8 +230,8 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
       warnings_.push_back(fmt::format("coordinate {} is both locked and coupled; it follows its coupler", coord.name));
     }
     if (coord.clamped) {
-      warnings_.push_back(fmt::format("coordinate {} is coupled; its range is not enforced (only free coordinates' are)",
-                                      coord.name));
+      warnings_.push_back(
+          fmt::format("coordinate {} is coupled; its range is not enforced (only free coordinates' are)", coord.name));
     }
   }
 
@@ -240,12 +242,14 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
     if (!task.apply) continue;
     const int c = model.coordinate_index(task.name);
     if (c < 0) {
-      throw InputError(setup.file.string(), "",
-                       fmt::format("IKCoordinateTask {}: the model {} has no such coordinate", task.name, model.file.string()));
+      throw InputError(
+          setup.file.string(), "",
+          fmt::format("IKCoordinateTask {}: the model {} has no such coordinate", task.name, model.file.string()));
     }
     const Coordinate& coord = model.coordinates[static_cast<std::size_t>(c)];
     if (coord.locked && coord.coupler < 0) {
-      warnings_.push_back(fmt::format("coordinate task {}: the coordinate is locked, so the task is ignored", task.name));
+      warnings_.push_back(
+          fmt::format("coordinate task {}: the coordinate is locked, so the task is ignored", task.name));
       continue;
     }
     if (task.weight == 0.0) continue;
@@ -259,9 +263,10 @@ IKSolver::IKSolver(const Model& model, const io::MarkerTable& trc, const IKSetup
       goal.value = task.value;
     } else {
       if (setup.coordinate_file.empty()) {
-        throw InputError(setup.file.string(), "",
-                         fmt::format("IKCoordinateTask {} takes its value from_file, but the setup names no coordinate_file",
-                                     task.name));
+        throw InputError(
+            setup.file.string(), "",
+            fmt::format("IKCoordinateTask {} takes its value from_file, but the setup names no coordinate_file",
+                        task.name));
       }
       if (!reference) reference = std::make_unique<Motion>(read_motion(model, setup.coordinate_file));
       const int column = reference->column_of[static_cast<std::size_t>(c)];
@@ -300,7 +305,8 @@ std::pair<std::size_t, std::size_t> IKSolver::frame_range(double time_start, dou
   const io::MarkerTable& trc = *trc_;
   if (trc.frames() == 0) throw InputError(trc.file.string(), "", "the marker file has no frames");
   if (!(time_start <= time_end)) {
-    throw InputError(trc.file.string(), "", fmt::format("the time range {}..{} s ends before it starts", time_start, time_end));
+    throw InputError(trc.file.string(), "",
+                     fmt::format("the time range {}..{} s ends before it starts", time_start, time_end));
   }
   const double first = trc.time.front(), last = trc.time.back();
   const double t0 = std::max(first, time_start), t1 = std::min(last, time_end);
@@ -410,8 +416,8 @@ void IKSolver::solve_frame(std::size_t frame, const Eigen::VectorXd& initial, IK
 IKFrameResult IKSolver::evaluate(std::size_t frame, const Eigen::VectorXd& q) {
   check_frame(frame);
   if (static_cast<std::size_t>(q.size()) != model_->dof()) {
-    throw std::invalid_argument(fmt::format("IKSolver::evaluate: q has {} values, the model {} coordinates", q.size(),
-                                            model_->dof()));
+    throw std::invalid_argument(
+        fmt::format("IKSolver::evaluate: q has {} values, the model {} coordinates", q.size(), model_->dof()));
   }
   set_frame(frame);
   IKFrameResult out;

@@ -127,22 +127,22 @@ struct IKCoordinateGoal {
   int coordinate = -1;
   double weight = 0.0;
   IKValueType value_type = IKValueType::default_value;
-  double value = 0.0;                   // default_value and manual_value
+  double value = 0.0;                         // default_value and manual_value
   std::shared_ptr<const Function> reference;  // from_file: q_ref(time)
 };
 
 struct IKFrameResult {
-  Eigen::VectorXd q;                  // every coordinate, radians and metres, couplers applied
-  double goal = 0.0;                  // OpenSim's assembly goal (see the top of this file)
+  Eigen::VectorXd q;                    // every coordinate, radians and metres, couplers applied
+  double goal = 0.0;                    // OpenSim's assembly goal (see the top of this file)
   double weighted_squared_error = 0.0;  // sum w_i |e_i|^2 over the markers counted (m^2)
-  double total_squared_error = 0.0;   // OpenSim's total_squared_error (m^2)
-  double rms_error = 0.0;             // OpenSim's marker_error_RMS (m)
-  double max_error = 0.0;             // OpenSim's marker_error_max (m)
-  int max_marker = -1;                // into IKSolver::markers(); -1 when no marker has data
-  int markers_counted = 0;            // markers with data and weight > 0 this frame
-  int iterations = 0;                 // both solves' when the frame was restarted
+  double total_squared_error = 0.0;     // OpenSim's total_squared_error (m^2)
+  double rms_error = 0.0;               // OpenSim's marker_error_RMS (m)
+  double max_error = 0.0;               // OpenSim's marker_error_max (m)
+  int max_marker = -1;                  // into IKSolver::markers(); -1 when no marker has data
+  int markers_counted = 0;              // markers with data and weight > 0 this frame
+  int iterations = 0;                   // both solves' when the frame was restarted
   bool converged = false;
-  bool restarted = false;             // the bound restart found the lower goal and was kept
+  bool restarted = false;  // the bound restart found the lower goal and was kept
 };
 
 class IKSolver {
@@ -203,7 +203,7 @@ struct IKRun {
   std::vector<std::size_t> frame_index;  // .trc rows solved
   std::vector<double> time;              // their times (the .trc's, as OpenSim 4.x writes them)
   std::vector<IKFrameResult> frames;
-  double seconds = 0.0;                  // solving time
+  double seconds = 0.0;  // solving time
 };
 
 // Solves frames frame_range(time_start, time_end), the first from the default pose, each next

@@ -12,7 +12,6 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/io/trc.hpp"
@@ -20,6 +19,7 @@
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -144,8 +144,8 @@ io::MarkerTable synthetic_trc(const Model& model, const std::vector<Eigen::Vecto
 // OpenSim's (OpenSim's own tests accept 0.2 deg); translations within 1 mm.
 TEST(IK, Gait2354MatchesOpenSimEveryFrame) {
   const auto& g = gait2354();
-  const Comparison c = compare_with_opensim(g.model, g.trc, g.setup,
-                                            test::data((kGait2354 / "OutputReference/subject01_walk1_ik.mot").string()));
+  const Comparison c = compare_with_opensim(
+      g.model, g.trc, g.setup, test::data((kGait2354 / "OutputReference/subject01_walk1_ik.mot").string()));
   EXPECT_EQ(c.frames, 73u);  // 0.4 .. 1.6 s at 60 Hz
   EXPECT_EQ(c.unconverged, 0u);
   EXPECT_LE(c.worst_ratio, 1.001);
@@ -169,8 +169,8 @@ TEST(IK, HamnerRunningSolvesWithMarkerErrorsNoWorseThanThePublishedSolution) {
   const io::MarkerTable trc = io::read_trc(setup.marker_file);
   EXPECT_EQ(setup.time_start, 0.0);
   EXPECT_EQ(setup.time_end, 9.983);
-  const Comparison c =
-      compare_with_opensim(model, trc, setup, test::data((kHamner / "outputReference/ResultsIK/subject02_running_ik.mot").string()));
+  const Comparison c = compare_with_opensim(
+      model, trc, setup, test::data((kHamner / "outputReference/ResultsIK/subject02_running_ik.mot").string()));
   EXPECT_GE(c.frames, 598u);
   EXPECT_EQ(c.unconverged, 0u);
   EXPECT_LE(c.worst_ratio, 1.001);
@@ -248,7 +248,8 @@ TEST(IK, RajagopalWalkWithPatellaCouplersIsNeverWorseThanOpenSim) {
     restarted += ours.restarted ? 1 : 0;
     EXPECT_TRUE(ours.converged) << "frame " << f;
 
-    const Eigen::VectorXd theirs_q = Eigen::Map<const Eigen::VectorXd>(reference.frame(f), static_cast<Eigen::Index>(model.dof()));
+    const Eigen::VectorXd theirs_q =
+        Eigen::Map<const Eigen::VectorXd>(reference.frame(f), static_cast<Eigen::Index>(model.dof()));
     const IKFrameResult refined = from_opensim.solve_frame(run.frame_index[f], theirs_q);
     worst_basin = std::max(worst_basin, std::abs(refined.goal / ours.goal - 1.0));
 
@@ -258,7 +259,8 @@ TEST(IK, RajagopalWalkWithPatellaCouplersIsNeverWorseThanOpenSim) {
       if (coord.coupler >= 0 || coord.locked || coord.motion_type != MotionType::rotational) continue;
       const std::string& n = coord.name;
       if (n.starts_with("arm_") || n.starts_with("elbow_") || n.starts_with("pro_sup")) continue;
-      const double d = std::abs(ours.q[static_cast<Eigen::Index>(c)] - theirs_q[static_cast<Eigen::Index>(c)]) * kRadToDeg;
+      const double d =
+          std::abs(ours.q[static_cast<Eigen::Index>(c)] - theirs_q[static_cast<Eigen::Index>(c)]) * kRadToDeg;
       frame_worst = std::max(frame_worst, d);
       if (d > worst_angle) {
         worst_angle = d;
@@ -293,9 +295,10 @@ TEST(IK, RajagopalWalkWithPatellaCouplersIsNeverWorseThanOpenSim) {
   for (const char* side : {"r", "l"}) {
     const std::string knee = fmt::format("knee_angle_{}", side), beta = knee + "_beta";
     for (Eigen::Index f = 0; f < ours_table.values.rows(); ++f) {
-      EXPECT_NEAR(ours_table.values(f, column(ours_table, beta)), ours_table.values(f, column(ours_table, knee)) / kRadToDeg, 1e-12);
-      EXPECT_NEAR(theirs_table.values(f, column(theirs_table, beta)), theirs_table.values(f, column(theirs_table, knee)) / kRadToDeg,
-                  1e-7);
+      EXPECT_NEAR(ours_table.values(f, column(ours_table, beta)),
+                  ours_table.values(f, column(ours_table, knee)) / kRadToDeg, 1e-12);
+      EXPECT_NEAR(theirs_table.values(f, column(theirs_table, beta)),
+                  theirs_table.values(f, column(theirs_table, knee)) / kRadToDeg, 1e-7);
     }
   }
 }
@@ -344,7 +347,9 @@ TEST(IK, GoalAndErrorsFollowOpenSimsDefinitions) {
   EXPECT_NEAR(r.goal, weighted / (2 * weight_sum) + tasks / 2, 1e-12 * r.goal);
   ASSERT_GE(r.max_marker, 0);
   const IKMarker& worst = solver.markers()[static_cast<std::size_t>(r.max_marker)];
-  EXPECT_NEAR((p[static_cast<std::size_t>(worst.model_marker)] - g.trc.position(frame, static_cast<std::size_t>(worst.trc_marker))).norm(),
+  EXPECT_NEAR((p[static_cast<std::size_t>(worst.model_marker)] -
+               g.trc.position(frame, static_cast<std::size_t>(worst.trc_marker)))
+                  .norm(),
               r.max_error, 1e-12);
   // A local minimum: moving any free coordinate either way raises the goal.
   for (const int c : solver.free_coordinates()) {
@@ -537,13 +542,15 @@ TEST(IK, MotionTableIsOpenSimsFormatAndReadsBack) {
   ASSERT_TRUE(t.header_in_degrees.has_value());
   EXPECT_TRUE(*t.header_in_degrees);
   // OpenSim's column order (its CoordinateSet's, not osimskin's parents-first order).
-  const io::Table opensim = io::read_storage(test::data((kGait2354 / "OutputReference/subject01_walk1_ik.mot").string()));
+  const io::Table opensim =
+      io::read_storage(test::data((kGait2354 / "OutputReference/subject01_walk1_ik.mot").string()));
   EXPECT_EQ(t.labels, opensim.labels);
   const Model hamner = read_model(test::data((kHamner / "outputReference/subject02_registered.osim").string()));
   const io::Table hamner_opensim =
       io::read_storage(test::data((kHamner / "outputReference/ResultsIK/subject02_running_ik.mot").string()));
   std::vector<std::string> hamner_labels;
-  for (const int c : opensim_coordinate_order(hamner)) hamner_labels.push_back(hamner.coordinates[static_cast<std::size_t>(c)].name);
+  for (const int c : opensim_coordinate_order(hamner))
+    hamner_labels.push_back(hamner.coordinates[static_cast<std::size_t>(c)].name);
   EXPECT_EQ(hamner_labels, hamner_opensim.labels);
   // A model without a file keeps its own order.
   Model in_memory = g.model;
@@ -669,7 +676,8 @@ TEST(IKSetup, TheToolElementIsTakenByPositionAsOpenSimDoes) {
   std::ifstream in(original_file);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto replaced = [](std::string s, const std::string& from, const std::string& to) {
-    for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+    for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+      s.replace(at, from.size(), to);
     return s;
   };
   const std::string misspelt = replaced(text, "InverseKinematicsTool", "InverseKinemtaticsTool");
@@ -687,14 +695,16 @@ TEST(IKSetup, TheToolElementIsTakenByPositionAsOpenSimDoes) {
   EXPECT_EQ(s.coordinate_tasks.size(), original.coordinate_tasks.size());
   std::size_t named = 0;
   for (const auto& w : s.warnings) {
-    named += w.find("<InverseKinemtaticsTool>") != std::string::npos && w.find("<InverseKinematicsTool>") != std::string::npos &&
-             w.find("misspelt.xml") != std::string::npos && w.find("line ") != std::string::npos;
+    named += w.find("<InverseKinemtaticsTool>") != std::string::npos &&
+             w.find("<InverseKinematicsTool>") != std::string::npos && w.find("misspelt.xml") != std::string::npos &&
+             w.find("line ") != std::string::npos;
   }
   EXPECT_EQ(named, 1u);
 
-  std::ofstream(dir / "tasks.xml") << "<OpenSimDocument Version=\"30000\"><IKTaskSets name=\"t\"><objects>"
-                                      "<IKMarkerTask name=\"A\"><weight>2</weight></IKMarkerTask></objects></IKTaskSets>"
-                                      "</OpenSimDocument>";
+  std::ofstream(dir / "tasks.xml")
+      << "<OpenSimDocument Version=\"30000\"><IKTaskSets name=\"t\"><objects>"
+         "<IKMarkerTask name=\"A\"><weight>2</weight></IKMarkerTask></objects></IKTaskSets>"
+         "</OpenSimDocument>";
   std::ofstream(dir / "bare.xml") << "<InverseKinemtaticsTool name=\"bare\"><time_range>0 1</time_range>"
                                      "<IKTaskSet file=\"tasks.xml\"/></InverseKinemtaticsTool>";
   s = read_ik_setup(dir / "bare.xml");
@@ -708,7 +718,8 @@ TEST(IKSetup, MalformedSetupsNameTheElement) {
   const auto dir = test::scratch_dir("ik_setup_bad");
   auto expect_refused = [&](const std::string& body, const std::string& expected) {
     const auto file = dir / "setup.xml";
-    std::ofstream(file) << "<?xml version=\"1.0\"?>\n<OpenSimDocument Version=\"40000\">\n" << body << "\n</OpenSimDocument>\n";
+    std::ofstream(file) << "<?xml version=\"1.0\"?>\n<OpenSimDocument Version=\"40000\">\n"
+                        << body << "\n</OpenSimDocument>\n";
     try {
       read_ik_setup(file);
       ADD_FAILURE() << "accepted: " << body;

@@ -79,7 +79,7 @@ class JacobianWorkspace {
   const Model* model_;
   CouplerMode mode_ = CouplerMode::fold;
   std::vector<RigidTransform> x_gb_;
-  std::vector<RigidTransform> x_mb_;  // X_BM^-1 per joint, computed once
+  std::vector<RigidTransform> x_mb_;      // X_BM^-1 per joint, computed once
   std::vector<AxisTerm> terms_;           // per joint, in joint order (joint_begin_ delimits)
   std::vector<std::size_t> joint_begin_;  // joints + 1 entries
   std::vector<int> path_;                 // per body, the joints up to ground (flattened)

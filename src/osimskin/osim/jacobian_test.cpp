@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/osim/jacobian.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -72,7 +72,7 @@ Eigen::MatrixXd finite_difference(const Model& model, const Eigen::VectorXd& q, 
 }
 
 struct Agreement {
-  double worst = 0.0;        // largest |analytic - numeric| over every entry (m/rad or m/m)
+  double worst = 0.0;  // largest |analytic - numeric| over every entry (m/rad or m/m)
   double largest_entry = 0.0;
   std::size_t nonzero_columns = 0;  // summed over points: columns with an entry above 1e-6
 };
@@ -180,7 +180,8 @@ TEST(Jacobian, Rajagopal2016CouplersFoldIntoTheIndependentCoordinate) {
 }
 
 TEST(Jacobian, HamnerRunningModelMatchesFiniteDifferences) {
-  const Model model = read_model(test::data("opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim"));
+  const Model model =
+      read_model(test::data("opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim"));
   ASSERT_EQ(model.dof(), 37u);
   const Agreement a = compare_at_random_poses(model, 10, CouplerMode::fold, 5);
   EXPECT_LT(a.worst, kTolerance);
@@ -188,7 +189,8 @@ TEST(Jacobian, HamnerRunningModelMatchesFiniteDifferences) {
 }
 
 TEST(Jacobian, ColumnMapDropsAndMovesColumns) {
-  const Model model = read_model(test::data("opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim"));
+  const Model model =
+      read_model(test::data("opensim-models/Pipelines/Hamner/outputReference/subject02_registered.osim"));
   std::mt19937 rng(6);
   const Eigen::VectorXd q = random_pose(model, rng);
   JacobianWorkspace ws(model);
@@ -201,7 +203,8 @@ TEST(Jacobian, ColumnMapDropsAndMovesColumns) {
   std::vector<int> column_of(model.dof(), -1);
   std::vector<int> kept;
   for (std::size_t c = 0; c < model.dof(); c += 2) kept.push_back(static_cast<int>(c));
-  for (std::size_t k = 0; k < kept.size(); ++k) column_of[static_cast<std::size_t>(kept[k])] = static_cast<int>(kept.size() - 1 - k);
+  for (std::size_t k = 0; k < kept.size(); ++k)
+    column_of[static_cast<std::size_t>(kept[k])] = static_cast<int>(kept.size() - 1 - k);
   Eigen::MatrixXd mapped(3, static_cast<Eigen::Index>(kept.size()));
   point_jacobian(ws, marker.body, p, column_of, mapped);
   for (std::size_t k = 0; k < kept.size(); ++k) {

@@ -84,7 +84,8 @@ Eigen::Vector3d path_point_in_body(const PathPoint& p, const double* q) {
   Eigen::Vector3d local = p.location;
   if (p.kind == PathPointKind::moving) {
     for (int i = 0; i < 3; ++i) {
-      if (p.moving[i]) local[i] = p.moving[i]->value(std::clamp(q[p.moving_coordinates[i]], p.moving_min[i], p.moving_max[i]));
+      if (p.moving[i])
+        local[i] = p.moving[i]->value(std::clamp(q[p.moving_coordinates[i]], p.moving_min[i], p.moving_max[i]));
     }
   }
   return p.frame.apply(local);

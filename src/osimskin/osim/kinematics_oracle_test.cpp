@@ -5,12 +5,12 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
 #include "osimskin/osim/scale_set.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -85,11 +85,13 @@ TEST(KinematicsOracle, Gait2392BodyKinematicsMatchOpenSimThoughTheHeaderSaysRadi
 // 1e-5 deg. walk.mot says inDegrees=yes, yet its knee_angle_*_beta columns hold radians, as
 // OpenSim writes the columns of coordinates it calls Coupled.
 TEST(KinematicsOracle, LaiArnoldWalkBodyKinematicsMatchOpenSim) {
-  const Model model = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  const Model model = read_model(
+      test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
   const Motion motion = read_motion(model, test::data("field-models/opencap-processing/walk.mot"));
   EXPECT_TRUE(motion.in_degrees) << motion.units_decision;
   for (const auto& w : motion.warnings) EXPECT_EQ(w.find("disagrees"), std::string::npos) << w;
-  const io::Table oracle = io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_BodyKinematics_pos_global.sto"));
+  const io::Table oracle =
+      io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_BodyKinematics_pos_global.sto"));
   expect_body_kinematics(model, motion, oracle, 1e-6, 1e-5);
 }
 
@@ -98,7 +100,8 @@ TEST(KinematicsOracle, LaiArnoldWalkBodyKinematicsMatchOpenSim) {
 // same, because the dependent coordinates follow their couplers, and one warning per coupler
 // says which coordinate disagreed and by how much.
 TEST(KinematicsOracle, LaiArnoldBodiesMatchOpenSimWhateverThePatellaColumnsHold) {
-  const Model model = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  const Model model = read_model(
+      test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
   io::Table walk = io::read_storage(test::data("field-models/opencap-processing/walk.mot"));
   const int right = walk.column("knee_angle_r_beta"), left = walk.column("knee_angle_l_beta");
   ASSERT_GE(right, 0);
@@ -108,11 +111,13 @@ TEST(KinematicsOracle, LaiArnoldBodiesMatchOpenSimWhateverThePatellaColumnsHold)
   const auto corrupted = test::scratch_dir("laiarnold_patella") / "walk_corrupted_patella.mot";
   io::write_storage(corrupted, walk);
   const Motion motion = read_motion(model, corrupted);
-  const io::Table oracle = io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_BodyKinematics_pos_global.sto"));
+  const io::Table oracle =
+      io::read_storage(test::data("opensim-live/laiarnold_walk/laiarnold_walk_BodyKinematics_pos_global.sto"));
   expect_body_kinematics(model, motion, oracle, 1e-6, 1e-5);
   std::size_t right_warnings = 0, left_warnings = 0;
   for (const auto& w : motion.warnings) {
-    if (w.find("knee_angle_r_beta") != std::string::npos && w.find("by up to 0.3 rad") != std::string::npos) ++right_warnings;
+    if (w.find("knee_angle_r_beta") != std::string::npos && w.find("by up to 0.3 rad") != std::string::npos)
+      ++right_warnings;
     if (w.find("knee_angle_l_beta") != std::string::npos && w.find("disagrees") != std::string::npos) ++left_warnings;
   }
   EXPECT_EQ(right_warnings, 1u);
@@ -121,9 +126,10 @@ TEST(KinematicsOracle, LaiArnoldBodiesMatchOpenSimWhateverThePatellaColumnsHold)
 
 TEST(KinematicsOracle, DoublePendulumPointKinematicsMatchOpenSim) {
   const Model model = read_model(test::data("opensim-core/Applications/Analyze/tests/resources/double_pendulum.osim"));
-  const Motion motion = read_motion(model, test::data("opensim-models/Tutorials/Point_Kinematics_Example/double_pendulum_run.sto"));
-  const io::Table oracle =
-      io::read_storage(test::data("opensim-models/Tutorials/Point_Kinematics_Example/double_pendulum_PointKinematics_COM_pos.sto"));
+  const Motion motion =
+      read_motion(model, test::data("opensim-models/Tutorials/Point_Kinematics_Example/double_pendulum_run.sto"));
+  const io::Table oracle = io::read_storage(
+      test::data("opensim-models/Tutorials/Point_Kinematics_Example/double_pendulum_PointKinematics_COM_pos.sto"));
   ASSERT_EQ(motion.frames(), oracle.rows());
   const int rod2 = model.body_index("rod2");
   ASSERT_GE(rod2, 0);
@@ -132,30 +138,34 @@ TEST(KinematicsOracle, DoublePendulumPointKinematicsMatchOpenSim) {
   for (std::size_t f = 0; f < motion.frames(); ++f) {
     body_transforms(model, motion.frame(f), x);
     const Eigen::Vector3d p = x[rod2].translation;  // the point (0, 0, 0) of rod2
-    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(p[k] - oracle.values(static_cast<Eigen::Index>(f), k)));
+    for (int k = 0; k < 3; ++k)
+      worst = std::max(worst, std::abs(p[k] - oracle.values(static_cast<Eigen::Index>(f), k)));
   }
   EXPECT_LE(worst, 1e-7);
 }
 
 TEST(KinematicsOracle, Gait1018MuscleLengthsMatchOpenSim) {
   const Model model = read_model(test::data("opensim-core/OpenSim/Moco/Test/walk_gait1018_subject01.osim"));
-  const Motion motion = read_motion(model, test::data("opensim-core/OpenSim/Moco/Test/walk_gait1018_state_reference.mot"));
-  const io::Table oracle =
-      io::read_storage(test::data("opensim-core/OpenSim/Tests/Wrapping/std_testGeometryPathWrapping_walk_gait1018_muscle_lengths.sto"));
+  const Motion motion =
+      read_motion(model, test::data("opensim-core/OpenSim/Moco/Test/walk_gait1018_state_reference.mot"));
+  const io::Table oracle = io::read_storage(
+      test::data("opensim-core/OpenSim/Tests/Wrapping/std_testGeometryPathWrapping_walk_gait1018_muscle_lengths.sto"));
   ASSERT_EQ(motion.frames(), oracle.rows());
   std::vector<RigidTransform> x(model.bodies.size());
   double worst = 0.0;
   std::size_t columns = 0;
   for (std::size_t c = 0; c < oracle.labels.size(); ++c) {
     const std::string& label = oracle.labels[c];
-    const std::string name = label.substr(std::string("/forceset/").size(), label.find('|') - std::string("/forceset/").size());
+    const std::string name =
+        label.substr(std::string("/forceset/").size(), label.find('|') - std::string("/forceset/").size());
     const int m = model.muscle_index(name);
     ASSERT_GE(m, 0) << label;
     ++columns;
     for (std::size_t f = 0; f < motion.frames(); ++f) {
       body_transforms(model, motion.frame(f), x);
       const double length = muscle_length(model, model.muscles[m], motion.frame(f), x);
-      worst = std::max(worst, std::abs(length - oracle.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c))));
+      worst =
+          std::max(worst, std::abs(length - oracle.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c))));
     }
   }
   EXPECT_EQ(columns, 18u);

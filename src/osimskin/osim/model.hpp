@@ -30,7 +30,7 @@ const char* motion_type_name(MotionType);
 
 struct Coordinate {
   std::string name;
-  int joint = -1;            // index into Model::joints
+  int joint = -1;  // index into Model::joints
   MotionType motion_type = MotionType::rotational;
   // Drives a rotation axis: an angle for the fit's priors and steps, whatever motion_type says
   // of its units in files (a coupled knee translation spline's coordinate is still an angle).
@@ -39,7 +39,7 @@ struct Coordinate {
   double range_min = -1e300, range_max = 1e300;
   bool clamped = false;
   bool locked = false;
-  int coupler = -1;          // index into Model::couplers when this coordinate is dependent
+  int coupler = -1;  // index into Model::couplers when this coordinate is dependent
 };
 
 enum class JointType { custom, pin, weld, slider, universal, ball, free, planar, gimbal };
@@ -49,9 +49,9 @@ const char* joint_type_name(JointType);
 // a Pin/Slider/... joint implies. Value = function(coordinate) (function == nullptr: identity).
 struct TransformAxis {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // unit, in the joint's parent (F) frame
-  int coordinate = -1;                               // -1: constant
-  FunctionPtr function;                              // nullptr with a coordinate: value = q
-  double constant = 0.0;                             // value when coordinate == -1 and no function
+  int coordinate = -1;                              // -1: constant
+  FunctionPtr function;                             // nullptr with a coordinate: value = q
+  double constant = 0.0;                            // value when coordinate == -1 and no function
 };
 
 struct Joint {
@@ -116,10 +116,10 @@ struct PathPoint {
 
 struct PathWrap {
   std::string wrap_object;
-  int wrap_index = -1;  // into Model::wrap_objects (-1 if the name did not resolve)
-  std::string method;   // hybrid, midpoint, axial
+  int wrap_index = -1;                          // into Model::wrap_objects (-1 if the name did not resolve)
+  std::string method;                           // hybrid, midpoint, axial
   WrapMethod method_kind = WrapMethod::hybrid;  // `method`, parsed
-  int range_begin = -1, range_end = -1;  // 1-based path point range, -1 = all
+  int range_begin = -1, range_end = -1;         // 1-based path point range, -1 = all
 };
 
 struct Muscle {
@@ -141,9 +141,9 @@ struct WrapObject {
   std::string name;
   WrapType type = WrapType::cylinder;
   int body = 0;
-  RigidTransform frame;  // xyz_body_rotation + translation, in the body
-  double radius = 0.0;   // cylinder, sphere
-  double length = 0.0;   // cylinder
+  RigidTransform frame;                                  // xyz_body_rotation + translation, in the body
+  double radius = 0.0;                                   // cylinder, sphere
+  double length = 0.0;                                   // cylinder
   Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();  // ellipsoid radii
   double inner_radius = 0.0, outer_radius = 0.0;         // torus
   std::string quadrant = "all";
@@ -164,18 +164,18 @@ struct CouplerConstraint {
 struct Model {
   std::filesystem::path file;
   std::string name;
-  int version = 0;          // the OpenSimDocument Version attribute
-  bool layout_4x = true;    // Ground/JointSet layout (false: joints inside bodies)
+  int version = 0;        // the OpenSimDocument Version attribute
+  bool layout_4x = true;  // Ground/JointSet layout (false: joints inside bodies)
   std::string credits;
   Eigen::Vector3d gravity{0, -9.80665, 0};
-  std::vector<Body> bodies;            // [0] is ground
-  std::vector<Joint> joints;           // parents before children
+  std::vector<Body> bodies;   // [0] is ground
+  std::vector<Joint> joints;  // parents before children
   std::vector<Coordinate> coordinates;
   std::vector<CouplerConstraint> couplers;  // in dependency order
   std::vector<Marker> markers;
   std::vector<Muscle> muscles;
   std::vector<WrapObject> wrap_objects;
-  std::vector<std::string> warnings;   // read but not used, or repaired
+  std::vector<std::string> warnings;  // read but not used, or repaired
 
   int body_index(std::string_view name) const;
   int coordinate_index(std::string_view name) const;

@@ -75,10 +75,10 @@ void Reader::read() {
   m_.name = xml::name_of(model_node);
   m_.credits = xml::child_text(model_node, "credits").value_or("");
   m_.gravity = xml::child_vec3(doc_, model_node, "gravity", m_.gravity);
-  if (const auto units = xml::child_text(model_node, "length_units"); units && !units->empty() &&
-                                                                    *units != "meters" && *units != "m" &&
-                                                                    *units != "Unassigned") {
-    xml::fail(doc_, model_node.child("length_units"), "length_units \"" + *units + "\" is not supported (expected meters)");
+  if (const auto units = xml::child_text(model_node, "length_units");
+      units && !units->empty() && *units != "meters" && *units != "m" && *units != "Unassigned") {
+    xml::fail(doc_, model_node.child("length_units"),
+              "length_units \"" + *units + "\" is not supported (expected meters)");
   }
   m_.layout_4x = static_cast<bool>(model_node.child("Ground")) || static_cast<bool>(model_node.child("JointSet"));
 
@@ -147,7 +147,9 @@ ResolvedFrame Reader::resolve_frame(const std::string& path, std::string_view as
                                     int depth) {
   if (auto it = resolved_.find(path); it != resolved_.end()) return it->second;
   const std::string* key = find_frame(path, as_written, context);
-  if (!key) fail(context, "socket path \"" + std::string(as_written) + "\" names no frame in the model (resolved to \"" + path + "\")");
+  if (!key)
+    fail(context,
+         "socket path \"" + std::string(as_written) + "\" names no frame in the model (resolved to \"" + path + "\")");
   if (auto it = resolved_.find(*key); it != resolved_.end()) return it->second;
   if (depth > 64) fail(context, "frames form a cycle through \"" + *key + "\"");
   const FrameDecl& d = frames_.at(*key);
@@ -194,11 +196,11 @@ int Reader::coordinate_from_socket(pugi::xml_node node, const std::string& path_
 
 // Warnings for the model-level sets that hold elements osimskin reads but does not use.
 void Reader::note_unused() {
-  static const std::set<std::string_view> used = {"Ground", "BodySet", "JointSet", "ConstraintSet", "MarkerSet",
-                                                  "ForceSet", "credits", "publications", "length_units",
-                                                  "force_units", "gravity", "defaults", "components",
-                                                  "assembly_accuracy", "ContactGeometrySet", "ControllerSet",
-                                                  "ProbeSet", "validationLog", "ComponentSet"};
+  static const std::set<std::string_view> used = {
+      "Ground",        "BodySet",  "JointSet",      "ConstraintSet",     "MarkerSet",
+      "ForceSet",      "credits",  "publications",  "length_units",      "force_units",
+      "gravity",       "defaults", "components",    "assembly_accuracy", "ContactGeometrySet",
+      "ControllerSet", "ProbeSet", "validationLog", "ComponentSet"};
   for (auto c : model_node_.children()) {
     if (c.type() != pugi::node_element) continue;
     const std::string_view name = c.name();
@@ -224,7 +226,10 @@ void add_marker_set(Model& model, const std::filesystem::path& file) {
     const std::string body_name = slash == std::string::npos ? body : body.substr(slash + 1);
     marker.body = model.body_index(body_name);
     if (marker.body < 0 && (body_name == "ground" || body_name == "Ground")) marker.body = 0;
-    if (marker.body < 0) xml::fail(*doc, mk, "marker \"" + marker.name + "\" is on \"" + body + "\", which is not a body of model \"" + model.name + "\"");
+    if (marker.body < 0)
+      xml::fail(
+          *doc, mk,
+          "marker \"" + marker.name + "\" is on \"" + body + "\", which is not a body of model \"" + model.name + "\"");
     marker.location = xml::child_vec3(*doc, mk, "location", Eigen::Vector3d::Zero());
     marker.fixed = xml::child_bool(*doc, mk, "fixed", false);
     // As Model::updateMarkerSet: a marker of the same name is replaced, others are added.

@@ -41,9 +41,9 @@ std::string last_segment(std::string_view path);
 // A frame declared in the file, before it is resolved to (body, offset).
 struct FrameDecl {
   pugi::xml_node node;
-  int body = -1;                 // set for bodies and ground
-  std::string parent_path;       // offset frames: absolute path of the parent frame
-  RigidTransform offset;         // offset frames: X_parent_frame
+  int body = -1;            // set for bodies and ground
+  std::string parent_path;  // offset frames: absolute path of the parent frame
+  RigidTransform offset;    // offset frames: X_parent_frame
 };
 
 struct ResolvedFrame {
@@ -63,9 +63,9 @@ class Reader {
   Model& m_;
   pugi::xml_node model_node_;
 
-  std::map<std::string, FrameDecl> frames_;          // absolute path -> declaration
+  std::map<std::string, FrameDecl> frames_;               // absolute path -> declaration
   std::map<std::string, std::string> unsupported_wraps_;  // wrap objects skipped: name -> type
-  std::map<std::string, ResolvedFrame> resolved_;    // cache
+  std::map<std::string, ResolvedFrame> resolved_;         // cache
   struct PendingGeometry {
     pugi::xml_node node;
     std::string owner_path;  // the frame that lists it in attached_geometry (3.x: body path)
@@ -117,7 +117,8 @@ class Reader {
   static bool known_joint(std::string_view type);
   void check_joint_type(pugi::xml_node j);
   Coordinate read_coordinate(pugi::xml_node c, int joint_index);
-  void read_joint(pugi::xml_node j, const ResolvedFrame& parent, const ResolvedFrame& child, pugi::xml_node coord_parent);
+  void read_joint(pugi::xml_node j, const ResolvedFrame& parent, const ResolvedFrame& child,
+                  pugi::xml_node coord_parent);
   void read_spatial_transform(pugi::xml_node j, Joint& joint);
   static void fix_independent_axes(std::array<TransformAxis, 3>& t);
   int find_joint_coordinate(const Joint& joint, const std::string& name, pugi::xml_node context);

@@ -2,7 +2,6 @@
 // PhysicalOffsetFrames, 3.x/2.x VisibleObject; the meshes are placed once every frame is known.
 #include "osimskin/osim/model_reader.hpp"
 
-
 namespace osimskin::osim::model_reader {
 
 Body Reader::read_body_common(pugi::xml_node b) {

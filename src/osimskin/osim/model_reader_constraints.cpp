@@ -37,17 +37,20 @@ void Reader::read_constraints() {
     cc.function = std::move(f);
     cc.scale_factor = xml::child_double(doc_, c, "scale_factor", 1.0);
     if (!cc.enforced) {
-      m_.warnings.push_back("CoordinateCouplerConstraint \"" + cc.name + "\" is disabled: its dependent coordinate is taken from the motion");
+      m_.warnings.push_back("CoordinateCouplerConstraint \"" + cc.name +
+                            "\" is disabled: its dependent coordinate is taken from the motion");
       continue;
     }
-    if (m_.coordinates[cc.dependent].coupler >= 0) fail(c, "coordinate \"" + dep + "\" is the dependent of two couplers");
+    if (m_.coordinates[cc.dependent].coupler >= 0)
+      fail(c, "coordinate \"" + dep + "\" is the dependent of two couplers");
     m_.coordinates[cc.dependent].coupler = static_cast<int>(m_.couplers.size());
     m_.couplers.push_back(std::move(cc));
   }
   for (const auto& c : not_enforced) {
-    m_.warnings.push_back(fmt::format("ConstraintSet: {} is not enforced: osimskin places the bodies from the coordinates "
-                                      "alone, where OpenSim's assembly would move them to satisfy it",
-                                      c));
+    m_.warnings.push_back(
+        fmt::format("ConstraintSet: {} is not enforced: osimskin places the bodies from the coordinates "
+                    "alone, where OpenSim's assembly would move them to satisfy it",
+                    c));
   }
   // Dependency order: a coupler whose independent is itself dependent goes after that one.
   std::vector<CouplerConstraint> ordered;
@@ -66,10 +69,12 @@ void Reader::read_constraints() {
       }
     }
   }
-  if (ordered.size() != m_.couplers.size()) throw_input(doc_.file, "", "CoordinateCouplerConstraints depend on each other in a cycle");
+  if (ordered.size() != m_.couplers.size())
+    throw_input(doc_.file, "", "CoordinateCouplerConstraints depend on each other in a cycle");
   m_.couplers = std::move(ordered);
   for (auto& c : m_.coordinates) c.coupler = -1;
-  for (std::size_t k = 0; k < m_.couplers.size(); ++k) m_.coordinates[m_.couplers[k].dependent].coupler = static_cast<int>(k);
+  for (std::size_t k = 0; k < m_.couplers.size(); ++k)
+    m_.coordinates[m_.couplers[k].dependent].coupler = static_cast<int>(k);
 }
 
 void Reader::read_markers() {

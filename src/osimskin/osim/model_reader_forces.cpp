@@ -15,11 +15,14 @@ namespace {
 // radius that is not positive).
 const char* wrap_size_problem(const WrapObject& w) {
   switch (w.type) {
-    case WrapType::cylinder: return w.radius >= 0.0 && w.length >= 0.0 ? nullptr : "a cylinder's radius and length cannot be negative";
+    case WrapType::cylinder:
+      return w.radius >= 0.0 && w.length >= 0.0 ? nullptr : "a cylinder's radius and length cannot be negative";
     case WrapType::sphere: return w.radius >= 0.0 ? nullptr : "a sphere's radius cannot be negative";
-    case WrapType::ellipsoid: return w.dimensions.minCoeff() > 0.0 ? nullptr : "an ellipsoid needs three positive <dimensions>";
+    case WrapType::ellipsoid:
+      return w.dimensions.minCoeff() > 0.0 ? nullptr : "an ellipsoid needs three positive <dimensions>";
     case WrapType::torus:
-      return w.inner_radius > 0.0 && w.outer_radius > 0.0 ? nullptr : "a torus needs positive inner_radius and outer_radius";
+      return w.inner_radius > 0.0 && w.outer_radius > 0.0 ? nullptr
+                                                          : "a torus needs positive inner_radius and outer_radius";
   }
   return nullptr;
 }
@@ -77,7 +80,8 @@ void Reader::read_wrap_set(pugi::xml_node owner, int body, const std::string& ow
 int Reader::wrap_body(pugi::xml_node b) const {
   const int bi = m_.body_index(xml::name_of(b));
   if (bi < 0 && objects(b.child("WrapObjectSet")).first_child()) {
-    fail(b.child("WrapObjectSet"), "wrap objects on body \"" + xml::name_of(b) + "\", which is not a body of the model");
+    fail(b.child("WrapObjectSet"),
+         "wrap objects on body \"" + xml::name_of(b) + "\", which is not a body of the model");
   }
   return bi;
 }
@@ -152,8 +156,9 @@ PathWrap Reader::read_path_wrap(pugi::xml_node w, const Muscle& m) const {
          label + "wrap object \"" + pw.wrap_object + "\" " +
              (skipped == unsupported_wraps_.end()
                   ? std::string("is not a wrap object of the model")
-                  : "is a " + skipped->second + ", which osimskin does not compute (OpenSim 4.6 computes WrapCylinder, "
-                                                "WrapSphere, WrapEllipsoid and WrapTorus; it removed the *Obst types)"));
+                  : "is a " + skipped->second +
+                        ", which osimskin does not compute (OpenSim 4.6 computes WrapCylinder, "
+                        "WrapSphere, WrapEllipsoid and WrapTorus; it removed the *Obst types)"));
   }
   pw.method = xml::child_text(w, "method").value_or("hybrid");
   if (const auto method = parse_wrap_method(pw.method)) {
@@ -168,7 +173,8 @@ PathWrap Reader::read_path_wrap(pugi::xml_node w, const Muscle& m) const {
   }
   const int points = static_cast<int>(m.points.size());
   if (pw.range_begin > points || pw.range_end > points) {
-    fail(w.child("range"), label + fmt::format("range {} {} goes past the path's {} points", pw.range_begin, pw.range_end, points));
+    fail(w.child("range"),
+         label + fmt::format("range {} {} goes past the path's {} points", pw.range_begin, pw.range_end, points));
   }
   return pw;
 }
@@ -185,14 +191,18 @@ void Reader::read_forces() {
     m.name = xml::name_of(f);
     m.class_name = f.name();
     if (m_.muscle_index(m.name) >= 0) fail(f, "duplicate force name \"" + m.name + "\"");
-    m.max_isometric_force = xml::child_double(doc_, f, "max_isometric_force", xml::child_double(doc_, f, "optimal_force", 0.0));
+    m.max_isometric_force =
+        xml::child_double(doc_, f, "max_isometric_force", xml::child_double(doc_, f, "optimal_force", 0.0));
     m.optimal_fiber_length = xml::child_double(doc_, f, "optimal_fiber_length", 0.0);
     m.tendon_slack_length = xml::child_double(doc_, f, "tendon_slack_length", 0.0);
-    m.pennation_angle = xml::child_double(doc_, f, "pennation_angle_at_optimal", xml::child_double(doc_, f, "pennation_angle", 0.0));
+    m.pennation_angle =
+        xml::child_double(doc_, f, "pennation_angle_at_optimal", xml::child_double(doc_, f, "pennation_angle", 0.0));
     m.applies_force = xml::child_bool(doc_, f, "appliesForce", !xml::child_bool(doc_, f, "isDisabled", false));
-    const std::string path = "/forceset/" + m.name + "/" + (xml::name_of(gp).empty() ? "geometrypath" : xml::name_of(gp));
+    const std::string path =
+        "/forceset/" + m.name + "/" + (xml::name_of(gp).empty() ? "geometrypath" : xml::name_of(gp));
     for (auto p : objects(gp.child("PathPointSet")).children()) m.points.push_back(read_path_point(p, path));
-    if (m.points.size() < 2) fail(gp, "a muscle path needs at least two path points, found " + std::to_string(m.points.size()));
+    if (m.points.size() < 2)
+      fail(gp, "a muscle path needs at least two path points, found " + std::to_string(m.points.size()));
     for (auto w : objects(gp.child("PathWrapSet")).children("PathWrap")) m.wraps.push_back(read_path_wrap(w, m));
     m_.muscles.push_back(std::move(m));
   }

@@ -15,21 +15,23 @@
 namespace osimskin::osim::model_reader {
 
 bool Reader::known_joint(std::string_view type) {
-  static const std::set<std::string_view> known = {"CustomJoint", "PinJoint", "WeldJoint", "SliderJoint",
-                                                   "UniversalJoint", "BallJoint", "FreeJoint", "PlanarJoint",
-                                                   "GimbalJoint"};
+  static const std::set<std::string_view> known = {"CustomJoint", "PinJoint",       "WeldJoint",
+                                                   "SliderJoint", "UniversalJoint", "BallJoint",
+                                                   "FreeJoint",   "PlanarJoint",    "GimbalJoint"};
   return known.count(type) > 0;
 }
 
 void Reader::check_joint_type(pugi::xml_node j) {
   const std::string_view type = j.name();
   if (type == "EllipsoidJoint" || type == "ScapulothoracicJoint" || type == "ConstantCurvatureJoint") {
-    fail(j, std::string(type) + " is not supported (supported joints: CustomJoint, PinJoint, WeldJoint, SliderJoint, "
-                                "UniversalJoint, BallJoint, FreeJoint, PlanarJoint, GimbalJoint)");
+    fail(j, std::string(type) +
+                " is not supported (supported joints: CustomJoint, PinJoint, WeldJoint, SliderJoint, "
+                "UniversalJoint, BallJoint, FreeJoint, PlanarJoint, GimbalJoint)");
   }
   if (!known_joint(type)) {
-    fail(j, "unknown joint type <" + std::string(type) + "> (supported joints: CustomJoint, PinJoint, WeldJoint, "
-                                                         "SliderJoint, UniversalJoint, BallJoint, FreeJoint, PlanarJoint, GimbalJoint)");
+    fail(j, "unknown joint type <" + std::string(type) +
+                "> (supported joints: CustomJoint, PinJoint, WeldJoint, "
+                "SliderJoint, UniversalJoint, BallJoint, FreeJoint, PlanarJoint, GimbalJoint)");
   }
   if (xml::child_bool(doc_, j, "reverse", false)) {
     fail(j.child("reverse"), "reversed joints (<reverse>true</reverse>) are not supported");
@@ -57,7 +59,8 @@ Coordinate Reader::read_coordinate(pugi::xml_node c, int joint_index) {
 }
 
 // Reads the joint at `j` once its parent and child frames are known.
-void Reader::read_joint(pugi::xml_node j, const ResolvedFrame& parent, const ResolvedFrame& child, pugi::xml_node coord_parent) {
+void Reader::read_joint(pugi::xml_node j, const ResolvedFrame& parent, const ResolvedFrame& child,
+                        pugi::xml_node coord_parent) {
   check_joint_type(j);
   Joint joint;
   joint.name = xml::name_of(j);
@@ -258,7 +261,8 @@ void Reader::read_bodies_and_joints_3x() {
   // Ground is the body named "ground" (any case); bodies first, joints second.
   std::vector<pugi::xml_node> body_nodes;
   for (auto b : objects(model_node_.child("BodySet")).children()) {
-    if (std::string_view(b.name()) != "Body") fail(b, std::string("unsupported body type <") + b.name() + "> (expected <Body>)");
+    if (std::string_view(b.name()) != "Body")
+      fail(b, std::string("unsupported body type <") + b.name() + "> (expected <Body>)");
     body_nodes.push_back(b);
   }
   auto is_ground = [](std::string_view n) { return ascii_lower(n) == "ground"; };
@@ -303,7 +307,8 @@ void Reader::read_bodies_and_joints_3x() {
                                     xml::child_vec3(doc_, j, "orientation", Eigen::Vector3d::Zero()));
     read_joint(j, pf, cf, objects(j.child("CoordinateSet")));
   }
-  for (std::size_t i = 0; i < m_.bodies.size(); ++i) declare_body_frame("/bodyset/" + m_.bodies[i].name, {}, static_cast<int>(i));
+  for (std::size_t i = 0; i < m_.bodies.size(); ++i)
+    declare_body_frame("/bodyset/" + m_.bodies[i].name, {}, static_cast<int>(i));
 }
 
 // Parents before children; every body but ground must be reached exactly once.
@@ -313,7 +318,8 @@ void Reader::order_joints() {
   for (std::size_t ji = 0; ji < m_.joints.size(); ++ji) {
     const int child = m_.joints[ji].child_body;
     if (parent_joint[child] >= 0) {
-      throw_input(doc_.file, "", "body \"{}\" is the child of two joints (\"{}\" and \"{}\"): closed loops are not supported",
+      throw_input(doc_.file, "",
+                  "body \"{}\" is the child of two joints (\"{}\" and \"{}\"): closed loops are not supported",
                   m_.bodies[child].name, m_.joints[parent_joint[child]].name, m_.joints[ji].name);
     }
     parent_joint[child] = static_cast<int>(ji);
@@ -342,7 +348,9 @@ void Reader::order_joints() {
   }
   if (order.size() != m_.joints.size()) {
     for (std::size_t b = 1; b < nb; ++b) {
-      if (depth[b] < 0) throw_input(doc_.file, "", "body \"{}\" is not connected to ground (its joints form a loop)", m_.bodies[b].name);
+      if (depth[b] < 0)
+        throw_input(doc_.file, "", "body \"{}\" is not connected to ground (its joints form a loop)",
+                    m_.bodies[b].name);
     }
   }
   std::vector<Joint> sorted;

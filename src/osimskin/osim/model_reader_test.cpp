@@ -6,10 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -59,8 +59,8 @@ TEST(ModelReader, MotionTypesFollowOpenSimsCustomJointRule) {
             MotionType::translational);
   // RRA's adjusted model wraps the pelvis translations in MultiplierFunctions: coupled for OpenSim,
   // still lengths.
-  const Model rra =
-      read_model(test::data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/subject01_simbody_adjusted.osim"));
+  const Model rra = read_model(
+      test::data("opensim-models/Pipelines/Gait2392_Simbody/OutputReference/subject01_simbody_adjusted.osim"));
   const Coordinate& tx = rra.coordinates[static_cast<std::size_t>(rra.coordinate_index("pelvis_tx"))];
   EXPECT_EQ(tx.motion_type, MotionType::coupled);
   EXPECT_FALSE(tx.angular);
@@ -131,10 +131,12 @@ TEST(ModelReader, ConstraintsThatAreNotEnforcedAreNamed) {
   for (const auto& w : block.warnings) {
     if (w.find("not enforced") == std::string::npos) continue;
     EXPECT_NE(w.find("PointOnLineConstraint"), std::string::npos) << w;
-    named += w.find("\"lock_block_to_y_axis\"") != std::string::npos || w.find("\"lock_foot_to_y_axis\"") != std::string::npos;
+    named += w.find("\"lock_block_to_y_axis\"") != std::string::npos ||
+             w.find("\"lock_foot_to_y_axis\"") != std::string::npos;
   }
   EXPECT_EQ(named, 2u);
-  const Model lai = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  const Model lai = read_model(
+      test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
   EXPECT_EQ(lai.couplers.size(), 2u);
   for (const auto& w : lai.warnings) EXPECT_EQ(w.find("not enforced"), std::string::npos) << w;
 }
@@ -143,9 +145,10 @@ TEST(ModelReader, ConstraintsThatAreNotEnforcedAreNamed) {
 // markers (with a warning naming it), another kind of document is refused naming the file.
 TEST(ModelReader, MarkerSetFilesAreReadByPosition) {
   const auto dir = test::scratch_dir("marker_set_by_position");
-  std::ofstream(dir / "markers.xml") << "<OpenSimDocument Version=\"40000\"><Markerset name=\"m\"><objects>"
-                                        "<Marker name=\"NEW\"><socket_parent_frame>/bodyset/pelvis</socket_parent_frame>"
-                                        "<location>0.1 0.2 0.3</location></Marker></objects></Markerset></OpenSimDocument>";
+  std::ofstream(dir / "markers.xml")
+      << "<OpenSimDocument Version=\"40000\"><Markerset name=\"m\"><objects>"
+         "<Marker name=\"NEW\"><socket_parent_frame>/bodyset/pelvis</socket_parent_frame>"
+         "<location>0.1 0.2 0.3</location></Marker></objects></Markerset></OpenSimDocument>";
   Model m = read_model(test::data("opensim-models/Models/Gait2392_Simbody/subject01.osim"));
   const std::size_t warnings = m.warnings.size();
   add_marker_set(m, dir / "markers.xml");
@@ -208,15 +211,19 @@ TEST(ModelReader, BadInputNamesTheElement) {
 // `info --json`, the glTF and the page then exited 1 on invalid UTF-8.
 TEST(ModelReader, TheDeclaredEncodingIsHonoured) {
   const auto model_named = [](const std::string& body) {
-    return "<OpenSimDocument Version=\"40000\"><Model name=\"m\"><Ground name=\"ground\"/><BodySet><objects><Body name=\"" + body +
+    return "<OpenSimDocument Version=\"40000\"><Model name=\"m\"><Ground name=\"ground\"/><BodySet><objects><Body name=\"" +
+           body +
            "\"><mass>1</mass></Body></objects></BodySet><JointSet><objects><PinJoint name=\"p\"><socket_parent_frame>/ground"
-           "</socket_parent_frame><socket_child_frame>/bodyset/" + body +
+           "</socket_parent_frame><socket_child_frame>/bodyset/" +
+           body +
            "</socket_child_frame><coordinates><Coordinate name=\"q\"/></coordinates></PinJoint></objects></JointSet></Model>"
            "</OpenSimDocument>";
   };
-  const Model latin = parse_model("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n" + model_named("F\xe9mur"), "latin1.osim");
+  const Model latin =
+      parse_model("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n" + model_named("F\xe9mur"), "latin1.osim");
   EXPECT_EQ(latin.bodies[1].name, "F\xc3\xa9mur");  // now UTF-8
-  const Model utf8 = parse_model("<?xml version=\"1.0\" encoding='UTF-8'?>\n" + model_named("F\xc3\xa9mur"), "utf8.osim");
+  const Model utf8 =
+      parse_model("<?xml version=\"1.0\" encoding='UTF-8'?>\n" + model_named("F\xc3\xa9mur"), "utf8.osim");
   EXPECT_EQ(utf8.bodies[1].name, "F\xc3\xa9mur");
   const std::string e = error_of("<?xml version=\"1.0\" encoding=\"Shift_JIS\"?>\n" + model_named("b"));
   EXPECT_NE(e.find("expected UTF-8 or ISO-8859-1"), std::string::npos) << e;

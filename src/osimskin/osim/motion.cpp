@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <numbers>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -62,7 +62,8 @@ bool label_looks_like_rotational_value(std::string_view label) {
     name = name.substr(name.rfind('/') + 1);
   }
   if (name.empty() || ends_with(name, "_u") || ends_with(name, "_tx") || ends_with(name, "_ty") ||
-      ends_with(name, "_tz") || ends_with(name, "_beta") || starts_with(name, "lambda_") || starts_with(name, "gamma_")) {
+      ends_with(name, "_tz") || ends_with(name, "_beta") || starts_with(name, "lambda_") ||
+      starts_with(name, "gamma_")) {
     return false;
   }
   const std::string lower = ascii_lower(name);
@@ -101,8 +102,9 @@ UnitsDecision decide_angle_units(const io::Table& table, const Model* model, Ang
   if (table.header_in_degrees && *table.header_in_degrees) return {true, "degrees: the header says inDegrees=yes"};
   // Storage's constructor: "Motion files from SIMM are in degrees".
   if (!table.header_in_degrees && table.version < 1 && ascii_lower(table.file.extension().string()) == ".mot") {
-    return {true, "degrees: a .mot file with neither a version nor an inDegrees line, which OpenSim's Storage reads as "
-                  "degrees (SIMM motion files)"};
+    return {true,
+            "degrees: a .mot file with neither a version nor an inDegrees line, which OpenSim's Storage reads as "
+            "degrees (SIMM motion files)"};
   }
 
   double max_abs = 0.0;
@@ -130,10 +132,11 @@ UnitsDecision decide_angle_units(const io::Table& table, const Model* model, Ang
   if (max_abs > kRadiansImplausible) {
     const std::string who = model ? fmt::format("independent rotational coordinate {}", max_label)
                                   : fmt::format("{} (which looks like a rotational coordinate)", max_label);
-    return {true, fmt::format("degrees: the header {}, but {} reaches {:.4g}, which is not an angle in radians", header, who,
-                              max_abs)};
+    return {true, fmt::format("degrees: the header {}, but {} reaches {:.4g}, which is not an angle in radians", header,
+                              who, max_abs)};
   }
-  if (!table.header_in_degrees && samples > 0 && out_of_range_rad > out_of_range_deg && out_of_range_rad > samples / 100) {
+  if (!table.header_in_degrees && samples > 0 && out_of_range_rad > out_of_range_deg &&
+      out_of_range_rad > samples / 100) {
     return {true, fmt::format("degrees: the header does not say, and read as radians {} of {} values of independent "
                               "rotational coordinates leave their range (as degrees: {})",
                               out_of_range_rad, samples, out_of_range_deg)};
@@ -141,8 +144,8 @@ UnitsDecision decide_angle_units(const io::Table& table, const Model* model, Ang
   if (evidence.empty()) {
     return {false, fmt::format("radians: the header {} and no {} tells otherwise (there is none)", header, what)};
   }
-  return {false, fmt::format("radians: the header {} and no {} goes beyond a full turn (largest: {} {:.4g})", header, what,
-                             max_label, max_abs)};
+  return {false, fmt::format("radians: the header {} and no {} goes beyond a full turn (largest: {} {:.4g})", header,
+                             what, max_label, max_abs)};
 }
 
 namespace {
@@ -208,8 +211,8 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
   for (int c : motion.column_of) matched += c >= 0 ? 1 : 0;
   if (matched == 0) {
     throw_input(table.file, "", "no column names a coordinate of model \"{}\" (columns: {}{}; coordinates: {}{})",
-                model.name, table.labels.empty() ? "none" : table.labels[0],
-                table.labels.size() > 1 ? ", ..." : "", model.coordinates.empty() ? "none" : model.coordinates[0].name,
+                model.name, table.labels.empty() ? "none" : table.labels[0], table.labels.size() > 1 ? ", ..." : "",
+                model.coordinates.empty() ? "none" : model.coordinates[0].name,
                 model.coordinates.size() > 1 ? ", ..." : "");
   }
 
@@ -240,7 +243,8 @@ Motion motion_from_table(const Model& model, const io::Table& table, AngleUnits 
       double v = table.values(static_cast<Eigen::Index>(r), col);
       if (!std::isfinite(v)) {
         ++bad;
-        v = r > 0 ? motion.q(static_cast<Eigen::Index>(r - 1), static_cast<Eigen::Index>(c)) / factor : coord.default_value / factor;
+        v = r > 0 ? motion.q(static_cast<Eigen::Index>(r - 1), static_cast<Eigen::Index>(c)) / factor
+                  : coord.default_value / factor;
       }
       motion.q(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = v * factor;
     }
@@ -286,8 +290,10 @@ void sample_motion(const Motion& motion, double t, std::span<double> q) {
 }
 
 std::vector<double> frame_times(double start, double end, double fps, double speed) {
-  if (!(fps > 0.0) || !std::isfinite(fps)) throw InputError("", "frame rate", fmt::format("the frame rate must be positive, not {}", fps));
-  if (!(speed > 0.0) || !std::isfinite(speed)) throw InputError("", "speed", fmt::format("the speed must be positive, not {}", speed));
+  if (!(fps > 0.0) || !std::isfinite(fps))
+    throw InputError("", "frame rate", fmt::format("the frame rate must be positive, not {}", fps));
+  if (!(speed > 0.0) || !std::isfinite(speed))
+    throw InputError("", "speed", fmt::format("the speed must be positive, not {}", speed));
   if (!(end >= start)) throw std::invalid_argument("frame_times: the end is before the start");
   std::vector<double> out;
   const double step = speed / fps;

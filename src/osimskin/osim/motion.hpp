@@ -32,10 +32,10 @@ using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen:
 
 struct Motion {
   std::vector<double> time;
-  RowMatrixXd q;  // frames x model.dof(), radians and metres, couplers applied; row i = frame i
-  bool in_degrees = true;          // how the file's rotational columns were read
-  std::string units_decision;      // why, in words (reported by `info` and `--json`)
-  std::vector<int> column_of;      // per coordinate: table column, -1 if absent
+  RowMatrixXd q;               // frames x model.dof(), radians and metres, couplers applied; row i = frame i
+  bool in_degrees = true;      // how the file's rotational columns were read
+  std::string units_decision;  // why, in words (reported by `info` and `--json`)
+  std::vector<int> column_of;  // per coordinate: table column, -1 if absent
   std::vector<std::string> missing_coordinates;  // not in the file and not coupled: default used
   std::vector<std::string> coupled_filled;       // dependent coordinates computed from their couplers
   std::vector<std::string> unmatched_columns;    // columns that name no coordinate

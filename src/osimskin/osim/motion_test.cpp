@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -62,7 +62,8 @@ TEST(AngleUnits, InfoWithoutAModelDecidesAsKinematicsWithTheModel) {
 // is no evidence, so the file is radians, and the coupler gives knee_angle_l_beta its value.
 TEST(AngleUnits, ACoupledColumnInDegreesDoesNotMakeAMocoSolutionDegrees) {
   const Model model = read_model(test::data("opensim-core/OpenSim/Moco/Test/subject_walk_armless_18musc.osim"));
-  io::Table table = io::read_storage(test::data("opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto"));
+  io::Table table =
+      io::read_storage(test::data("opensim-core/OpenSim/Moco/Test/std_testMocoInverse_subject_18musc_solution.sto"));
   ASSERT_EQ(table.header_in_degrees, std::optional<bool>(false));
   const int beta = table.column("/jointset/patellofemoral_l/knee_angle_l_beta/value");
   ASSERT_GE(beta, 0);
@@ -74,7 +75,8 @@ TEST(AngleUnits, ACoupledColumnInDegreesDoesNotMakeAMocoSolutionDegrees) {
   const Motion motion = motion_from_table(model, table);
   EXPECT_FALSE(motion.in_degrees);
   const int knee = model.coordinate_index("knee_angle_l"), dependent = model.coordinate_index("knee_angle_l_beta");
-  const auto& coupler = model.couplers[static_cast<std::size_t>(model.coordinates[static_cast<std::size_t>(dependent)].coupler)];
+  const auto& coupler =
+      model.couplers[static_cast<std::size_t>(model.coordinates[static_cast<std::size_t>(dependent)].coupler)];
   double worst = 0.0;
   for (std::size_t f = 0; f < motion.frames(); ++f) {
     const double expected = coupler.scale_factor * coupler.function->value(motion.frame(f)[knee]);
@@ -98,7 +100,8 @@ TEST(AngleUnits, SpeedsForcesAndActivationsAreNoEvidence) {
   EXPECT_FALSE(d.in_degrees) << d.reason;
   EXPECT_NE(d.reason.find("hip_flexion_r 0.6"), std::string::npos) << d.reason;
   // ... while one angle beyond a full turn makes the header's "no" wrong.
-  const io::Table degrees = io::parse_storage("q\ninDegrees=no\nendheader\ntime\thip_flexion_r\n0\t0.5\n0.01\t35\n", "deg.sto");
+  const io::Table degrees =
+      io::parse_storage("q\ninDegrees=no\nendheader\ntime\thip_flexion_r\n0\t0.5\n0.01\t35\n", "deg.sto");
   EXPECT_TRUE(decide_angle_units(degrees, nullptr).in_degrees);
   // OpenSim's Storage reads a .mot file that has neither a version nor an inDegrees line as
   // degrees, however small its angles; a .sto file so written is radians.
@@ -115,10 +118,14 @@ TEST(AngleUnits, SpeedsForcesAndActivationsAreNoEvidence) {
 // knee_angle_r_beta (moved by splines, no slope-1 axis) is Coupled there, so a degree file
 // holds it in radians and it is read as written.
 TEST(AngleUnits, CoordinatesOpenSimCallsCoupledAreReadAsWritten) {
-  const Model model = read_model(test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
-  EXPECT_FALSE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r_beta"))].motion_type == MotionType::rotational);
-  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r"))].motion_type == MotionType::rotational);
-  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("hip_flexion_r"))].motion_type == MotionType::rotational);
+  const Model model = read_model(
+      test::data("field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"));
+  EXPECT_FALSE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r_beta"))].motion_type ==
+               MotionType::rotational);
+  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("knee_angle_r"))].motion_type ==
+              MotionType::rotational);
+  EXPECT_TRUE(model.coordinates[static_cast<std::size_t>(model.coordinate_index("hip_flexion_r"))].motion_type ==
+              MotionType::rotational);
 }
 
 }  // namespace

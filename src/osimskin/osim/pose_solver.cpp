@@ -78,7 +78,8 @@ void PoseSolver::prepare() {
   }
   for (const CoordinateGoal& g : goals_) {
     if (g.coordinate < 0 || static_cast<std::size_t>(g.coordinate) >= model.dof()) {
-      throw std::invalid_argument(fmt::format("PoseSolver: a coordinate goal's coordinate {} is out of range", g.coordinate));
+      throw std::invalid_argument(
+          fmt::format("PoseSolver: a coordinate goal's coordinate {} is out of range", g.coordinate));
     }
   }
 }
@@ -86,7 +87,8 @@ void PoseSolver::prepare() {
 double PoseSolver::residual() {
   const Model& model = *model_;
   if (options_.tree_kinematics) body_transforms(model, q_.data(), tree_x_);
-  const std::span<const RigidTransform> x_gb = options_.tree_kinematics ? std::span<const RigidTransform>(tree_x_) : ws_.body_transforms();
+  const std::span<const RigidTransform> x_gb =
+      options_.tree_kinematics ? std::span<const RigidTransform>(tree_x_) : ws_.body_transforms();
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const PointTarget& p = points_[i];
     positions_[i] = x_gb[static_cast<std::size_t>(p.body)].apply(p.in_body);
@@ -248,7 +250,7 @@ void PoseSolver::solve_from(const Eigen::VectorXd& initial, PoseSolution& out, b
       double over = 1.0;
       for (Eigen::Index k = 0; k < n; ++k) {
         over = std::max(over, std::abs(step_[k]) / (angular_[static_cast<std::size_t>(k)] ? o.max_rotation_step
-                                                                                           : o.max_translation_step));
+                                                                                          : o.max_translation_step));
       }
       step_ /= over;
     }
@@ -278,7 +280,7 @@ void PoseSolver::solve_from(const Eigen::VectorXd& initial, PoseSolution& out, b
       // Structured secant update of S ~ sum r_i Hess(r_i) (Dennis, Gay & Welsch 1981, NL2SOL):
       // S s should match y# = (J_new - J_old)^T r_new, with y = g_new - g_old.
       step_ = x_ - x_trial_;
-      gy_ = g_ - gy_;  // y#
+      gy_ = g_ - gy_;          // y#
       g_prev_ = g_ - g_prev_;  // y
       const double ys = g_prev_.dot(step_);
       if (ys > 1e-300) {
@@ -307,7 +309,8 @@ void PoseSolver::solve_from(const Eigen::VectorXd& initial, PoseSolution& out, b
     // Bounds: a variable at a bound whose descent direction points outside stays there.
     bool any_free = false;
     for (Eigen::Index k = 0; k < n; ++k) {
-      const bool hold = o.hold_at_bounds && ((x_[k] <= lower_[k] && g_[k] > 0.0) || (x_[k] >= upper_[k] && g_[k] < 0.0));
+      const bool hold =
+          o.hold_at_bounds && ((x_[k] <= lower_[k] && g_[k] > 0.0) || (x_[k] >= upper_[k] && g_[k] < 0.0));
       fixed_[static_cast<std::size_t>(k)] = hold ? 1 : 0;
       if (!hold && g_[k] != 0.0) any_free = true;
     }
@@ -371,8 +374,8 @@ void PoseSolver::solve_from(const Eigen::VectorXd& initial, PoseSolution& out, b
 
 double PoseSolver::evaluate(const Eigen::VectorXd& q) {
   if (static_cast<std::size_t>(q.size()) != model_->dof()) {
-    throw std::invalid_argument(fmt::format("PoseSolver::evaluate: q has {} values, the model {} coordinates", q.size(),
-                                            model_->dof()));
+    throw std::invalid_argument(
+        fmt::format("PoseSolver::evaluate: q has {} values, the model {} coordinates", q.size(), model_->dof()));
   }
   prepare();
   q_ = q;

@@ -46,10 +46,10 @@
 namespace osimskin::osim {
 
 struct PointTarget {
-  int body = 0;                                      // into Model::bodies
+  int body = 0;                                       // into Model::bodies
   Eigen::Vector3d in_body = Eigen::Vector3d::Zero();  // the point in the body's frame, m
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   // where it should be, ground, m (not finite: not counted)
-  double weight = 1.0;                               // >= 0 (0: not counted)
+  double weight = 1.0;                                // >= 0 (0: not counted)
 };
 
 struct CoordinateGoal {
@@ -115,9 +115,9 @@ struct PoseSolverOptions {
 };
 
 struct PoseSolution {
-  Eigen::VectorXd q;       // every coordinate, radians and metres, couplers applied
-  double goal = 0.0;       // the goal above at q
-  int iterations = 0;      // both solves' when the bound restart ran
+  Eigen::VectorXd q;   // every coordinate, radians and metres, couplers applied
+  double goal = 0.0;   // the goal above at q
+  int iterations = 0;  // both solves' when the bound restart ran
   bool converged = false;
   bool restarted = false;  // the bound restart found the lower goal and was kept
 };

@@ -8,10 +8,10 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/pose_solver.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -118,7 +118,8 @@ TEST(PoseSolver, CoordinateGoalsLockedAndClampedCoordinates) {
 TEST(PoseSolver, TargetsOutOfRangeAreRefused) {
   const Model& model = rajagopal();
   PoseSolver solver(model);
-  solver.points().push_back({static_cast<int>(model.bodies.size()), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0});
+  solver.points().push_back(
+      {static_cast<int>(model.bodies.size()), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0});
   EXPECT_THROW(solver.solve(default_coordinates(model)), std::invalid_argument);
   solver.points().clear();
   solver.goals().push_back({-1, 1.0, 0.0});

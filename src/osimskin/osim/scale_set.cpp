@@ -32,7 +32,8 @@ void apply_scale_set(Model& model, const ScaleSet& scales, const std::filesystem
   for (const auto& [name, f] : scales.factors) {
     int b = model.body_index(name);
     if (b < 0 && (name == "ground" || name == "Ground")) b = 0;
-    if (b < 0) throw_input(scale_file, "", "scale set names body \"{}\", which model \"{}\" does not have", name, model.name);
+    if (b < 0)
+      throw_input(scale_file, "", "scale set names body \"{}\", which model \"{}\" does not have", name, model.name);
     s[b] = f;
     has[b] = true;
   }

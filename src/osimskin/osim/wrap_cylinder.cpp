@@ -44,7 +44,9 @@ double angle_between(const Vector3d& u, const Vector3d& v) { return std::acos(u.
 // (The helpers of the tangent-point iteration below, which with several wraps on a path runs
 // ~30 times per wrap and dominates the cost, are written out for that axis.)
 Vector3d axis_foot(const Vector3d& p) { return {0.0, 0.0, p.z()}; }
-Vector3d turn_about_axis(const Vector3d& v, double c, double s) { return {c * v.x() - s * v.y(), s * v.x() + c * v.y(), v.z()}; }
+Vector3d turn_about_axis(const Vector3d& v, double c, double s) {
+  return {c * v.x() - s * v.y(), s * v.x() + c * v.y(), v.z()};
+}
 
 double z_of_unit(const Vector3d& v) {
   const double n = v.norm();
@@ -72,7 +74,8 @@ bool adjust_tangent_point(const Vector3d& p, Vector3d& r, const Vector3d& w) {
 
 // The helix from r1 to r2 (long_wrap: the long way round) and its length; with several wraps on
 // the path, first nudges r1 and r2 towards tangency.
-void spiral_path(const Vector3d& p1, const Vector3d& p2, double radius, bool long_wrap, bool single_wrap, WrapResult& res) {
+void spiral_path(const Vector3d& p1, const Vector3d& p2, double radius, bool long_wrap, bool single_wrap,
+                 WrapResult& res) {
   const double sense = long_wrap ? -1.0 : 1.0;
   for (int iterations = 0;; ++iterations) {
     const double axial = res.r2.z() - res.r1.z();
@@ -127,7 +130,8 @@ WrapResult wrap_cylinder(const Vector3d& p1, const Vector3d& p2, double radius, 
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Vector3d near12(nan, nan, nan), near00(nan, nan, nan);
   double t12 = nan, t00 = nan;
-  wrapmath::intersect_lines(p1, p2, Vector3d(0, 0, -0.5 * length), Vector3d(0, 0, 0.5 * length), near12, t12, near00, t00);
+  wrapmath::intersect_lines(p1, p2, Vector3d(0, 0, -0.5 * length), Vector3d(0, 0, 0.5 * length), near12, t12, near00,
+                            t00);
   const bool crosses = (near12 - near00).squaredNorm() < r2 && t12 > 0.0 && t12 < 1.0;
   if (!constrained) {
     if (!crosses) {

@@ -78,10 +78,13 @@ TEST(WrapCylinder, AnObliqueLineWrapsAlongTheUnrolledStraightLine) {
 }
 
 TEST(WrapCylinder, ALineThatMissesOrEndsInsideDoesNotWrap) {
-  EXPECT_EQ(wrap_cylinder(Vector3d(-0.1, -0.05, 0), Vector3d(0.1, -0.05, 0), kR, kL, kAll, true).code, WrapCode::no_wrap);
-  EXPECT_EQ(wrap_cylinder(Vector3d(-0.1, 0.01, 0), Vector3d(0.01, 0.0, 0), kR, kL, kAll, true).code, WrapCode::inside_radius);
+  EXPECT_EQ(wrap_cylinder(Vector3d(-0.1, -0.05, 0), Vector3d(0.1, -0.05, 0), kR, kL, kAll, true).code,
+            WrapCode::no_wrap);
+  EXPECT_EQ(wrap_cylinder(Vector3d(-0.1, 0.01, 0), Vector3d(0.01, 0.0, 0), kR, kL, kAll, true).code,
+            WrapCode::inside_radius);
   // The segment stops short of the cylinder.
-  EXPECT_EQ(wrap_cylinder(Vector3d(-0.3, -0.01, 0), Vector3d(-0.1, -0.01, 0), kR, kL, kAll, true).code, WrapCode::no_wrap);
+  EXPECT_EQ(wrap_cylinder(Vector3d(-0.3, -0.01, 0), Vector3d(-0.1, -0.01, 0), kR, kL, kAll, true).code,
+            WrapCode::no_wrap);
   // It passes beyond the cylinder's end (z > L/2).
   EXPECT_EQ(wrap_cylinder(Vector3d(-0.1, -0.01, 0.15), Vector3d(0.1, -0.01, 0.15), kR, kL, kAll, true).code,
             WrapCode::no_wrap);

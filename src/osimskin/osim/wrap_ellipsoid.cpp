@@ -15,9 +15,9 @@ using Eigen::Vector3d;
 using wrapmath::dsign;
 using wrapmath::normalize_or_zero;
 
-constexpr double kTiny = 1e-8;          // squared residual at which a tangent point is found
-constexpr double kBlendMin = 0.7073;    // hybrid: all fan at or below this |cos|
-constexpr double kBlendMax = 0.9;       // hybrid: all axial at or above
+constexpr double kTiny = 1e-8;        // squared residual at which a tangent point is found
+constexpr double kBlendMin = 0.7073;  // hybrid: all fan at or below this |cos|
+constexpr double kBlendMax = 0.9;     // hybrid: all axial at or above
 constexpr int kFanSamples = 300;
 constexpr double kBoundaryBlend = 0.3;  // hybrid: fade axial out near the chord's ends
 constexpr double kSegment = 0.001;      // m: one surface piece per mm

@@ -27,7 +27,8 @@ const Vector3d kRadii(kA, kB, kC);
 double lower_tangent(const Vector2d& p) {
   const double r = std::hypot(kB * p.x(), kA * p.y()), phi = std::atan2(kA * p.y(), kB * p.x());
   const double t1 = phi + std::acos(kA * kB / r), t2 = phi - std::acos(kA * kB / r);
-  return std::sin(t1) < std::sin(t2) ? std::remainder(t1, 2 * std::numbers::pi) : std::remainder(t2, 2 * std::numbers::pi);
+  return std::sin(t1) < std::sin(t2) ? std::remainder(t1, 2 * std::numbers::pi)
+                                     : std::remainder(t2, 2 * std::numbers::pi);
 }
 
 Vector2d ellipse(double t) { return {kA * std::cos(t), kB * std::sin(t)}; }
@@ -86,12 +87,14 @@ TEST(WrapEllipsoid, ARoundEllipsoidGivesTheSpheresGreatCircleInOneMillimetreChor
 }
 
 TEST(WrapEllipsoid, ALineThatMissesOrEndsInsideDoesNotWrap) {
-  EXPECT_EQ(wrap_ellipsoid(Vector3d(-0.1, -0.04, 0), Vector3d(0.1, -0.04, 0), kRadii, Quadrant{}, WrapMethod::hybrid).code,
-            WrapCode::no_wrap);
+  EXPECT_EQ(
+      wrap_ellipsoid(Vector3d(-0.1, -0.04, 0), Vector3d(0.1, -0.04, 0), kRadii, Quadrant{}, WrapMethod::hybrid).code,
+      WrapCode::no_wrap);
   EXPECT_EQ(wrap_ellipsoid(Vector3d(-0.1, -0.01, 0), Vector3d(0.01, 0, 0), kRadii, Quadrant{}, WrapMethod::hybrid).code,
             WrapCode::inside_radius);
-  EXPECT_EQ(wrap_ellipsoid(Vector3d(-0.2, -0.01, 0), Vector3d(-0.1, -0.01, 0), kRadii, Quadrant{}, WrapMethod::hybrid).code,
-            WrapCode::no_wrap);
+  EXPECT_EQ(
+      wrap_ellipsoid(Vector3d(-0.2, -0.01, 0), Vector3d(-0.1, -0.01, 0), kRadii, Quadrant{}, WrapMethod::hybrid).code,
+      WrapCode::no_wrap);
 }
 
 TEST(WrapEllipsoid, AQuadrantMirrorsTheStringToItsSide) {

@@ -22,9 +22,12 @@ std::optional<Quadrant> parse_quadrant(std::string_view name) {
   }
   if (name.size() != 1) return std::nullopt;
   switch (name[0]) {
-    case 'x': case 'X': return Quadrant{0, sign};
-    case 'y': case 'Y': return Quadrant{1, sign};
-    case 'z': case 'Z': return Quadrant{2, sign};
+    case 'x':
+    case 'X': return Quadrant{0, sign};
+    case 'y':
+    case 'Y': return Quadrant{1, sign};
+    case 'z':
+    case 'Z': return Quadrant{2, sign};
     default: return std::nullopt;
   }
 }
@@ -95,7 +98,8 @@ Eigen::Vector3d closest_point_on_line(const Eigen::Vector3d& p, const Eigen::Vec
   return line_point + along * v2;
 }
 
-double distance_squared_to_line(const Eigen::Vector3d& p, const Eigen::Vector3d& line_point, const Eigen::Vector3d& line) {
+double distance_squared_to_line(const Eigen::Vector3d& p, const Eigen::Vector3d& line_point,
+                                const Eigen::Vector3d& line) {
   const Eigen::Vector3d d = line_point - p;
   const Eigen::Vector3d n = line / line.norm();
   return (d - d.dot(n) * n).squaredNorm();

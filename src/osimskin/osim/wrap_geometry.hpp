@@ -71,7 +71,7 @@ struct WrapResult {
   bool has_path = false;
   Eigen::Vector3d r1 = Eigen::Vector3d::Zero();  // tangent point on the side of p1 (m)
   Eigen::Vector3d r2 = Eigen::Vector3d::Zero();  // tangent point on the side of p2 (m)
-  double length = 0.0;  // the surface path's length from r1 to r2 as OpenSim counts it (m)
+  double length = 0.0;                           // the surface path's length from r1 to r2 as OpenSim counts it (m)
   WrapArc arc;
 
   bool counts() const { return has_path && static_cast<int>(code) > 0; }
@@ -97,7 +97,8 @@ Eigen::Vector3d closest_point_on_line(const Eigen::Vector3d& p, const Eigen::Vec
                                       const Eigen::Vector3d& line, double* t = nullptr);
 
 // Squared distance from p to the line through line_point along line.
-double distance_squared_to_line(const Eigen::Vector3d& p, const Eigen::Vector3d& line_point, const Eigen::Vector3d& line);
+double distance_squared_to_line(const Eigen::Vector3d& p, const Eigen::Vector3d& line_point,
+                                const Eigen::Vector3d& line);
 
 // The closest points of lines p1-p2 and p3-p4: near1 = p1 + s (p2 - p1), near2 = p3 + t (p4 - p3).
 // false (s = t = NaN, points unchanged) when they are parallel.

@@ -23,7 +23,8 @@ TEST(WrapTorus, AStringThroughTheRingWrapsRoundTheInsideOfTheTube) {
   const double x = kRing - 0.3 * kTube;  // cuts the tube's inner half
   // In the tube's cross-section (centre (kRing, 0), axes x and z) the ends are (-0.3 r, +-h),
   // and the string goes round the side facing the torus's axis (-x): counter-clockwise.
-  const double expected = test_geometry::string_round_circle(Vector2d(x - kRing, kH), Vector2d(x - kRing, -kH), kTube, true);
+  const double expected =
+      test_geometry::string_round_circle(Vector2d(x - kRing, kH), Vector2d(x - kRing, -kH), kTube, true);
   for (double turn : {0.0, 0.9, -2.5}) {
     const Eigen::Matrix3d rz = Eigen::AngleAxisd(turn, Vector3d::UnitZ()).toRotationMatrix();
     const Vector3d p1 = rz * Vector3d(x, 0, kH), p2 = rz * Vector3d(x, 0, -kH);
@@ -55,8 +56,9 @@ TEST(WrapTorus, AStringClearOfTheTubeDoesNotWrap) {
   ASSERT_TRUE(outside.counts());
   EXPECT_LT(std::hypot(outside.r1.x(), outside.r1.y()), kRing);
   // A quadrant that excludes the near side of the ring.
-  EXPECT_FALSE(wrap_torus(Vector3d(kRing - 0.003, 0, kH), Vector3d(kRing - 0.003, 0, -kH), kTube, kRing, Quadrant{0, -1}, true)
-                   .counts());
+  EXPECT_FALSE(
+      wrap_torus(Vector3d(kRing - 0.003, 0, kH), Vector3d(kRing - 0.003, 0, -kH), kTube, kRing, Quadrant{0, -1}, true)
+          .counts());
 }
 
 }  // namespace

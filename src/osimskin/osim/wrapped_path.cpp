@@ -58,7 +58,8 @@ double path_length(WrappedPath& path) {
 void remove_tangent_points(std::vector<PathElement>& elements, int wrap) {
   for (std::size_t j = 0; j < elements.size(); ++j) {
     if (elements[j].wrap == wrap) {
-      elements.erase(elements.begin() + static_cast<std::ptrdiff_t>(j), elements.begin() + static_cast<std::ptrdiff_t>(j + 2));
+      elements.erase(elements.begin() + static_cast<std::ptrdiff_t>(j),
+                     elements.begin() + static_cast<std::ptrdiff_t>(j + 2));
       return;
     }
   }
@@ -75,8 +76,8 @@ int element_of_point(const std::vector<PathElement>& elements, int point) {
 // One PathWrap over the current path (GeometryPath::applyWrapObjects' inner step). Returns the
 // code of the last segment tried (OpenSim's result[i]); false in `ok` when the range has no
 // active point (OpenSim then stops applying wraps altogether).
-WrapCode apply_wrap(const Model& model, const Muscle& muscle, int w, const double* q, std::span<const RigidTransform> x_gb,
-                    WrappedPath& path, bool& ok) {
+WrapCode apply_wrap(const Model& model, const Muscle& muscle, int w, const double* q,
+                    std::span<const RigidTransform> x_gb, WrappedPath& path, bool& ok) {
   ok = true;
   const PathWrap& pw = muscle.wraps[static_cast<std::size_t>(w)];
   AppliedWrap& applied = path.wraps[static_cast<std::size_t>(w)];
@@ -157,8 +158,8 @@ WrapCode apply_wrap(const Model& model, const Muscle& muscle, int w, const doubl
 
 }  // namespace
 
-void compute_wrapped_path(const Model& model, const Muscle& muscle, const double* q, std::span<const RigidTransform> x_gb,
-                          WrappedPath& out) {
+void compute_wrapped_path(const Model& model, const Muscle& muscle, const double* q,
+                          std::span<const RigidTransform> x_gb, WrappedPath& out) {
   out.elements.clear();
   for (std::size_t i = 0; i < muscle.points.size(); ++i) {
     const PathPoint& p = muscle.points[i];

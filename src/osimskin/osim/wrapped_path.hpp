@@ -38,10 +38,10 @@ struct PathElement {
   Eigen::Vector3d ground = Eigen::Vector3d::Zero();  // in ground
   Eigen::Vector3d local = Eigen::Vector3d::Zero();   // in its body's frame
   int body = 0;
-  int point = -1;       // index into Muscle::points, or -1 for a tangent point
-  int wrap = -1;        // index into Muscle::wraps for a tangent point, else -1
-  int wrap_object = -1; // index into Model::wrap_objects for a tangent point, else -1
-  int tangent = 0;      // for a tangent point: 0 (r1) or 1 (r2)
+  int point = -1;            // index into Muscle::points, or -1 for a tangent point
+  int wrap = -1;             // index into Muscle::wraps for a tangent point, else -1
+  int wrap_object = -1;      // index into Model::wrap_objects for a tangent point, else -1
+  int tangent = 0;           // for a tangent point: 0 (r1) or 1 (r2)
   double wrap_length = 0.0;  // on the second tangent point: the surface length to it
   // Where OpenSim takes the point to be when it measures the path (lengths, force directions):
   // `ground` for path points; for a tangent point, where it was the first time the path was
@@ -70,8 +70,8 @@ struct WrappedPath {
 };
 
 // Computes the wrapped path at q (all coordinates, couplers applied) with body transforms x_gb.
-void compute_wrapped_path(const Model& model, const Muscle& muscle, const double* q, std::span<const RigidTransform> x_gb,
-                          WrappedPath& out);
+void compute_wrapped_path(const Model& model, const Muscle& muscle, const double* q,
+                          std::span<const RigidTransform> x_gb, WrappedPath& out);
 
 // Ground points of the path for drawing (appended to `out`, cleared first): every element, and
 // between a wrap's two tangent points arc_draw_segments(arc) - 1 points on the surface. With

@@ -14,9 +14,9 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/wrapped_path.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -92,7 +92,8 @@ double jump_within_configuration(const Model& model, const Muscle& muscle, int c
 TEST(WrappedPathMobl, EveryMusclePathIsSoundOverEveryArmCoordinatesRange) {
   const Model model = read_model(test::data("field-models/CEINMS-RT-UpperLimbModel/MOBL_ARMS_41.osim"));
   ASSERT_EQ(model.muscles.size(), 54u);
-  const char* sweeps[] = {"elv_angle", "shoulder_elv", "shoulder_rot", "elbow_flexion", "pro_sup", "deviation", "flexion"};
+  const char* sweeps[] = {"elv_angle", "shoulder_elv", "shoulder_rot", "elbow_flexion",
+                          "pro_sup",   "deviation",    "flexion"};
   constexpr int kSteps = 240;
   WrappedPath path;
   std::vector<Vector3d> drawn;
@@ -135,12 +136,14 @@ TEST(WrappedPathMobl, EveryMusclePathIsSoundOverEveryArmCoordinatesRange) {
           // neighbours are path points (a neighbouring wrap's tangent points may have moved
           // since this wrap was computed: OpenSim applies wraps in turn).
           if (path.elements[i - 1].wrap >= 0 || path.elements[i + 2].wrap >= 0) continue;
-          const Vector3d in = to_wrap.apply(path.elements[i - 1].ground), out = to_wrap.apply(path.elements[i + 2].ground);
+          const Vector3d in = to_wrap.apply(path.elements[i - 1].ground),
+                         out = to_wrap.apply(path.elements[i + 2].ground);
           for (int s = 1; s < 20; ++s) {
             const auto inside = [&](const Vector3d& p) {
               return obj.type == WrapType::torus ? off_surface(obj, w.result.arc, p) : depth_inside(obj, p);
             };
-            const double d = std::max(inside(in + (w.result.r1 - in) * (s / 20.0)), inside(w.result.r2 + (out - w.result.r2) * (s / 20.0)));
+            const double d = std::max(inside(in + (w.result.r1 - in) * (s / 20.0)),
+                                      inside(w.result.r2 + (out - w.result.r2) * (s / 20.0)));
             if (d > worst_cut) {
               worst_cut = d;
               worst_cut_where = muscle.name + " over " + obj.name + " at " + name + " = " + std::to_string(q[c]);
@@ -169,10 +172,11 @@ TEST(WrappedPathMobl, EveryMusclePathIsSoundOverEveryArmCoordinatesRange) {
       }
     }
   }
-  std::printf("MoBL-ARMS: %zu paths, %zu wraps; off-surface %.2g m; deepest cut %.2g m (%s); largest jump "
-              "within a configuration %.2g m (%s); %zu configuration changes with a step over 5 mm\n",
-              paths, wraps_seen, worst_surface, worst_cut, worst_cut_where.c_str(), worst_smooth_step,
-              worst_smooth_where.c_str(), configuration_jumps);
+  std::printf(
+      "MoBL-ARMS: %zu paths, %zu wraps; off-surface %.2g m; deepest cut %.2g m (%s); largest jump "
+      "within a configuration %.2g m (%s); %zu configuration changes with a step over 5 mm\n",
+      paths, wraps_seen, worst_surface, worst_cut, worst_cut_where.c_str(), worst_smooth_step,
+      worst_smooth_where.c_str(), configuration_jumps);
   EXPECT_GT(wraps_seen, paths / 4);
   EXPECT_LT(worst_surface, 5e-6);
   EXPECT_LT(worst_cut, 5e-6);  // the ellipsoid's tangency is that of its solver, as above

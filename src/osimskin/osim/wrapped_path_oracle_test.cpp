@@ -2,21 +2,21 @@
 // README.md there says how they were made): lengths and moment arms, every muscle, every frame.
 // Tolerances are the issue's: 1e-4 m for lengths, 1e-3 m for moment arms.
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <initializer_list>
-#include <cstdio>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/io/storage.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/model.hpp"
 #include "osimskin/osim/motion.hpp"
 #include "osimskin/osim/scale_set.hpp"
 #include "osimskin/osim/wrapped_path.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::osim {
 namespace {
@@ -45,7 +45,8 @@ Worst compare(const Model& model, const Motion& motion, const io::Table& oracle,
       const int col = oracle.column(model.muscles[m].name);
       if (col < 0) continue;
       compute_wrapped_path(model, model.muscles[m], q, x, path);
-      const double ours = coordinate < 0 ? path.length : moment_arm(model, model.muscles[m], path, q, coordinate, scratch);
+      const double ours =
+          coordinate < 0 ? path.length : moment_arm(model, model.muscles[m], path, q, coordinate, scratch);
       const double err = std::abs(ours - oracle.values(static_cast<Eigen::Index>(f), col));
       per_muscle[m] = std::max(per_muscle[m], err);
       if (err > worst.error) {
@@ -74,11 +75,19 @@ struct Run {
   std::size_t muscles, frames;
 };
 
-const Run kArm26{"arm26", "opensim-models/Models/Arm26/arm26.osim",
-                 "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/InverseKinematics/arm26_InverseKinematics.mot",
-                 "arm26/arm26_MuscleAnalysis_", 6, 121};
-const Run kLaiArnold{"Lai-Arnold", "field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim",
-                     "field-models/opencap-processing/walk.mot", "laiarnold_walk/laiarnold_walk_MuscleAnalysis_", 80, 222};
+const Run kArm26{
+    "arm26",
+    "opensim-models/Models/Arm26/arm26.osim",
+    "opensim-models/Tutorials/Computed_Muscle_Control/OutputReference/InverseKinematics/arm26_InverseKinematics.mot",
+    "arm26/arm26_MuscleAnalysis_",
+    6,
+    121};
+const Run kLaiArnold{"Lai-Arnold",
+                     "field-models/opencap-processing/LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim",
+                     "field-models/opencap-processing/walk.mot",
+                     "laiarnold_walk/laiarnold_walk_MuscleAnalysis_",
+                     80,
+                     222};
 
 // Every muscle in every frame against the run's `file` (Length, or MomentArm_<coord> with
 // coordinate >= 0), within tol.
@@ -100,9 +109,13 @@ void expect_moment_arms_match(const Run& run, std::initializer_list<const char*>
   }
 }
 
-TEST(WrappedPathOracle, Arm26LengthsMatchOpenSimWithTheCylinderAndEllipsoidWraps) { expect_run_matches(kArm26, "Length", -1, 1e-4); }
+TEST(WrappedPathOracle, Arm26LengthsMatchOpenSimWithTheCylinderAndEllipsoidWraps) {
+  expect_run_matches(kArm26, "Length", -1, 1e-4);
+}
 
-TEST(WrappedPathOracle, Arm26MomentArmsMatchOpenSim) { expect_moment_arms_match(kArm26, {"r_shoulder_elev", "r_elbow_flex"}); }
+TEST(WrappedPathOracle, Arm26MomentArmsMatchOpenSim) {
+  expect_moment_arms_match(kArm26, {"r_shoulder_elev", "r_elbow_flex"});
+}
 
 TEST(WrappedPathOracle, LaiArnoldWalkLengthsMatchOpenSim) { expect_run_matches(kLaiArnold, "Length", -1, 1e-4); }
 
@@ -117,7 +130,8 @@ TEST(WrappedPathOracle, ScalingMovesAndSizesWrapObjectsAsOpenSimsScaleTool) {
   Model ours = read_model(test::data("opensim-models/Models/Rajagopal/Rajagopal2016.osim"));
   const auto live = test::data("opensim-live/scale_rajagopal_walk");
   ScaleSet scales = read_scale_set(live / "scaleSet_applied_walk.xml");
-  std::erase_if(scales.factors, [&](const auto& f) { return ours.body_index(f.first) < 0; });  // its *_offset frames scale nothing
+  std::erase_if(scales.factors,
+                [&](const auto& f) { return ours.body_index(f.first) < 0; });  // its *_offset frames scale nothing
   apply_scale_set(ours, scales, live / "scaleSet_applied_walk.xml");
   const Model theirs = read_model(live / "subject_scaled_walk.osim");
   ASSERT_EQ(ours.wrap_objects.size(), theirs.wrap_objects.size());
@@ -128,9 +142,10 @@ TEST(WrappedPathOracle, ScalingMovesAndSizesWrapObjectsAsOpenSimsScaleTool) {
     const WrapObject& a = ours.wrap_objects[i];
     const WrapObject& b = theirs.wrap_objects[i];
     ASSERT_EQ(a.name, b.name);
-    const double err = std::max({(a.frame.translation - b.frame.translation).cwiseAbs().maxCoeff(), std::abs(a.radius - b.radius),
-                                 std::abs(a.length - b.length), (a.dimensions - b.dimensions).cwiseAbs().maxCoeff(),
-                                 std::abs(a.inner_radius - b.inner_radius), std::abs(a.outer_radius - b.outer_radius)});
+    const double err =
+        std::max({(a.frame.translation - b.frame.translation).cwiseAbs().maxCoeff(), std::abs(a.radius - b.radius),
+                  std::abs(a.length - b.length), (a.dimensions - b.dimensions).cwiseAbs().maxCoeff(),
+                  std::abs(a.inner_radius - b.inner_radius), std::abs(a.outer_radius - b.outer_radius)});
     if (err > worst) worst = err, where = a.name;
   }
   EXPECT_LE(worst, 1e-9) << where;

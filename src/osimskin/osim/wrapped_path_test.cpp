@@ -26,11 +26,13 @@ constexpr double kDrum = 0.05;  // m
 // A pin joint about ground z at the origin; a muscle from ground (-0.3, 0, 0) to the arm's
 // (0.3, 0, 0) (or through `points`), over the wrap objects `wraps` (XML) as `path_wraps`.
 std::string pulley_xml(const std::string& wraps, const std::string& path_wraps,
-                       const std::string& points = "<PathPoint name=\"o\"><socket_parent_frame>/ground</socket_parent_frame>"
-                                                   "<location>-0.3 0 0</location></PathPoint>"
-                                                   "<PathPoint name=\"i\"><socket_parent_frame>/bodyset/arm</socket_parent_frame>"
-                                                   "<location>0.3 0 0</location></PathPoint>") {
-  return "<OpenSimDocument Version=\"40000\"><Model name=\"pulley\"><Ground name=\"ground\"><WrapObjectSet><objects>" + wraps +
+                       const std::string& points =
+                           "<PathPoint name=\"o\"><socket_parent_frame>/ground</socket_parent_frame>"
+                           "<location>-0.3 0 0</location></PathPoint>"
+                           "<PathPoint name=\"i\"><socket_parent_frame>/bodyset/arm</socket_parent_frame>"
+                           "<location>0.3 0 0</location></PathPoint>") {
+  return "<OpenSimDocument Version=\"40000\"><Model name=\"pulley\"><Ground name=\"ground\"><WrapObjectSet><objects>" +
+         wraps +
          "</objects></WrapObjectSet></Ground>"
          "<BodySet><objects><Body name=\"arm\"><mass>1</mass></Body></objects></BodySet>"
          "<JointSet><objects><PinJoint name=\"pin\"><socket_parent_frame>/ground</socket_parent_frame>"
@@ -45,7 +47,8 @@ std::string drum(const std::string& name = "drum", const std::string& extra = ""
   return "<WrapCylinder name=\"" + name + "\"><radius>0.05</radius><length>0.2</length>" + extra + "</WrapCylinder>";
 }
 
-std::string path_wrap(const std::string& object, const std::string& range = "-1 -1", const std::string& method = "hybrid") {
+std::string path_wrap(const std::string& object, const std::string& range = "-1 -1",
+                      const std::string& method = "hybrid") {
   return "<PathWrap name=\"w_" + object + "\"><wrap_object>" + object + "</wrap_object><method>" + method +
          "</method><range>" + range + "</range></PathWrap>";
 }
@@ -112,7 +115,8 @@ TEST(WrappedPath, ARangeThatExcludesTheCrossingSegmentLeavesItStraight) {
   for (const char* range : {"2 3", "-1 -1"}) {
     const Posed included = posed(pulley_xml(drum(), path_wrap("drum", range), points), angle);
     EXPECT_TRUE(included.path.wraps[0].present) << range;
-    EXPECT_NEAR(included.path.length, 0.1 + string_round_circle(Vector2d(-0.2, 0), insertion, kDrum, false), 1e-12) << range;
+    EXPECT_NEAR(included.path.length, 0.1 + string_round_circle(Vector2d(-0.2, 0), insertion, kDrum, false), 1e-12)
+        << range;
   }
 }
 
@@ -122,7 +126,8 @@ TEST(WrappedPath, TwoWrapsOnSeparateSegmentsBothApplyInPathOrder) {
       "<PathPoint name=\"o\"><socket_parent_frame>/ground</socket_parent_frame><location>-0.3 0.04 0</location></PathPoint>"
       "<PathPoint name=\"v\"><socket_parent_frame>/ground</socket_parent_frame><location>-0.12 -0.01 0</location></PathPoint>"
       "<PathPoint name=\"i\"><socket_parent_frame>/bodyset/arm</socket_parent_frame><location>0.3 0 0</location></PathPoint>";
-  const std::string a = "<WrapCylinder name=\"a\"><translation>-0.21 0.02 0</translation><radius>0.05</radius><length>0.2</length></WrapCylinder>";
+  const std::string a =
+      "<WrapCylinder name=\"a\"><translation>-0.21 0.02 0</translation><radius>0.05</radius><length>0.2</length></WrapCylinder>";
   const Posed p = posed(pulley_xml(a + drum(), path_wrap("a", "1 2") + path_wrap("drum", "2 3"), points), 0.3);
   ASSERT_TRUE(p.path.wraps[0].present);
   ASSERT_TRUE(p.path.wraps[1].present);
@@ -133,7 +138,8 @@ TEST(WrappedPath, TwoWrapsOnSeparateSegmentsBothApplyInPathOrder) {
   const Vector2d insertion(0.3 * std::cos(0.3), 0.3 * std::sin(0.3));
   const double over_a = std::min(string_round_circle(o - centre_a, v - centre_a, kDrum, true),
                                  string_round_circle(o - centre_a, v - centre_a, kDrum, false));
-  const double over_b = std::min(string_round_circle(v, insertion, kDrum, true), string_round_circle(v, insertion, kDrum, false));
+  const double over_b =
+      std::min(string_round_circle(v, insertion, kDrum, true), string_round_circle(v, insertion, kDrum, false));
   EXPECT_NEAR(p.path.length, over_a + over_b, 1e-12);
 }
 
@@ -148,7 +154,8 @@ TEST(WrappedPath, TheDrawnPathFollowsTheDrumInFiveDegreeSteps) {
   ASSERT_EQ(n, 4u + static_cast<std::size_t>(pieces - 1));
   EXPECT_TRUE(points.front().isApprox(Vector3d(-0.3, 0, 0)));
   for (std::size_t k = 1; k + 1 < n; ++k) EXPECT_NEAR(points[k].head<2>().norm(), kDrum, 1e-12) << k;
-  for (std::size_t k = 2; k + 1 < n; ++k) EXPECT_LE((points[k] - points[k - 1]).norm(), kDrum * 5.0 * std::numbers::pi / 180.0);
+  for (std::size_t k = 2; k + 1 < n; ++k)
+    EXPECT_LE((points[k] - points[k - 1]).norm(), kDrum * 5.0 * std::numbers::pi / 180.0);
   // Only the model's two path points are marked (the renderer draws OpenSim's path-point spheres
   // there, not on every arc sample).
   std::vector<Vector3d> again;
@@ -174,7 +181,8 @@ TEST(WrappedPath, TheReaderRefusesWrapsItCannotCompute) {
   EXPECT_NE(missing.find("wrap object \"barrel\" is not a wrap object of the model"), std::string::npos) << missing;
   EXPECT_NE(missing.find("PathWrap[@name='w_barrel']"), std::string::npos) << missing;
   const std::string obst = reader_error(pulley_xml("<WrapDoubleCylinderObst name=\"drum\"/>", path_wrap("drum")));
-  EXPECT_NE(obst.find("wrap object \"drum\" is a WrapDoubleCylinderObst, which osimskin does not compute"), std::string::npos)
+  EXPECT_NE(obst.find("wrap object \"drum\" is a WrapDoubleCylinderObst, which osimskin does not compute"),
+            std::string::npos)
       << obst;
   const std::string quadrant = reader_error(pulley_xml(drum("drum", "<quadrant>up</quadrant>"), path_wrap("drum")));
   EXPECT_NE(quadrant.find("quadrant \"up\""), std::string::npos) << quadrant;
@@ -202,7 +210,9 @@ TEST(WrappedPath, AThreeXWrapObjectOnABodyNoJointConnectsIsRefused) {
   const std::string xml =
       "<OpenSimDocument Version=\"30000\"><Model name=\"m\"><BodySet><objects>"
       "<Body name=\"ground\"><mass>0</mass></Body>"
-      "<Body name=\"loose\"><mass>1</mass><WrapObjectSet><objects>" + drum() + "</objects></WrapObjectSet></Body>"
+      "<Body name=\"loose\"><mass>1</mass><WrapObjectSet><objects>" +
+      drum() +
+      "</objects></WrapObjectSet></Body>"
       "</objects></BodySet></Model></OpenSimDocument>";
   const std::string e = reader_error(xml);
   EXPECT_NE(e.find("body \"loose\" has no joint"), std::string::npos) << e;

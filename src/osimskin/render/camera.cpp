@@ -69,7 +69,8 @@ CameraSpec parse_camera_spec(std::string_view text) {
     if (!ok || n < 2) {
       throw InputError("", "camera",
                        fmt::format("'{}' is not a camera: expected front, side, back, top, follow, or "
-                                   "AZ,EL[,DIST] (degrees, degrees, metres; 0,0 is the side view)", t));
+                                   "AZ,EL[,DIST] (degrees, degrees, metres; 0,0 is the side view)",
+                                   t));
     }
     if (n == 3 && v[2] <= 0.0f) throw InputError("", "camera", fmt::format("the distance in '{}' must be positive", t));
     s.kind = K::orbit;
@@ -100,8 +101,14 @@ Camera frame_subject(const CameraSpec& spec, const Eigen::AlignedBox3f& subject,
     case K::follow: az = 0.0f; break;
     case K::front: az = 90.0f; break;
     case K::back: az = -90.0f; break;
-    case K::top: az = 0.0f; el = 89.0f; break;
-    case K::orbit: az = spec.azimuth_degrees; el = spec.elevation_degrees; break;
+    case K::top:
+      az = 0.0f;
+      el = 89.0f;
+      break;
+    case K::orbit:
+      az = spec.azimuth_degrees;
+      el = spec.elevation_degrees;
+      break;
   }
   Camera c;
   const Eigen::Vector3f centre = subject.isEmpty() ? Eigen::Vector3f(0, 1, 0) : subject.center();
@@ -156,7 +163,8 @@ Camera FollowCamera::at(const Eigen::Vector3f& point, double t) {
     for (int axis : {0, 2}) {
       const float predicted = position_[axis] + velocity_[axis] * static_cast<float>(dt);
       const float level = alpha * point[axis] + (1.0f - alpha) * predicted;
-      if (dt > 0.0) velocity_[axis] = beta * (level - position_[axis]) / static_cast<float>(dt) + (1.0f - beta) * velocity_[axis];
+      if (dt > 0.0)
+        velocity_[axis] = beta * (level - position_[axis]) / static_cast<float>(dt) + (1.0f - beta) * velocity_[axis];
       position_[axis] = level;
     }
   }

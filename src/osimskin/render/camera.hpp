@@ -54,8 +54,8 @@ class FollowCamera {
 
  private:
   Camera base_;
-  Eigen::Vector3f offset_;       // eye - target of the base camera
-  Eigen::Vector3f position_;     // smoothed target (level), horizontal components followed
+  Eigen::Vector3f offset_;                              // eye - target of the base camera
+  Eigen::Vector3f position_;                            // smoothed target (level), horizontal components followed
   Eigen::Vector3f velocity_ = Eigen::Vector3f::Zero();  // smoothed trend, m/s
   std::optional<double> last_t_;
 };

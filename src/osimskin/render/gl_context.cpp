@@ -15,9 +15,10 @@ namespace {
 
 [[noreturn]] void no_opengl(const std::string& what) {
   throw InputError("", "OpenGL",
-                   what + ". osimskin renders headless through EGL: on a machine without a GPU it needs Mesa's "
-                          "software renderer (Debian packages libegl1, libegl-mesa0, libgl1-mesa-dri; "
-                          "scripts/install-deps.sh installs them), on a GPU its EGL driver");
+                   what +
+                       ". osimskin renders headless through EGL: on a machine without a GPU it needs Mesa's "
+                       "software renderer (Debian packages libegl1, libegl-mesa0, libgl1-mesa-dri; "
+                       "scripts/install-deps.sh installs them), on a GPU its EGL driver");
 }
 
 struct Candidate {
@@ -72,8 +73,9 @@ std::unique_ptr<GlContext> GlContext::create_headless() {
       eglTerminate(c.display);
       continue;
     }
-    const EGLint attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
-                                 EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    const EGLint attributes[] = {
+        EGL_CONTEXT_MAJOR_VERSION,           3,       EGL_CONTEXT_MINOR_VERSION, 3, EGL_CONTEXT_OPENGL_PROFILE_MASK,
+        EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     EGLConfig config = EGL_NO_CONFIG_KHR;
     if (!epoxy_has_egl_extension(c.display, "EGL_KHR_no_config_context") &&
         !epoxy_has_egl_extension(c.display, "EGL_MESA_configless_context")) {

@@ -6,9 +6,9 @@
 #include <string>
 #include <utility>
 
-#include <Eigen/Core>
 #include <epoxy/gl.h>
 #include <fmt/format.h>
+#include <Eigen/Core>
 
 #include "osimskin/render/renderer.hpp"
 

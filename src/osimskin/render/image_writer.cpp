@@ -49,8 +49,8 @@ void flip_rows(Image& image) {
 
 void write_png(const std::filesystem::path& path, const Image& image) {
   if (image.empty() || image.rgba.size() != static_cast<std::size_t>(image.width) * image.height * 4) {
-    throw std::runtime_error(fmt::format("write_png '{}': the image is empty or its pixel buffer has the wrong size",
-                                         path.string()));
+    throw std::runtime_error(
+        fmt::format("write_png '{}': the image is empty or its pixel buffer has the wrong size", path.string()));
   }
   // Encode first, so a failing encoder never gets as far as creating a file.
   std::vector<unsigned char> png;
@@ -71,7 +71,7 @@ void write_png(const std::filesystem::path& path, const Image& image) {
 Image read_png(const std::filesystem::path& path) {
   int w = 0, h = 0, channels = 0;
   const std::unique_ptr<stbi_uc, decltype(&stbi_image_free)> data(stbi_load(path.c_str(), &w, &h, &channels, 4),
-                                                                 &stbi_image_free);
+                                                                  &stbi_image_free);
   if (!data) {
     const char* reason = stbi_failure_reason();
     throw_input(path, "", "cannot read the image: {} (expected a PNG file)", reason ? reason : "unknown error");

@@ -27,9 +27,7 @@ struct Image {
   int stride() const { return width * 4; }
   bool empty() const { return width <= 0 || height <= 0; }
   std::uint8_t* pixel(int x, int y) { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
-  const std::uint8_t* pixel(int x, int y) const {
-    return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4;
-  }
+  const std::uint8_t* pixel(int x, int y) const { return rgba.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
   Rgba8 at(int x, int y) const {
     const std::uint8_t* p = pixel(x, y);
     return {p[0], p[1], p[2], p[3]};

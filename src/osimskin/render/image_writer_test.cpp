@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::render {
 namespace {

@@ -104,8 +104,9 @@ LegendLayout layout_legend(int image_width, int image_height, const LegendSpec& 
 
   int label_w = 0;
   for (const auto& tick : spec.ticks) label_w = std::max(label_w, text.width(tick.second));
-  const int content_w = std::max(spec.title.empty() ? 0 : text.width(spec.title),
-                                 m.frame + m.bar_w + m.frame + (spec.ticks.empty() ? 0 : m.tick_len + m.tick_gap + label_w));
+  const int content_w =
+      std::max(spec.title.empty() ? 0 : text.width(spec.title),
+               m.frame + m.bar_w + m.frame + (spec.ticks.empty() ? 0 : m.tick_len + m.tick_gap + label_w));
   const int content_h = title_h + m.half_label + m.bar_h + m.half_label;
 
   LegendLayout out;
@@ -145,7 +146,8 @@ Rect draw_label(Image& image, Corner corner, std::string_view label, float scale
   const Metrics m(image.height, scale);
   const TextRasterizer& text = shared_text_rasterizer(m.font);
   const int pad = px(m.font, 0.4);
-  const Rect panel = place(image.width, image.height, text.width(label) + 2 * pad, text.height() + 2 * pad, m.margin, corner);
+  const Rect panel =
+      place(image.width, image.height, text.width(label) + 2 * pad, text.height() + 2 * pad, m.margin, corner);
   fill_rounded(image, panel, m.radius, kPanel);
   text.draw(image, panel.x + pad, panel.y + pad + text.ascent(), label, kText);
   return panel;

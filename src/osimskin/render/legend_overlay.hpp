@@ -31,18 +31,17 @@ struct Rect {
 };
 
 struct LegendLayout {
-  Rect panel;        // the translucent panel
-  Rect bar;          // the gradient itself: bottom row = gradient.front(), top row = back()
-  int font_px = 0;   // text size used (TextRasterizer pixel height)
+  Rect panel;       // the translucent panel
+  Rect bar;         // the gradient itself: bottom row = gradient.front(), top row = back()
+  int font_px = 0;  // text size used (TextRasterizer pixel height)
 };
 
 // Where draw_legend would put everything, without drawing. Throws std::invalid_argument for an
 // empty gradient or a tick outside 0..1.
-LegendLayout layout_legend(int image_width, int image_height, const LegendSpec& spec,
-                           Corner corner = Corner::TopRight, float scale = 1.0f);
+LegendLayout layout_legend(int image_width, int image_height, const LegendSpec& spec, Corner corner = Corner::TopRight,
+                           float scale = 1.0f);
 
-LegendLayout draw_legend(Image& image, const LegendSpec& spec, Corner corner = Corner::TopRight,
-                         float scale = 1.0f);
+LegendLayout draw_legend(Image& image, const LegendSpec& spec, Corner corner = Corner::TopRight, float scale = 1.0f);
 
 // A one-line caption on a translucent panel in a corner; returns the panel's rectangle.
 Rect draw_label(Image& image, Corner corner, std::string_view text, float scale = 1.0f);

@@ -10,7 +10,8 @@ namespace osimskin::render {
 namespace {
 
 LegendSpec activation() {
-  return {"activation", {{0.0f, 0.0f, 1.0f}, {0.0f, 1.0f, 0.0f}, {1.0f, 0.0f, 0.0f}},
+  return {"activation",
+          {{0.0f, 0.0f, 1.0f}, {0.0f, 1.0f, 0.0f}, {1.0f, 0.0f, 0.0f}},
           {{0.0f, "0"}, {0.5f, "0.5"}, {1.0f, "1"}}};
 }
 

@@ -36,7 +36,8 @@ void main() {
 }  // namespace
 
 Program composite_program(int samples) {
-  return Program(kCompositeVertex, fmt::format("#version 330 core\n#define SAMPLES {}\n", samples) + kCompositeFragment, "composite");
+  return Program(kCompositeVertex, fmt::format("#version 330 core\n#define SAMPLES {}\n", samples) + kCompositeFragment,
+                 "composite");
 }
 
 }  // namespace osimskin::render::detail

@@ -92,7 +92,8 @@ void contact_shadow_pass(RendererState& r, ViewPass& pass) {
         if (!d.cast_shadow) continue;
         const GpuMesh& m = r.static_mesh(d);
         for (int k = 0; k < 8; ++k) {
-          occluders.extend((d.model * m.bounds.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k)).homogeneous()).head<3>());
+          occluders.extend(
+              (d.model * m.bounds.corner(static_cast<Eigen::AlignedBox3f::CornerType>(k)).homogeneous()).head<3>());
         }
         r.shadow.set("u_model", d.model);
         glBindVertexArray(m.shadow_vao);
@@ -106,7 +107,8 @@ void contact_shadow_pass(RendererState& r, ViewPass& pass) {
     if (!occluders.isEmpty()) {
       const Eigen::Vector2f reach(3.0f * (x1 - x0) / kShadowSize, 3.0f * (z1 - z0) / kShadowSize);
       const Eigen::Vector2f lo(occluders.min().x(), occluders.min().z()), hi(occluders.max().x(), occluders.max().z());
-      shadowed = Eigen::AlignedBox2f(lo - reach, hi + reach).intersection(Eigen::AlignedBox2f(Eigen::Vector2f(x0, z0), Eigen::Vector2f(x1, z1)));
+      shadowed = Eigen::AlignedBox2f(lo - reach, hi + reach)
+                     .intersection(Eigen::AlignedBox2f(Eigen::Vector2f(x0, z0), Eigen::Vector2f(x1, z1)));
     }
   }
 }
@@ -150,7 +152,8 @@ void background_pass(RendererState& r, ViewPass& pass) {
     if (!shadowed.isEmpty()) {
       r.shadow_decal.use();
       r.shadow_decal.set("u_view_projection", view_projection);
-      r.shadow_decal.set("u_rect", Eigen::Vector4f(shadowed.min().x(), shadowed.min().y(), shadowed.max().x(), shadowed.max().y()));
+      r.shadow_decal.set(
+          "u_rect", Eigen::Vector4f(shadowed.min().x(), shadowed.min().y(), shadowed.max().x(), shadowed.max().y()));
       r.shadow_decal.set("u_height", view.floor_height);
       r.shadow_decal.set("u_shadow_rect", shadow_rect);
       r.shadow_decal.set("u_texel", Eigen::Vector2f(1.0f / kShadowSize, 1.0f / kShadowSize));
@@ -219,15 +222,21 @@ void scene_setup_pass(RendererState& r, ViewPass& pass) {
     RendererState::Rect rect = viewport;
     if (!covers_all) {
       // Two pixels of margin: lines are a pixel wide and samples lie anywhere in their pixel.
-      const auto px = [](float ndc, int origin, int size) { return static_cast<float>(origin) + (0.5f * ndc + 0.5f) * static_cast<float>(size); };
+      const auto px = [](float ndc, int origin, int size) {
+        return static_cast<float>(origin) + (0.5f * ndc + 0.5f) * static_cast<float>(size);
+      };
       const float fx0 = std::floor(px(covered.min().x(), viewport[0], viewport[2])) - 2.0f;
       const float fy0 = std::floor(px(covered.min().y(), viewport[1], viewport[3])) - 2.0f;
       const float fx1 = std::ceil(px(covered.max().x(), viewport[0], viewport[2])) + 2.0f;
       const float fy1 = std::ceil(px(covered.max().y(), viewport[1], viewport[3])) + 2.0f;
       // Clamped in floats first: a part far off screen projects to huge coordinates.
-      const auto clamp = [](float v, int lo, int hi) { return static_cast<int>(std::clamp(v, static_cast<float>(lo), static_cast<float>(hi))); };
-      const int x0 = clamp(fx0, viewport[0], viewport[0] + viewport[2]), x1 = clamp(fx1, viewport[0], viewport[0] + viewport[2]);
-      const int y0 = clamp(fy0, viewport[1], viewport[1] + viewport[3]), y1 = clamp(fy1, viewport[1], viewport[1] + viewport[3]);
+      const auto clamp = [](float v, int lo, int hi) {
+        return static_cast<int>(std::clamp(v, static_cast<float>(lo), static_cast<float>(hi)));
+      };
+      const int x0 = clamp(fx0, viewport[0], viewport[0] + viewport[2]),
+                x1 = clamp(fx1, viewport[0], viewport[0] + viewport[2]);
+      const int y0 = clamp(fy0, viewport[1], viewport[1] + viewport[3]),
+                y1 = clamp(fy1, viewport[1], viewport[1] + viewport[3]);
       rect = {x0, y0, x1 - x0, y1 - y0};
     }
     if (rect[2] > 0 && rect[3] > 0) {
@@ -288,8 +297,8 @@ void tube_sphere_pass(RendererState& r, ViewPass& pass) {
     r.batch_n.clear();
     r.batch_c.clear();
     r.batch_t.clear();
-    const auto append = [&](const RendererState::UnitMesh& unit, const Eigen::Matrix3f& basis, const Eigen::Vector3f& origin,
-                            const Eigen::Matrix3f& normal_basis, const Rgb& colour) {
+    const auto append = [&](const RendererState::UnitMesh& unit, const Eigen::Matrix3f& basis,
+                            const Eigen::Vector3f& origin, const Eigen::Matrix3f& normal_basis, const Rgb& colour) {
       const auto base = static_cast<std::uint32_t>(r.batch_p.size() / 3);
       const std::vector<float>& p = unit.p;
       const std::vector<float>& n = unit.n;
@@ -305,7 +314,8 @@ void tube_sphere_pass(RendererState& r, ViewPass& pass) {
     // The radius in pixels at a point, and the coarsest tessellation whose outline is within a
     // quarter pixel of a circle's there (n sides stray by r (1 - cos(pi / n))).
     const Eigen::Vector3f forward = (view.camera.target - view.camera.eye).normalized();
-    const float focal = 0.5f * static_cast<float>(vp.height) / std::tan(0.5f * view.camera.fov_y_degrees * std::numbers::pi_v<float> / 180.0f);
+    const float focal = 0.5f * static_cast<float>(vp.height) /
+                        std::tan(0.5f * view.camera.fov_y_degrees * std::numbers::pi_v<float> / 180.0f);
     const auto detail = [&](const Eigen::Vector3f& at, float radius) {
       const float depth = (at - view.camera.eye).dot(forward);
       if (depth <= view.camera.near_plane) return 2;
@@ -328,18 +338,19 @@ void tube_sphere_pass(RendererState& r, ViewPass& pass) {
     }
     const auto tube_indices = static_cast<GLsizei>(r.batch_t.size());
     for (const SphereDraw& s : view.spheres) {
-      append(r.spheres[detail(s.centre, s.radius)], Eigen::Matrix3f::Identity() * s.radius, s.centre, Eigen::Matrix3f::Identity(),
-             s.colour);
+      append(r.spheres[detail(s.centre, s.radius)], Eigen::Matrix3f::Identity() * s.radius, s.centre,
+             Eigen::Matrix3f::Identity(), s.colour);
     }
     const std::pair<const std::vector<float>*, GLuint> arrays[] = {
         {&r.batch_p, r.batch_buffers[0]}, {&r.batch_n, r.batch_buffers[1]}, {&r.batch_c, r.batch_buffers[2]}};
     for (const auto& [data, buffer] : arrays) {
       glBindBuffer(GL_ARRAY_BUFFER, buffer);
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data->size() * sizeof(float)), data->data(), GL_STREAM_DRAW);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data->size() * sizeof(float)), data->data(),
+                   GL_STREAM_DRAW);
     }
     glBindVertexArray(r.batch_vao);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(r.batch_t.size() * sizeof(std::uint32_t)), r.batch_t.data(),
-                 GL_STREAM_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(r.batch_t.size() * sizeof(std::uint32_t)),
+                 r.batch_t.data(), GL_STREAM_DRAW);
     r.lit.use();
     r.lit.set("u_model", Eigen::Matrix4f(Eigen::Matrix4f::Identity()));
     r.lit.set("u_normal_matrix", Eigen::Matrix3f(Eigen::Matrix3f::Identity()));
@@ -368,10 +379,12 @@ void line_pass(RendererState& r, ViewPass& pass) {
       r.line_c.insert(r.line_c.end(), l.colour.begin(), l.colour.end());
       r.line_c.insert(r.line_c.end(), l.colour.begin(), l.colour.end());
     }
-    const std::pair<const std::vector<float>*, GLuint> arrays[] = {{&r.line_p, r.line_buffers[0]}, {&r.line_c, r.line_buffers[1]}};
+    const std::pair<const std::vector<float>*, GLuint> arrays[] = {{&r.line_p, r.line_buffers[0]},
+                                                                   {&r.line_c, r.line_buffers[1]}};
     for (const auto& [data, buffer] : arrays) {
       glBindBuffer(GL_ARRAY_BUFFER, buffer);
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data->size() * sizeof(float)), data->data(), GL_STREAM_DRAW);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data->size() * sizeof(float)), data->data(),
+                   GL_STREAM_DRAW);
     }
     r.line.use();
     r.line.set("u_view_projection", view_projection);

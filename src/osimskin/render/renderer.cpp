@@ -30,7 +30,8 @@ void delete_mesh(GpuMesh& m) {
   m = GpuMesh{};
 }
 
-GpuMesh RendererState::upload(std::span<const float> p, std::span<const float> n, std::span<const std::uint32_t> t_in, bool dynamic) {
+GpuMesh RendererState::upload(std::span<const float> p, std::span<const float> n, std::span<const std::uint32_t> t_in,
+                              bool dynamic) {
   // Triangle order for the post-transform vertex cache (Forsyth's algorithm in
   // meshoptimizer): software vertex processing is the bottleneck on llvmpipe, and a
   // cache-friendly order runs each vertex's shader about once instead of six times.
@@ -44,11 +45,13 @@ GpuMesh RendererState::upload(std::span<const float> p, std::span<const float> n
   const GLenum usage = dynamic ? GL_STREAM_DRAW : GL_STATIC_DRAW;
   glGenBuffers(1, &m.positions);
   glBindBuffer(GL_ARRAY_BUFFER, m.positions);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(p.size() * sizeof(float)), p.empty() ? nullptr : p.data(), usage);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(p.size() * sizeof(float)), p.empty() ? nullptr : p.data(),
+               usage);
   attribute(m.positions, 0, 3);
   glGenBuffers(1, &m.normals);
   glBindBuffer(GL_ARRAY_BUFFER, m.normals);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n.size() * sizeof(float)), n.empty() ? nullptr : n.data(), usage);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n.size() * sizeof(float)), n.empty() ? nullptr : n.data(),
+               usage);
   attribute(m.normals, 1, 3);
   if (dynamic) {
     glGenBuffers(1, &m.colours);
@@ -58,7 +61,8 @@ GpuMesh RendererState::upload(std::span<const float> p, std::span<const float> n
   }
   glGenBuffers(1, &m.indices);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.indices);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(t.size() * sizeof(std::uint32_t)), t.data(), GL_STATIC_DRAW);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(t.size() * sizeof(std::uint32_t)), t.data(),
+               GL_STATIC_DRAW);
   glBindVertexArray(0);
   for (std::size_t v = 0; v + 2 < p.size(); v += 3) m.bounds.extend(Eigen::Vector3f(p[v], p[v + 1], p[v + 2]));
   // The occlusion map is coarse and blurred, so an eighth of the triangles draws the same shadow. The
@@ -87,7 +91,8 @@ void RendererState::set_shadow_indices(GpuMesh& m, std::span<const float> p, std
   glBindVertexArray(m.shadow_vao);
   attribute(m.positions, 0, 3);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.shadow_indices);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(simple.size() * sizeof(std::uint32_t)), simple.data(), GL_STATIC_DRAW);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(simple.size() * sizeof(std::uint32_t)), simple.data(),
+               GL_STATIC_DRAW);
   glBindVertexArray(0);
   m.shadow_index_count = static_cast<GLsizei>(simple.size());
 }
@@ -176,7 +181,8 @@ Renderer::Renderer(int width, int height, int samples) : impl_(std::make_unique<
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r.msaa_colour, 0);
     glBindTexture(GL_TEXTURE_2D, r.msaa_depth);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, width, height, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, width, height, 0, GL_DEPTH_COMPONENT, GL_UNSIGNED_INT,
+                 nullptr);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, r.msaa_depth, 0);
@@ -258,8 +264,10 @@ int Renderer::width() const { return impl_->width; }
 int Renderer::height() const { return impl_->height; }
 int Renderer::samples() const { return impl_->samples; }
 
-int Renderer::add_mesh(std::span<const float> positions, std::span<const float> normals, std::span<const std::uint32_t> triangles) {
-  if (positions.size() % 3 != 0 || triangles.size() % 3 != 0 || (!normals.empty() && normals.size() != positions.size())) {
+int Renderer::add_mesh(std::span<const float> positions, std::span<const float> normals,
+                       std::span<const std::uint32_t> triangles) {
+  if (positions.size() % 3 != 0 || triangles.size() % 3 != 0 ||
+      (!normals.empty() && normals.size() != positions.size())) {
     throw std::invalid_argument("renderer: add_mesh wants V x 3 positions (and normals) and F x 3 triangles");
   }
   const std::size_t v = positions.size() / 3;
@@ -278,7 +286,8 @@ int Renderer::add_mesh(std::span<const float> positions, std::span<const float> 
 
 int Renderer::add_skin(std::span<const std::uint32_t> triangles, std::size_t vertex_count) {
   for (const std::uint32_t i : triangles) {
-    if (i >= vertex_count) throw std::invalid_argument("renderer: add_skin: a triangle refers to a vertex past the end");
+    if (i >= vertex_count)
+      throw std::invalid_argument("renderer: add_skin: a triangle refers to a vertex past the end");
   }
   const std::vector<float> zeros(vertex_count * 3, 0.0f);
   impl_->skins.push_back(impl_->upload(zeros, zeros, triangles, true));
@@ -287,11 +296,13 @@ int Renderer::add_skin(std::span<const std::uint32_t> triangles, std::size_t ver
 
 void Renderer::update_skin(int skin, std::span<const float> positions, std::span<const float> normals,
                            std::span<const float> colours) {
-  if (skin < 0 || static_cast<std::size_t>(skin) >= impl_->skins.size()) throw std::invalid_argument("renderer: no such skin");
+  if (skin < 0 || static_cast<std::size_t>(skin) >= impl_->skins.size())
+    throw std::invalid_argument("renderer: no such skin");
   GpuMesh& m = impl_->skins[static_cast<std::size_t>(skin)];
   const std::size_t n = m.vertex_count * 3;
   if (positions.size() != n || normals.size() != n || colours.size() != n) {
-    throw std::invalid_argument(fmt::format("renderer: update_skin wants {} floats in each of positions, normals, colours", n));
+    throw std::invalid_argument(
+        fmt::format("renderer: update_skin wants {} floats in each of positions, normals, colours", n));
   }
   const auto bytes = static_cast<GLsizeiptr>(n * sizeof(float));
   // Orphan then fill: the driver need not wait for draws still reading last frame's data.
@@ -306,7 +317,8 @@ void Renderer::update_skin(int skin, std::span<const float> positions, std::span
     m.pending_triangles = {};
   }
   m.bounds.setEmpty();
-  for (std::size_t v = 0; v + 2 < n; v += 3) m.bounds.extend(Eigen::Vector3f(positions[v], positions[v + 1], positions[v + 2]));
+  for (std::size_t v = 0; v + 2 < n; v += 3)
+    m.bounds.extend(Eigen::Vector3f(positions[v], positions[v + 1], positions[v + 2]));
 }
 
 void Renderer::begin_frame(const Rgb& background) {

@@ -46,7 +46,7 @@ struct SkinDraw {
   float opacity = 1.0f;  // < 1: translucent, over what is behind it
 };
 struct MeshDraw {
-  int mesh = -1;                                    // from Renderer::add_mesh
+  int mesh = -1;                                        // from Renderer::add_mesh
   Eigen::Matrix4f model = Eigen::Matrix4f::Identity();  // mesh frame to ground (may scale)
   Rgb colour{0.89f, 0.86f, 0.77f};
   Material material = Material::bone;
@@ -81,7 +81,13 @@ struct View {
   float floor_height = 0.0f;
   // Where the contact shadow is computed (its x/z extent); empty = 3 m around the camera target.
   Eigen::AlignedBox3f shadow_region;
-  void clear() { skins.clear(); meshes.clear(); tubes.clear(); spheres.clear(); lines.clear(); }
+  void clear() {
+    skins.clear();
+    meshes.clear();
+    tubes.clear();
+    spheres.clear();
+    lines.clear();
+  }
 };
 
 class Renderer {
@@ -98,11 +104,13 @@ class Renderer {
 
   // A static triangle mesh (bones): positions and normals V x 3 (row-major floats), triangles
   // F x 3. Normals may be empty: then they are computed, area-weighted.
-  int add_mesh(std::span<const float> positions, std::span<const float> normals, std::span<const std::uint32_t> triangles);
+  int add_mesh(std::span<const float> positions, std::span<const float> normals,
+               std::span<const std::uint32_t> triangles);
   // A deforming skin: fixed triangles over vertex_count vertices; update_skin replaces its
   // positions, normals and colours (each vertex_count x 3) for the next draws.
   int add_skin(std::span<const std::uint32_t> triangles, std::size_t vertex_count);
-  void update_skin(int skin, std::span<const float> positions, std::span<const float> normals, std::span<const float> colours);
+  void update_skin(int skin, std::span<const float> positions, std::span<const float> normals,
+                   std::span<const float> colours);
 
   // Starts a picture: clears the whole image to `background`.
   void begin_frame(const Rgb& background = {1.0f, 1.0f, 1.0f});

@@ -9,9 +9,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include <epoxy/gl.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <epoxy/gl.h>
 
 #include "osimskin/render/gl_program.hpp"
 #include "osimskin/render/renderer.hpp"
@@ -61,13 +61,13 @@ struct RendererState {
     std::vector<float> p, n;
     std::vector<std::uint32_t> t;
   };
-  UnitMesh cylinders[3], spheres[3];  // 6, 8, 10 sides; 6x4, 8x6, 12x8
+  UnitMesh cylinders[3], spheres[3];             // 6, 8, 10 sides; 6x4, 8x6, 12x8
   std::vector<float> batch_p, batch_n, batch_c;  // reused per view
   std::vector<std::uint32_t> batch_t;
   GLuint batch_vao = 0, batch_buffers[4] = {0, 0, 0, 0};
   std::vector<float> line_p, line_c;  // View::lines, batched the same way (one draw per view)
   GLuint line_vao = 0, line_buffers[2] = {0, 0};
-  std::vector<std::uint8_t> rows;   // readback, bottom-up
+  std::vector<std::uint8_t> rows;  // readback, bottom-up
 
   Rgb sky_top{0.93f, 0.945f, 0.96f};
   Rgb horizon{0.80f, 0.815f, 0.83f};
@@ -82,11 +82,13 @@ struct RendererState {
   void composite_pending();
 
   const GpuMesh& skin_mesh(const SkinDraw& s) const {
-    if (s.skin < 0 || static_cast<std::size_t>(s.skin) >= skins.size()) throw std::invalid_argument("renderer: no such skin");
+    if (s.skin < 0 || static_cast<std::size_t>(s.skin) >= skins.size())
+      throw std::invalid_argument("renderer: no such skin");
     return skins[static_cast<std::size_t>(s.skin)];
   }
   const GpuMesh& static_mesh(const MeshDraw& m) const {
-    if (m.mesh < 0 || static_cast<std::size_t>(m.mesh) >= meshes.size()) throw std::invalid_argument("renderer: no such mesh");
+    if (m.mesh < 0 || static_cast<std::size_t>(m.mesh) >= meshes.size())
+      throw std::invalid_argument("renderer: no such mesh");
     return meshes[static_cast<std::size_t>(m.mesh)];
   }
 };
@@ -96,11 +98,11 @@ struct ViewPass {
   ViewPass(const View& v, const Eigen::Matrix4f& vp) : view(v), view_projection(vp) {}
   const View& view;
   Eigen::Matrix4f view_projection;
-  bool floor_seen = false;                       // the floor is drawn (the eye above it)
-  Eigen::Vector4f shadow_rect{0, 0, 1, 1};       // the occlusion map's x0, z0, 1/width, 1/depth
-  Eigen::AlignedBox2f shadowed;                  // x, z: where the map is not clear, blur included
-  RendererState::Rect viewport{0, 0, 0, 0};      // OpenGL's pixels
-  Eigen::Vector4f clip_plane{0, 0, 0, 1};        // what is under the floor is hidden
+  bool floor_seen = false;                   // the floor is drawn (the eye above it)
+  Eigen::Vector4f shadow_rect{0, 0, 1, 1};   // the occlusion map's x0, z0, 1/width, 1/depth
+  Eigen::AlignedBox2f shadowed;              // x, z: where the map is not clear, blur included
+  RendererState::Rect viewport{0, 0, 0, 0};  // OpenGL's pixels
+  Eigen::Vector4f clip_plane{0, 0, 0, 1};    // what is under the floor is hidden
 };
 
 // A view is drawn as these passes, in this order (render_passes.cpp).
@@ -117,9 +119,9 @@ void tube_sphere_pass(RendererState& r, ViewPass& pass);     // muscle lines, ma
 void line_pass(RendererState& r, ViewPass& pass);            // View::lines, unlit
 void translucent_pass(RendererState& r, ViewPass& pass);     // translucent skins over a depth pre-pass
 void finish_pass(RendererState& r, ViewPass& pass);          // state back, errors reported
-inline constexpr Pass kViewPasses[] = {
-    {"contact shadow", contact_shadow_pass}, {"background", background_pass}, {"scene setup", scene_setup_pass},
-    {"opaque", opaque_pass},                 {"tubes and spheres", tube_sphere_pass}, {"lines", line_pass},
-    {"translucent", translucent_pass},       {"finish", finish_pass}};
+inline constexpr Pass kViewPasses[] = {{"contact shadow", contact_shadow_pass}, {"background", background_pass},
+                                       {"scene setup", scene_setup_pass},       {"opaque", opaque_pass},
+                                       {"tubes and spheres", tube_sphere_pass}, {"lines", line_pass},
+                                       {"translucent", translucent_pass},       {"finish", finish_pass}};
 
 }  // namespace osimskin::render::detail

@@ -5,13 +5,13 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include "support/test_data.hpp"
 #include "osimskin/fit/fit.hpp"
+#include "osimskin/frames/frame_source.hpp"
 #include "osimskin/muscle/activations.hpp"
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
-#include "osimskin/frames/frame_source.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::render {
 namespace {
@@ -63,9 +63,12 @@ struct Gait2392 {
 const Gait2392& gait2392() {
   static const Gait2392 g = [] {
     Gait2392 out;
-    out.model_file = test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim");
+    out.model_file =
+        test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim");
     out.model = osim::read_model(out.model_file);
-    out.motion = osim::read_motion(out.model, test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto"));
+    out.motion = osim::read_motion(
+        out.model,
+        test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto"));
     fit::FitOptions options;
     options.data_dir = test::data_dir();
     out.body = fit::fit_body(out.model, options).body;
@@ -75,7 +78,8 @@ const Gait2392& gait2392() {
 }
 
 std::span<const std::uint32_t> triangles_of(const fit::FittedBody& body) {
-  return {reinterpret_cast<const std::uint32_t*>(body.triangles.data()), static_cast<std::size_t>(body.triangles.size())};
+  return {reinterpret_cast<const std::uint32_t*>(body.triangles.data()),
+          static_cast<std::size_t>(body.triangles.size())};
 }
 
 TEST(Renderer, HeadlessContextIsOpenGL33OrNewer) {
@@ -89,7 +93,8 @@ TEST(Renderer, ACubeCoversItsProjectedSquare) {
   Renderer r(kW, kH, 4);
   // A cube of side 0.5 m centred 1 m above the floor, seen straight from the front (+X).
   std::vector<float> p;
-  for (int i = 0; i < 8; ++i) p.insert(p.end(), {0.25f * ((i & 1) ? 1 : -1), 1.0f + 0.25f * ((i & 2) ? 1 : -1), 0.25f * ((i & 4) ? 1 : -1)});
+  for (int i = 0; i < 8; ++i)
+    p.insert(p.end(), {0.25f * ((i & 1) ? 1 : -1), 1.0f + 0.25f * ((i & 2) ? 1 : -1), 0.25f * ((i & 4) ? 1 : -1)});
   const std::vector<std::uint32_t> t = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
                                         2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
   const int skin = r.add_skin(t, 8);
@@ -157,7 +162,8 @@ TEST(Renderer, TheSkinCoversTheFrameWhereItsVerticesProject) {
   const int skin = r.add_skin(triangles_of(g.body), g.body.vertex_count());
   r.update_skin(skin, f.positions, f.normals, f.colours);
   Eigen::AlignedBox3f box;
-  for (std::size_t k = 0; k < f.positions.size(); k += 3) box.extend(Eigen::Vector3f(f.positions[k], f.positions[k + 1], f.positions[k + 2]));
+  for (std::size_t k = 0; k < f.positions.size(); k += 3)
+    box.extend(Eigen::Vector3f(f.positions[k], f.positions[k + 1], f.positions[k + 2]));
   View v;
   v.viewport = {0, 0, kW, kH};
   v.camera = frame_subject(parse_camera_spec("side"), box, static_cast<float>(kW) / kH);
@@ -203,10 +209,12 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
     animation.evaluate(0, f);
     r.update_skin(skin, f.positions, f.normals, f.colours);
     Eigen::AlignedBox3f box;
-    for (std::size_t k = 0; k < f.positions.size(); k += 3) box.extend(Eigen::Vector3f(f.positions[k], f.positions[k + 1], f.positions[k + 2]));
+    for (std::size_t k = 0; k < f.positions.size(); k += 3)
+      box.extend(Eigen::Vector3f(f.positions[k], f.positions[k + 1], f.positions[k + 2]));
     View v;
     v.viewport = {0, 0, kW, kH};
-    v.camera = frame_subject(parse_camera_spec("-150,5"), box, static_cast<float>(kW) / kH);  // from behind right: the calf
+    v.camera =
+        frame_subject(parse_camera_spec("-150,5"), box, static_cast<float>(kW) / kH);  // from behind right: the calf
     v.floor_height = box.min().y();
     v.skins.push_back({skin, 1.0f});
     r.begin_frame();
@@ -237,7 +245,8 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
   float x0 = 1e9f, x1 = -1e9f, y0 = 1e9f, y1 = -1e9f;
   for (std::size_t v = 0; v < g.body.vertex_count(); ++v) {
     if (!reached[v]) continue;
-    const Eigen::Vector2f px = to_pixel(camera, {on_frame.positions[3 * v], on_frame.positions[3 * v + 1], on_frame.positions[3 * v + 2]});
+    const Eigen::Vector2f px =
+        to_pixel(camera, {on_frame.positions[3 * v], on_frame.positions[3 * v + 1], on_frame.positions[3 * v + 2]});
     x0 = std::min(x0, px.x()), x1 = std::max(x1, px.x()), y0 = std::min(y0, px.y()), y1 = std::max(y1, px.y());
   }
   ASSERT_LT(x0, x1);
@@ -273,7 +282,8 @@ TEST(Renderer, SkeletonAndSkinSilhouettesLineUp) {
   r.update_skin(skin, f.positions, f.normals, f.colours);
   const osim::BoneMeshes bones = osim::load_bone_meshes(g.model, g.model_file.parent_path(), {}, test::data_dir());
   Eigen::AlignedBox3f box;
-  for (std::size_t k = 0; k < f.positions.size(); k += 3) box.extend(Eigen::Vector3f(f.positions[k], f.positions[k + 1], f.positions[k + 2]));
+  for (std::size_t k = 0; k < f.positions.size(); k += 3)
+    box.extend(Eigen::Vector3f(f.positions[k], f.positions[k + 1], f.positions[k + 2]));
   View v;
   v.viewport = {0, 0, kW, kH};
   v.camera = frame_subject(parse_camera_spec("side"), box, static_cast<float>(kW) / kH);
@@ -289,7 +299,8 @@ TEST(Renderer, SkeletonAndSkinSilhouettesLineUp) {
     if (b.body == 0) continue;  // the treadmill is no bone
     names.push_back(b.mesh_file);
     std::vector<float> p(static_cast<std::size_t>(b.mesh.vertices.size()));
-    for (Eigen::Index k = 0; k < b.mesh.vertices.size(); ++k) p[static_cast<std::size_t>(k)] = static_cast<float>(b.mesh.vertices.data()[k]);
+    for (Eigen::Index k = 0; k < b.mesh.vertices.size(); ++k)
+      p[static_cast<std::size_t>(k)] = static_cast<float>(b.mesh.vertices.data()[k]);
     const std::span<const std::uint32_t> t(reinterpret_cast<const std::uint32_t*>(b.mesh.triangles.data()),
                                            static_cast<std::size_t>(b.mesh.triangles.size()));
     MeshDraw d;

@@ -8,7 +8,8 @@ std::vector<BoneMeshId> add_bone_meshes(Renderer& renderer, const osim::BoneMesh
   std::vector<BoneMeshId> out;
   for (const auto& b : bones.meshes) {
     const std::vector<float> p = to_floats(b.mesh.vertices);
-    const std::vector<float> n = b.mesh.normals.rows() == b.mesh.vertices.rows() ? to_floats(b.mesh.normals) : std::vector<float>{};
+    const std::vector<float> n =
+        b.mesh.normals.rows() == b.mesh.vertices.rows() ? to_floats(b.mesh.normals) : std::vector<float>{};
     const std::span<const std::uint32_t> t(reinterpret_cast<const std::uint32_t*>(b.mesh.triangles.data()),
                                            static_cast<std::size_t>(b.mesh.triangles.size()));
     out.push_back({renderer.add_mesh(p, n, t), b.body});

@@ -20,9 +20,9 @@ struct LayoutName {
   Layout layout;
   const char* name;
 };
-constexpr LayoutName kLayouts[] = {{Layout::skin, "skin"},     {Layout::side_by_side, "side-by-side"},
+constexpr LayoutName kLayouts[] = {{Layout::skin, "skin"},       {Layout::side_by_side, "side-by-side"},
                                    {Layout::overlay, "overlay"}, {Layout::trail, "trail"},
-                                   {Layout::stages, "stages"}, {Layout::front_side, "front+side"}};
+                                   {Layout::stages, "stages"},   {Layout::front_side, "front+side"}};
 
 }  // namespace
 
@@ -31,8 +31,9 @@ Layout parse_layout(std::string_view name) {
     if (name == l.name) return l.layout;
   }
   if (name == "side") return Layout::side_by_side;
-  throw InputError("", "layout",
-                   fmt::format("'{}' is not a layout: expected skin, side-by-side, overlay, trail, stages or front+side", name));
+  throw InputError(
+      "", "layout",
+      fmt::format("'{}' is not a layout: expected skin, side-by-side, overlay, trail, stages or front+side", name));
 }
 
 const char* layout_name(Layout layout) {
@@ -68,9 +69,7 @@ struct Stage::Impl {
   Impl(Renderer& r, const osim::Model& m, const fit::FittedBody& b, const SubjectBounds& sb, StageOptions o)
       : renderer(r), model(m), body(b), bounds(sb), options(std::move(o)) {}
 
-  bool needs_bones() const {
-    return options.layout == Layout::side_by_side || options.layout == Layout::overlay;
-  }
+  bool needs_bones() const { return options.layout == Layout::side_by_side || options.layout == Layout::overlay; }
 
   Camera camera_for(int slot, const CameraSpec& spec, const Viewport& vp, const frames::Frame& frame) {
     const float aspect = static_cast<float>(vp.width) / static_cast<float>(std::max(1, vp.height));
@@ -127,15 +126,18 @@ Stage::Stage(Renderer& renderer, const osim::Model& model, const fit::FittedBody
                                                  static_cast<std::size_t>(body.triangles.size()));
   s.skin = renderer.add_skin(triangles, body.vertex_count());
   if (s.options.layout == Layout::trail) {
-    for (int k = 0; k < s.options.trail_ghosts; ++k) s.ghost_skins.push_back(renderer.add_skin(triangles, body.vertex_count()));
+    for (int k = 0; k < s.options.trail_ghosts; ++k)
+      s.ghost_skins.push_back(renderer.add_skin(triangles, body.vertex_count()));
   }
   if (s.needs_bones()) s.bone_meshes = add_bone_meshes(renderer, bones);
   if (s.options.layout == Layout::stages) {
     for (int& id : s.stage_skins) id = renderer.add_skin(triangles, body.vertex_count());
     const std::vector<float> skin_colour = [&] {
       std::vector<float> c(3 * body.vertex_count());
-      for (std::size_t v = 0; v < body.vertex_count(); ++v) std::copy_n(s.options.legend_spec ? s.options.legend_spec->gradient.front().data()
-                                                                                               : muscle::ColourOptions{}.skin.data(), 3, &c[3 * v]);
+      for (std::size_t v = 0; v < body.vertex_count(); ++v)
+        std::copy_n(s.options.legend_spec ? s.options.legend_spec->gradient.front().data()
+                                          : muscle::ColourOptions{}.skin.data(),
+                    3, &c[3 * v]);
       return c;
     }();
     const auto upload_rest = [&](int id, const MatrixX3dR& v, int slot) {
@@ -203,7 +205,8 @@ void Stage::draw(const frames::Frame& frame, Image& out) {
       s.view.skins.push_back({s.skin, 1.0f});
       r.draw(s.view);
       CameraSpec side = s.options.camera;
-      if (side.kind == CameraSpec::Kind::front || side.kind == CameraSpec::Kind::back || side.kind == CameraSpec::Kind::top) {
+      if (side.kind == CameraSpec::Kind::front || side.kind == CameraSpec::Kind::back ||
+          side.kind == CameraSpec::Kind::top) {
         side.kind = CameraSpec::Kind::follow;
       }
       s.begin_view(right, s.camera_for(1, side, right, frame), skin_box);
@@ -235,7 +238,8 @@ void Stage::draw(const frames::Frame& frame, Image& out) {
       const int n = 4;
       const char* names[n] = {"template", "fitted", "LBS", "SCAPE"};
       if (frame.lbs_positions.empty() || frame.scape_positions.empty()) {
-        throw std::invalid_argument("Stage: the stages layout needs frames with their stage skins (FrameParts::stage_skins)");
+        throw std::invalid_argument(
+            "Stage: the stages layout needs frames with their stage skins (FrameParts::stage_skins)");
       }
       r.update_skin(s.stage_skins[2], frame.lbs_positions, frame.lbs_normals, frame.colours);
       r.update_skin(s.stage_skins[3], frame.scape_positions, frame.scape_normals, frame.colours);
@@ -247,7 +251,8 @@ void Stage::draw(const frames::Frame& frame, Image& out) {
         const Eigen::AlignedBox3f box = k < 2 ? s.stage_bounds[k] : skin_box;
         // Each stage is framed on its own box, with the height of the tallest so sizes compare.
         Eigen::AlignedBox3f framed = box;
-        framed.extend(Eigen::Vector3f(box.center().x(), box.min().y() + s.stage_bounds[1].sizes().y(), box.center().z()));
+        framed.extend(
+            Eigen::Vector3f(box.center().x(), box.min().y() + s.stage_bounds[1].sizes().y(), box.center().z()));
         const float aspect = static_cast<float>(vp.width) / static_cast<float>(vp.height);
         s.begin_view(vp, frame_subject(spec, framed, aspect), box);
         s.view.floor_height = box.min().y();
@@ -274,7 +279,8 @@ void Stage::draw(const frames::Frame& frame, Image& out) {
     LegendSpec spec{l.title, {}, l.ticks};
     spec.gradient.assign(l.gradient.begin(), l.gradient.end());
     // Layouts with view titles keep the top free for them.
-    draw_legend(out, spec, titles.empty() ? Corner::TopRight : Corner::BottomRight);  // sizes itself from the image height
+    draw_legend(out, spec,
+                titles.empty() ? Corner::TopRight : Corner::BottomRight);  // sizes itself from the image height
   }
   if (s.options.caption) draw_label(out, Corner::BottomLeft, fmt::format("t = {:.2f} s", frame.time));
 }

@@ -37,14 +37,14 @@ std::vector<std::string> layout_names();
 
 struct StageOptions {
   Layout layout = Layout::skin;
-  CameraSpec camera;              // follow by default
-  bool markers = false;           // the model's markers (pink, as OpenSim draws them)
+  CameraSpec camera;     // follow by default
+  bool markers = false;  // the model's markers (pink, as OpenSim draws them)
   bool joint_centres = false;
-  float line_radius = 0.004f;     // muscle lines, m
-  bool legend = true;             // when the frames have activations
-  bool caption = true;            // time in the bottom-left corner
-  int trail_ghosts = 6;           // trail: earlier frames shown
-  double trail_interval = 0.2;    // trail: seconds between ghosts
+  float line_radius = 0.004f;                 // muscle lines, m
+  bool legend = true;                         // when the frames have activations
+  bool caption = true;                        // time in the bottom-left corner
+  int trail_ghosts = 6;                       // trail: earlier frames shown
+  double trail_interval = 0.2;                // trail: seconds between ghosts
   std::optional<muscle::Legend> legend_spec;  // what the legend says (from muscle::legend)
 };
 

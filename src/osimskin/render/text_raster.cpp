@@ -38,9 +38,10 @@ std::shared_ptr<const Font> load_font(const fs::path& file) {
   if (const auto it = loaded.find(file); it != loaded.end()) return it->second;
   std::ifstream in(file, std::ios::binary);
   if (!in) {
-    throw std::runtime_error(fmt::format("cannot open the font '{}' (on Debian it comes with the package "
-                                         "fonts-dejavu-core: apt-get install fonts-dejavu-core)",
-                                         file.string()));
+    throw std::runtime_error(
+        fmt::format("cannot open the font '{}' (on Debian it comes with the package "
+                    "fonts-dejavu-core: apt-get install fonts-dejavu-core)",
+                    file.string()));
   }
   auto font = std::make_shared<Font>();
   font->bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -76,9 +77,9 @@ char32_t next_codepoint(std::string_view text, std::size_t& i) {
 }
 
 struct Glyph {
-  int index = 0;        // in the font
-  float advance = 0;    // pixels
-  int x0 = 0, y0 = 0;   // bitmap's top-left relative to the pen on the baseline
+  int index = 0;       // in the font
+  float advance = 0;   // pixels
+  int x0 = 0, y0 = 0;  // bitmap's top-left relative to the pen on the baseline
   int w = 0, h = 0;
   std::vector<std::uint8_t> coverage;  // w * h
 };
@@ -105,7 +106,7 @@ struct TextRasterizer::Impl {
   int ascent = 0, descent = 0;
 
   mutable std::mutex mutex;
-  mutable std::unordered_map<std::uint64_t, Glyph> glyphs;  // (codepoint, phase)
+  mutable std::unordered_map<std::uint64_t, Glyph> glyphs;   // (codepoint, phase)
   mutable std::unordered_map<std::uint64_t, float> kerning;  // (glyph, glyph)
 
   const Glyph& glyph(char32_t cp, int phase) const {

@@ -62,7 +62,8 @@ double reference_ink(std::u32string_view text, float pixel_height) {
   double sum = 0;
   for (const char32_t cp : text) {
     int w = 0, h = 0;
-    unsigned char* bitmap = stbtt_GetCodepointBitmap(&font, scale, scale, static_cast<int>(cp), &w, &h, nullptr, nullptr);
+    unsigned char* bitmap =
+        stbtt_GetCodepointBitmap(&font, scale, scale, static_cast<int>(cp), &w, &h, nullptr, nullptr);
     for (int i = 0; i < w * h; ++i) sum += bitmap[i];
     stbtt_FreeBitmap(bitmap, nullptr);
   }
@@ -73,9 +74,13 @@ double reference_ink(std::u32string_view text, float pixel_height) {
 // bearings (j) and accented capitals come out whole.
 TEST(TextRaster, BoxClipsNoInk) {
   // j, J and _ reach left of the pen (negative left bearing), _ also right of its advance.
-  const std::vector<std::pair<std::string, std::u32string>> cases{
-      {"j", U"j"}, {"J", U"J"}, {"_", U"_"}, {"jJy_gq_", U"jJy_gq_"}, {"t = 1.00 s", U"t = 1.00 s"},
-      {"\xc3\x85\xc3\x89", U"\u00c5\u00c9"}, {"(|)", U"(|)"}};
+  const std::vector<std::pair<std::string, std::u32string>> cases{{"j", U"j"},
+                                                                  {"J", U"J"},
+                                                                  {"_", U"_"},
+                                                                  {"jJy_gq_", U"jJy_gq_"},
+                                                                  {"t = 1.00 s", U"t = 1.00 s"},
+                                                                  {"\xc3\x85\xc3\x89", U"\u00c5\u00c9"},
+                                                                  {"(|)", U"(|)"}};
   for (const float size : {24.0f, 48.0f}) {
     const TextRasterizer text(size);
     for (const auto& [utf8, codepoints] : cases) {

@@ -78,7 +78,6 @@ void quieten_ffmpeg_once() {
   });
 }
 
-
 }  // namespace
 
 struct VideoWriter::Impl {
@@ -123,8 +122,8 @@ struct VideoWriter::Impl {
   }
 
   [[noreturn]] void fail(const char* what, int error_code) const {
-    throw std::runtime_error(fmt::format("writing the video '{}': {}: {}", path.string(), what,
-                                         av_error_text(error_code)));
+    throw std::runtime_error(
+        fmt::format("writing the video '{}': {}: {}", path.string(), what, av_error_text(error_code)));
   }
   // Muxer write errors are the disk's or the folder's (full, removed): the user's to fix.
   [[noreturn]] void fail_write(const char* what, int error_code) const {
@@ -195,8 +194,9 @@ struct VideoWriter::Impl {
   void open_h264(const VideoOptions& options) {
     const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
     if (!codec) {
-      throw std::runtime_error("this FFmpeg has no libx264 encoder, needed for .mp4 output "
-                               "(Debian: libavcodec59 from the main archive includes it)");
+      throw std::runtime_error(
+          "this FFmpeg has no libx264 encoder, needed for .mp4 output "
+          "(Debian: libavcodec59 from the main archive includes it)");
     }
     encoder = avcodec_alloc_context3(codec);
     if (!encoder) fail("out of memory", AVERROR(ENOMEM));
@@ -492,14 +492,15 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, double fps
                 fps, kGifMaxFps);
   }
   if (w.format == Format::Mp4) {
-    if (options.crf < 0 || options.crf > 51) throw_input(path, "", "crf {} is out of range (expected 0 to 51)", options.crf);
-    static const std::array<const char*, 10> presets{"ultrafast", "superfast", "veryfast", "faster", "fast",
+    if (options.crf < 0 || options.crf > 51)
+      throw_input(path, "", "crf {} is out of range (expected 0 to 51)", options.crf);
+    static const std::array<const char*, 10> presets{"ultrafast", "superfast", "veryfast", "faster",   "fast",
                                                      "medium",    "slow",      "slower",   "veryslow", "placebo"};
     if (std::find(presets.begin(), presets.end(), options.preset) == presets.end()) {
-      throw_input(path, "", "unknown x264 preset '{}' (expected one of {})", options.preset,
-                  fmt::join(presets, ", "));
+      throw_input(path, "", "unknown x264 preset '{}' (expected one of {})", options.preset, fmt::join(presets, ", "));
     }
-    if (options.threads < 0) throw_input(path, "", "threads {} is negative (expected 0 = automatic, or more)", options.threads);
+    if (options.threads < 0)
+      throw_input(path, "", "threads {} is negative (expected 0 = automatic, or more)", options.threads);
   }
   w.width = width;
   w.height = height;

@@ -60,7 +60,7 @@ class VideoWriter {
   // into place. At least one frame must have been written. Further calls are errors.
   void finish();
 
-  int width() const;          // as asked for (the MP4 may be padded to even, see above)
+  int width() const;  // as asked for (the MP4 may be padded to even, see above)
   int height() const;
   int frames_written() const;  // frames accepted by write_frame so far
   const std::filesystem::path& path() const;

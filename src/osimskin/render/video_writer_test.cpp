@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "support/test_data.hpp"
 #include "osimskin/core/error.hpp"
+#include "support/test_data.hpp"
 
 namespace osimskin::render {
 namespace {
@@ -39,9 +39,10 @@ std::string run(const std::string& command) {
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 
 nlohmann::json probe_stream(const fs::path& file) {
-  const std::string out = run("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
-                              "stream=codec_name,width,height,r_frame_rate,nb_read_frames,nb_frames -of json " +
-                              quoted(file));
+  const std::string out =
+      run("ffprobe -v error -select_streams v:0 -count_frames -show_entries "
+          "stream=codec_name,width,height,r_frame_rate,nb_read_frames,nb_frames -of json " +
+          quoted(file));
   const auto json = nlohmann::json::parse(out);
   EXPECT_EQ(json.at("streams").size(), 1u) << out;
   return json.at("streams").at(0);
@@ -180,8 +181,8 @@ TEST(VideoWriter, Mp4NonIntegerAndFilmFrameRates) {
     EXPECT_EQ(s.at("r_frame_rate"), expected) << fps;
     EXPECT_EQ(s.at("nb_read_frames"), "20") << fps;
     // Duration of 20 frames at that rate.
-    const auto format = nlohmann::json::parse(
-        run("ffprobe -v error -show_entries format=duration -of json " + quoted(file)));
+    const auto format =
+        nlohmann::json::parse(run("ffprobe -v error -show_entries format=duration -of json " + quoted(file)));
     EXPECT_NEAR(std::stod(format.at("format").at("duration").get<std::string>()), 20.0 / fps, 0.01) << fps;
   }
 }
@@ -241,8 +242,8 @@ TEST(VideoWriter, GifDelaysFollowFpsInHundredthsAndOddSizesStay) {
   EXPECT_EQ(probe_stream(file).at("width"), 33);
   EXPECT_EQ(probe_stream(file).at("height"), 25);
   // 9 frames at 30 fps = 0.30 s: delays 3,4,3,3,4,3,3,4,3 cs (times round(100 k / 30)).
-  const auto json = nlohmann::json::parse(
-      run("ffprobe -v error -show_entries packet=pts,duration -of json " + quoted(file)));
+  const auto json =
+      nlohmann::json::parse(run("ffprobe -v error -show_entries packet=pts,duration -of json " + quoted(file)));
   const auto& packets = json.at("packets");
   ASSERT_EQ(packets.size(), 9u);
   for (std::size_t k = 0; k < packets.size(); ++k) {
