@@ -210,6 +210,11 @@ if(OSIMSKIN_BUILD_TESTS)
     endif()
   endforeach()
   add_dependencies(osimskin_tests osimskin_cli_tests)
+  # Every C++ source as .clang-format lays it out (scripts/format.sh formats them).
+  find_program(OSIMSKIN_CLANG_FORMAT NAMES clang-format-14 clang-format)
+  if(OSIMSKIN_CLANG_FORMAT)
+    add_test(NAME format_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/format.sh --check)
+  endif()
   if(OSIMSKIN_BUILD_WEB)
     # The page in headless Chromium and the Khronos glTF validator (web/test).
     add_test(NAME web_page_tests COMMAND ${PROJECT_SOURCE_DIR}/scripts/web-test.sh ${CMAKE_BINARY_DIR})

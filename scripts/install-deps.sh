@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libpugixml-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   zlib1g-dev libsuitesparse-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libavfilter-dev
   libstb-dev fonts-dejavu-core ffmpeg
