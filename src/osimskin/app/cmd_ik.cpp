@@ -137,7 +137,7 @@ void run_ik(const IKArgs& a, const GlobalOptions& g) {
                 {"max_error_time", run.time[worst]},
                 {"iterations_mean", iterations / frames},
                 {"unconverged_frames", unconverged},
-                {"restarted_frames", restarted},  // a bound restart found a lower minimum (osim/ik.hpp)
+                {"restarted_frames", restarted},  // a bound restart found a lower minimum (osim/pose_solver.hpp)
                 {"warnings", solver.warnings()},
                 {"outputs", outputs},
                 {"seconds", seconds},

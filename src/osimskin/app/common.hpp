@@ -39,7 +39,7 @@ namespace osimskin::app {
 // The fitted body for `model`: read from `fit_file` when given (checked against the model),
 // else fitted now with the named template and cached (in the template cache folder, keyed by
 // the model file's contents, the scale set and the template) for the next command on the same
-// model. With `subdivide`, one level of Loop subdivision (deform/subdivide.hpp) is applied after
+// model. With `subdivide`, one level of Loop subdivision (deform/subdivide_body.hpp) is applied after
 // reading or fitting; the cache keeps the fit as fitted.
 fit::FittedBody load_or_fit(const osim::Model& model, const std::filesystem::path& model_file,
                             const std::filesystem::path& scale_set, const std::filesystem::path& fit_file,

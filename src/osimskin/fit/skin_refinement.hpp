@@ -9,7 +9,7 @@
 //
 //   E(d) = sum_c w_c |b_c^T (v + d) - t_c|^2 + mu (l^4 d^T L^T M^-1 L d + d^T M d)
 //
-// with L the cotangent Laplacian and M the lumped mass of the rest skin (core/cotangent_
+// with L the cotangent Laplacian and M the lumped mass of the rest skin (geometry/cotangent_
 // laplacian.hpp): the thin-plate (bi-Laplacian) energy of Botsch and Sorkine, "On linear
 // variational surface deformation methods" (IEEE TVCG 2008), eq. 11 with k = 2, plus a pull to
 // zero that gives the field its reach l (a point pull fades over a few l). Each constraint c is
@@ -28,7 +28,7 @@
 //
 // Where two sheets of the skin lie close (the buttocks' cleft over the sacrum, the front of the
 // neck under the chin), a displacement that differs across them makes the skin pass through
-// itself. Such new pairs of intersecting triangles (core/self_intersection.hpp; pairs within
+// itself. Such new pairs of intersecting triangles (geometry/self_intersection.hpp; pairs within
 // one group of triangle_digits left, as digits touch anyway) are found after the solve, and the
 // displacement is faded around them: halved on their corners, by less over the next two rings,
 // again until no new pair is left (the rest skin had none there, so this ends). Pairs the

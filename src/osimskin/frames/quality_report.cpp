@@ -224,7 +224,7 @@ QualityReport quality_report(const osim::Model& model, const fit::FittedBody& bo
   }
   const int nb = static_cast<int>(model.bodies.size());
   // Regions: the bodies that dominate some skin, with a positive rest volume (an open region's
-  // cone volume, see deform/mesh_volume.hpp).
+  // cone volume, see geometry/mesh_volume.hpp).
   const std::vector<double> rest_regions = geometry::region_volumes(body.rest_vertices, body.triangles, tri_body, nb);
   std::vector<int> regions;
   for (int b = 0; b < nb; ++b) {
