@@ -104,9 +104,9 @@ osimskin_layer(body LAYERS io core LIBS nlohmann_json::nlohmann_json)
 osimskin_layer(fit LAYERS body osim geometry io core LIBS nlohmann_json::nlohmann_json PRIVATE_LIBS osimskin_suitesparse
   TEST_LIBS osimskin_test_bodies)
 osimskin_layer(deform LAYERS fit osim geometry io core PRIVATE_LIBS osimskin_suitesparse TEST_LIBS osimskin_test_bodies)
-osimskin_layer(muscle LAYERS fit osim io core)
+osimskin_layer(muscle LAYERS fit osim io core TEST_LIBS osimskin_test_bodies)
 osimskin_layer(frames LAYERS muscle deform fit osim geometry io core LIBS nlohmann_json::nlohmann_json TEST_LIBS osimskin_test_bodies)
-osimskin_layer(render LAYERS frames muscle deform fit osim geometry core
+osimskin_layer(render LAYERS frames muscle deform fit osim geometry core TEST_LIBS osimskin_test_bodies
   PRIVATE_LIBS PkgConfig::EGL PkgConfig::EPOXY PkgConfig::FFMPEG PkgConfig::STB Threads::Threads meshoptimizer::meshoptimizer)
 osimskin_layer(export LAYERS muscle fit osim io core LIBS nlohmann_json::nlohmann_json PRIVATE_LIBS meshoptimizer::meshoptimizer)
 # The fall-back search for the shared data (beside the source tree): one file knows the path, so
@@ -119,15 +119,16 @@ foreach(layer IN LISTS OSIMSKIN_LAYERS)
 endforeach()
 
 # What the tests and benchmarks share (tests/support/, included as "support/..."): the shared
-# data's and the repository's paths and input-error checks (core only), and the synthetic bodies
-# the skinning tests and benchmarks deform (a fitted body: fit).
+# data's and the repository's paths and input-error checks (core only), and the bodies tests and
+# benchmarks deform: synthetic ones and the fitted gait2392 walk (fit).
 if(OSIMSKIN_BUILD_TESTS OR OSIMSKIN_BUILD_BENCH)
   add_library(osimskin_test_support STATIC EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/support/test_data.cpp
     ${PROJECT_SOURCE_DIR}/tests/support/fuzz_corpus.cpp)
   target_include_directories(osimskin_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(osimskin_test_support PUBLIC osimskin_core PRIVATE GTest::gtest osimskin_warnings)
   target_compile_definitions(osimskin_test_support PRIVATE OSIMSKIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_library(osimskin_test_bodies STATIC EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/support/synthetic_body.cpp)
+  add_library(osimskin_test_bodies STATIC EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/support/synthetic_body.cpp
+    ${PROJECT_SOURCE_DIR}/tests/support/gait2392_walk.cpp)
   target_link_libraries(osimskin_test_bodies PUBLIC osimskin_test_support osimskin_fit PRIVATE osimskin_warnings)
 endif()
 
@@ -197,7 +198,7 @@ if(OSIMSKIN_BUILD_TESTS)
   # The end-to-end tests (tests/*.cpp): the program on real data.
   file(GLOB OSIMSKIN_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cpp)
   add_executable(osimskin_cli_tests ${OSIMSKIN_CLI_TEST_SOURCES})
-  target_link_libraries(osimskin_cli_tests PRIVATE osimskin osimskin_test_support pugixml::pugixml GTest::gtest
+  target_link_libraries(osimskin_cli_tests PRIVATE osimskin osimskin_test_bodies pugixml::pugixml GTest::gtest
     GTest::gtest_main osimskin_warnings)
   target_compile_definitions(osimskin_cli_tests PRIVATE OSIMSKIN_CLI="$<TARGET_FILE:osimskin_cli>")
   add_dependencies(osimskin_cli_tests osimskin_cli)  # they run it

@@ -19,6 +19,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "support/gait2392_walk.hpp"
 #include "support/test_data.hpp"
 
 #include "osimskin/fit/fit.hpp"
@@ -47,14 +48,12 @@ const Walk& walk() {
   static const Walk w = [] {
     const std::string dir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/";
     Walk k;
-    k.model = osim::read_model(test::data(dir + "subject01_simbody_adjusted_StaticOp.osim"));
-    fit::FitOptions o;
-    o.data_dir = test::data_dir();
-    o.cache_dir = std::filesystem::temp_directory_path() / "osimskin-tests-cache";
-    k.body = fit::fit_body(k.model, o).body;
+    const test::FittedWalk& fitted = test::fitted_gait2392_walk();
+    k.model = fitted.model;
+    k.body = fitted.body;
     k.areas = muscle_areas(k.model, k.body);
     k.influence = skin_influence(k.model, k.areas, k.body.vertex_count());
-    const osim::Motion motion = osim::read_motion(k.model, test::data(dir + "subject01_walk1_Kinematics.sto"));
+    const osim::Motion& motion = fitted.motion;
     const auto act = read_activations(
         k.model,
         test::data(dir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));

@@ -17,6 +17,7 @@
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/renderer.hpp"
 #include "osimskin/render/stage.hpp"
+#include "support/gait2392_walk.hpp"
 #include "support/test_data.hpp"
 
 namespace {
@@ -36,15 +37,14 @@ const Walk& walk() {
   static const Walk w = [] {
     Walk out;
     const std::string dir = "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/";
-    out.model_file = test::data(dir + "subject01_simbody_adjusted_StaticOp.osim");
-    out.model = osim::read_model(out.model_file);
-    out.motion = osim::read_motion(out.model, test::data(dir + "subject01_walk1_Kinematics.sto"));
+    const test::FittedWalk& fitted = test::fitted_gait2392_walk();
+    out.model_file = fitted.model_file;
+    out.model = fitted.model;
+    out.motion = fitted.motion;
     out.activations = muscle::read_activations(
         out.model,
         test::data(dir + "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));
-    fit::FitOptions options;
-    options.data_dir = test::data_dir();
-    out.body = fit::fit_body(out.model, options).body;
+    out.body = fitted.body;
     out.bones = osim::load_bone_meshes(out.model, out.model_file.parent_path(), {}, test::data_dir());
     return out;
   }();

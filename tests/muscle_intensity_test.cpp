@@ -18,6 +18,7 @@
 #include "osimskin/muscle/intensity.hpp"
 #include "osimskin/osim/kinematics.hpp"
 #include "osimskin/osim/motion.hpp"
+#include "support/gait2392_walk.hpp"
 #include "support/test_data.hpp"
 
 namespace osimskin::muscle {
@@ -36,12 +37,10 @@ struct Walk {
 const Walk& walk() {
   static const Walk w = [] {
     Walk k;
-    k.model = osim::read_model(test::data(std::string(kDir) + "subject01_simbody_adjusted_StaticOp.osim"));
-    fit::FitOptions o;
-    o.data_dir = test::data_dir();
-    o.cache_dir = std::filesystem::temp_directory_path() / "osimskin-tests-cache";
-    k.body = fit::fit_body(k.model, o).body;
-    k.motion = osim::read_motion(k.model, test::data(std::string(kDir) + "subject01_walk1_Kinematics.sto"));
+    const test::FittedWalk& fitted = test::fitted_gait2392_walk();
+    k.model = fitted.model;
+    k.body = fitted.body;
+    k.motion = fitted.motion;
     k.activations = read_activations(
         k.model, test::data(std::string(kDir) +
                             "OutputReference/ResultsStaticOptimization/subject01_StaticOptimization_activation.sto"));

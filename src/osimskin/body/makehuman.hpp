@@ -126,8 +126,7 @@ struct CacheReport {
 // contents; it is rebuilt (and written atomically) when a source changes or when it is
 // truncated or corrupt, and never trusted otherwise. A cache that cannot be written is reported
 // in `report->warning`, not thrown. Missing sources are InputErrors as for the text load.
-// Measured on the shared assets (2 shared cores): text load about 0.3 s, cache file 25 MB,
-// cached load 15-25 ms in a fresh process (instantiate adds 0.3-2 ms).
+// The cache makes the load some twenty times faster (figures in docs/performance.md).
 MakeHumanAssets load_makehuman_cached(const std::filesystem::path& makehuman_data_dir,
                                       const std::filesystem::path& cache_dir, CacheReport* report = nullptr);
 

@@ -74,8 +74,7 @@ struct ScapeDeformerOptions {
   double position_weight = 0.0;
   double foot_position_weight = 10.0;
   // The hands too (is_hand_body): they end the arms' chains as the feet end the legs', and with
-  // the arms free the solve carried the forearms off their bones (Hamner run: ulna 0 % inside in
-  // some frames, deep bones 93.4 % -> 99.1 % held, forearm candy wrapper 0.54 -> 0.86).
+  // the arms free the solve carried the forearms off their bones (figures in docs/quality.md).
   double hand_position_weight = 10.0;
   double root_position_weight = 1.0;
   int root_body = -1;

@@ -18,7 +18,7 @@
 //    triangle's size off g, or lies deeper than max_depth, is not taken as having entered there.
 //    A firm corner that entered a soft triangle pushes that triangle's corners in instead, by
 //    (margin - s) / max(n_u . n_g, 1/2) (a hand's small triangles against a thigh's large ones,
-//    whose corners project far off the hand's: run 132 -> 92 pairs).
+//    whose corners project far off the hand's; docs/quality.md gives what it changed).
 //    The pushes are spread over a few rings with halving weight (a max-dilation), so a contact
 //    becomes a smooth, flattened patch rather than a crumple of single vertices.
 //  - Relax. The crossing triangles' corners and their ring, on soft parts and not pushed in this

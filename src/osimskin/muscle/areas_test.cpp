@@ -7,29 +7,13 @@
 #include "osimskin/fit/fit.hpp"
 #include "osimskin/muscle/areas.hpp"
 #include "osimskin/osim/kinematics.hpp"
+#include "support/gait2392_walk.hpp"
 #include "support/test_data.hpp"
 
 namespace osimskin::muscle {
 namespace {
 
-struct Fitted {
-  osim::Model model;
-  fit::FittedBody body;
-};
-
-const Fitted& gait2392() {
-  static const Fitted f = [] {
-    Fitted k;
-    k.model = osim::read_model(test::data(
-        "opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim"));
-    fit::FitOptions o;
-    o.data_dir = test::data_dir();
-    o.cache_dir = std::filesystem::temp_directory_path() / "osimskin-tests-cache";
-    k.body = fit::fit_body(k.model, o).body;
-    return k;
-  }();
-  return f;
-}
+const test::FittedWalk& gait2392() { return test::fitted_gait2392_walk(); }
 
 bool on_left_leg(const std::string& body) { return body.size() > 2 && body.substr(body.size() - 2) == "_l"; }
 

@@ -11,6 +11,7 @@
 #include "osimskin/osim/bone_meshes.hpp"
 #include "osimskin/render/gl_context.hpp"
 #include "osimskin/render/image_writer.hpp"
+#include "support/gait2392_walk.hpp"
 #include "support/test_data.hpp"
 
 namespace osimskin::render {
@@ -53,29 +54,7 @@ Eigen::Vector2f to_pixel(const Camera& c, const Eigen::Vector3f& p) {
 
 bool greenish(int r, int g, int b) { return g > r + 40 && g > b + 40; }
 
-struct Gait2392 {
-  osim::Model model;
-  osim::Motion motion;
-  fit::FittedBody body;
-  std::filesystem::path model_file;
-};
-
-const Gait2392& gait2392() {
-  static const Gait2392 g = [] {
-    Gait2392 out;
-    out.model_file =
-        test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_simbody_adjusted_StaticOp.osim");
-    out.model = osim::read_model(out.model_file);
-    out.motion = osim::read_motion(
-        out.model,
-        test::data("opensim-models/Tutorials/Estimating_Joint_Reaction_Loads/subject01_walk1_Kinematics.sto"));
-    fit::FitOptions options;
-    options.data_dir = test::data_dir();
-    out.body = fit::fit_body(out.model, options).body;
-    return out;
-  }();
-  return g;
-}
+const test::FittedWalk& gait2392() { return test::fitted_gait2392_walk(); }
 
 std::span<const std::uint32_t> triangles_of(const fit::FittedBody& body) {
   return {reinterpret_cast<const std::uint32_t*>(body.triangles.data()),
@@ -151,7 +130,7 @@ TEST(Renderer, ABoneMeshWithNoTrianglesDrawsNothing) {
 }
 
 TEST(Renderer, TheSkinCoversTheFrameWhereItsVerticesProject) {
-  const Gait2392& g = gait2392();
+  const test::FittedWalk& g = gait2392();
   const auto gl = GlContext::create_headless();
   Renderer r(kW, kH, 4);
   frames::FrameOptions options;
@@ -190,7 +169,7 @@ TEST(Renderer, TheSkinCoversTheFrameWhereItsVerticesProject) {
 }
 
 TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
-  const Gait2392& g = gait2392();
+  const test::FittedWalk& g = gait2392();
   const auto gl = GlContext::create_headless();
   Renderer r(kW, kH, 4);
   const int skin = r.add_skin(triangles_of(g.body), g.body.vertex_count());
@@ -270,7 +249,7 @@ TEST(Renderer, FullActivationReddensItsAreaAndZeroLeavesTheSkin) {
 }
 
 TEST(Renderer, SkeletonAndSkinSilhouettesLineUp) {
-  const Gait2392& g = gait2392();
+  const test::FittedWalk& g = gait2392();
   const auto gl = GlContext::create_headless();
   Renderer r(kW, kH, 1);
   frames::FrameOptions options;
